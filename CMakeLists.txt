@@ -1,0 +1,50 @@
+cmake_minimum_required(VERSION 3.25)
+project(fineflow VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(FINEFLOW_BUILD_TESTS "Build the verification suites" ON)
+option(FINEFLOW_BUILD_BENCH "Build the benchmarks" ON)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(OpenMP REQUIRED)
+find_package(Threads REQUIRED)
+
+add_compile_options(-Wall -Wextra -Wpedantic)
+
+# Provenance baked into the binary: the build type and compiler; the code version is read from
+# git at run time (core/io/provenance.cpp), so a rebuild is not needed to notice a dirty tree.
+add_library(fineflow_core
+  core/model/contact_model.cpp
+  core/model/calibration.cpp
+  core/world/walls.cpp
+  core/search/neighbour_list.cpp
+  core/engine/engine.cpp
+)
+target_include_directories(fineflow_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(fineflow_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
+target_compile_definitions(fineflow_core PUBLIC
+  FINEFLOW_BUILD_TYPE="${CMAKE_BUILD_TYPE}"
+  FINEFLOW_COMPILER="${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}"
+  FINEFLOW_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/core/app/main.cpp)
+  add_executable(fineflow core/app/main.cpp)
+  target_link_libraries(fineflow PRIVATE fineflow_core CLI11::CLI11)
+endif()
+
+if(FINEFLOW_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(verification)
+endif()
+if(FINEFLOW_BUILD_BENCH AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
+  add_subdirectory(bench)
+endif()

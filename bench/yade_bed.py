@@ -1,0 +1,180 @@
+# YADE reference benchmark: time a settled particle bed loaded from a fineflow snapshot.
+#
+# Usage (headless, single thread):
+#   yade -j 1 -n -x bench/yade_bed.py SNAPSHOT.csv STEPS DT
+# SNAPSHOT.csv is in the interchange format of docs/formats.md. After a warm-up of
+# min(200, STEPS//10) steps, exactly STEPS steps are timed and one line is printed last on stdout:
+#   YADE_BENCH {"particles", "steps", "dt", "wall_seconds", "particle_steps_per_second",
+#               "yade_version", "threads", "contacts", "max_z_drift"}
+# Diagnostics go to stderr; bad input exits with status 2.
+#
+# Contact law: YADE's Law2_ScGeom_ViscElPhys_Basic with ViscElMat (young, poisson, en given;
+# kn/ks/cn/cs left unset), via Ip2_ViscElMat_ViscElMat_ViscElPhys. In that mode YADE 2023.02a sets
+#   per body kn_i = 2 E R_i, ks_i = poisson * kn_i, contact kn = kn_1 kn_2 / (kn_1 + kn_2),
+#   i.e. sphere-sphere kn = 2 E R1 R2 / (R1 + R2) and ks = 0.5 kn (poisson = 0.5 is the ratio ks/kn,
+#   not a true Poisson ratio); cn is solved per contact (Schwager & Poeschel 2007, eq. 21) so that
+#   a binary collision of reduced mass m1 m2/(m1+m2) has restitution en, with the normal force clamped
+#   to be non-attractive; cs = 0 (et is ignored in this mode: no tangential damping);
+#   Coulomb friction tan(phi) = 0.35 on the elastic shear spring.
+# Walls: YADE treats a wall as a sphere of the particle's radius and mass (kn = E R, and the damping
+# is solved for m/2, giving en ~ 0.69 against a wall). To get the half-space limit of the series
+# formula (kn = 2 E R) and en = 0.6 on walls, the walls get their own material with a much larger
+# young and the wall bodies a large (inert, non-dynamic) mass.
+#
+# Periodicity: YADE cells are periodic on all three axes. A non-periodic axis gets a cell longer
+# than the domain by a margin (the walls bound it) and the collider allowBiggerThanPeriod=True so
+# the infinite walls are accepted. Coordinates are shifted so that the domain sits inside the cell.
+import json, math, sys, time
+
+E_C, POISSON, EN, MU, RHO = 10e6, 0.5, 0.6, 0.35, 5500.0
+WALL_YOUNG_FACTOR, WALL_MASS = 1e6, 1.0   # wall stiffness -> half space; reduced mass -> particle mass
+COLUMNS = "id,species,radius,mass,x,y,z,vx,vy,vz,wx,wy,wz".split(",")
+
+
+def fail(msg):
+    sys.stderr.write("yade_bed.py: error: %s\n" % msg)
+    sys.exit(2)
+
+
+def read_snapshot(path):
+    try:
+        f = open(path)
+    except OSError as e:
+        fail("cannot open snapshot %r: %s" % (path, e))
+    with f:
+        first = f.readline()
+        tag = "# fineflow-snapshot "
+        if not first.startswith(tag):
+            fail("%s: line 1 does not start with %r" % (path, tag))
+        try:
+            hdr = json.loads(first[len(tag):])
+        except ValueError as e:
+            fail("%s: header is not valid JSON: %s" % (path, e))
+        if hdr.get("format") != "fineflow-snapshot" or hdr.get("version") != 1:
+            fail("%s: unsupported format/version %r/%r (need fineflow-snapshot/1)"
+                 % (path, hdr.get("format"), hdr.get("version")))
+        box = hdr.get("box") or {}
+        if not all(len(box.get(k) or []) == 3 for k in ("lo", "hi", "periodic")):
+            fail("%s: header 'box' needs lo, hi and periodic with 3 entries each" % path)
+        cols = f.readline().strip().split(",")
+        if cols != COLUMNS:
+            fail("%s: line 2 columns are %r, expected %r" % (path, ",".join(cols), ",".join(COLUMNS)))
+        rows = []
+        for n, line in enumerate(f, start=3):
+            if not line.strip():
+                continue
+            v = line.split(",")
+            if len(v) != len(COLUMNS):
+                fail("%s:%d: %d fields, expected %d" % (path, n, len(v), len(COLUMNS)))
+            try:
+                rows.append([float(x) for x in v])
+            except ValueError:
+                fail("%s:%d: non-numeric field" % (path, n))
+            if rows[-1][2] <= 0 or rows[-1][3] <= 0:
+                fail("%s:%d: radius and mass must be positive" % (path, n))
+    if not rows:
+        fail("%s: no particles" % path)
+    return hdr, rows
+
+
+def main(argv):
+    if len(argv) != 4:
+        fail("usage: yade -j 1 -n -x yade_bed.py SNAPSHOT.csv STEPS DT")
+    try:
+        steps, dt = int(argv[2]), float(argv[3])
+    except ValueError:
+        fail("STEPS must be an integer and DT a number, got %r %r" % (argv[2], argv[3]))
+    if steps <= 0 or not dt > 0:
+        fail("STEPS and DT must be positive")
+    hdr, rows = read_snapshot(argv[1])
+    lo, hi, per = hdr["box"]["lo"], hdr["box"]["hi"], [bool(p) for p in hdr["box"]["periodic"]]
+    rmax = max(r[2] for r in rows)
+
+    # cell: periodic axes keep their period; others get the particle extent plus a margin
+    shift, size = [0.0] * 3, [0.0] * 3
+    for a in range(3):
+        if per[a]:
+            shift[a], size[a] = -lo[a], hi[a] - lo[a]
+        else:
+            a_lo = min([lo[a]] + [r[4 + a] - r[2] for r in rows])
+            a_hi = max([hi[a]] + [r[4 + a] + r[2] for r in rows])
+            margin = max(10 * rmax, 0.5 * (a_hi - a_lo))
+            shift[a], size[a] = margin - a_lo, a_hi - a_lo + 2 * margin
+        if not size[a] > 0:
+            fail("box has non-positive extent on axis %d" % a)
+
+    from yade import O, utils, config
+    from yade.wrapper import (ViscElMat, ForceResetter, InsertionSortCollider, Bo1_Sphere_Aabb,
+                              Bo1_Wall_Aabb, InteractionLoop, Ig2_Sphere_Sphere_ScGeom,
+                              Ig2_Wall_Sphere_ScGeom, Ip2_ViscElMat_ViscElMat_ViscElPhys,
+                              Law2_ScGeom_ViscElPhys_Basic, NewtonIntegrator)
+    mat = dict(poisson=POISSON, en=EN, frictionAngle=math.atan(MU), density=RHO)
+    pmat = O.materials.append(ViscElMat(young=E_C, label="particles", **mat))
+    wmat = O.materials.append(ViscElMat(young=E_C * WALL_YOUNG_FACTOR, label="walls", **mat))
+    periodic = any(per)
+    if periodic:
+        O.periodic = True
+        O.cell.setBox(*size)
+
+    for w in hdr.get("walls") or []:
+        if not w.get("active", True):
+            continue
+        if w.get("type") != "plane":
+            fail("wall %r: type %r not supported (plane only)" % (w.get("name"), w.get("type")))
+        nrm = w.get("normal") or []
+        axes = [a for a in range(3) if abs(nrm[a]) > 1e-12] if len(nrm) == 3 else []
+        if len(axes) != 1:
+            fail("wall %r: normal %r is not axis-aligned" % (w.get("name"), nrm))
+        a = axes[0]
+        b = utils.wall(w["point"][a] + shift[a], axis=a, sense=1 if nrm[a] > 0 else -1, material=wmat)
+        b.state.mass = WALL_MASS
+        b.state.vel = tuple(w.get("velocity") or (0, 0, 0))
+        O.bodies.append(b)
+
+    z0 = {}
+    for r in rows:
+        pos = tuple(r[4 + a] + shift[a] for a in range(3))
+        b = utils.sphere(pos, r[2], material=pmat)
+        b.state.mass = r[3]                    # rho = m / (4/3 pi r^3), per particle
+        b.state.inertia = (0.4 * r[3] * r[2] ** 2,) * 3
+        b.state.vel, b.state.angVel = tuple(r[7:10]), tuple(r[10:13])
+        z0[O.bodies.append(b)] = pos[2]
+
+    O.engines = [
+        ForceResetter(),
+        InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Wall_Aabb()], allowBiggerThanPeriod=True),
+        InteractionLoop([Ig2_Sphere_Sphere_ScGeom(), Ig2_Wall_Sphere_ScGeom()],
+                        [Ip2_ViscElMat_ViscElMat_ViscElPhys()], [Law2_ScGeom_ViscElPhys_Basic()]),
+        NewtonIntegrator(damping=0, gravity=(0, 0, -9.81)),
+    ]
+    O.dt = dt
+
+    warm = min(200, steps // 10)
+    if warm:
+        O.run(warm, True)
+    t0 = time.perf_counter()
+    O.run(steps, True)
+    wall = time.perf_counter() - t0
+
+    ids = list(z0)
+    drift = max(abs(O.bodies[i].state.pos[2] - z0[i]) for i in ids)
+    real = [i for i in O.interactions if i.isReal]
+    across = sum(1 for i in real if any(i.cellDist[a] != 0 for a in range(3)))
+    walls = sum(1 for i in real if i.id1 not in z0 or i.id2 not in z0)
+    outside = sum(1 for i in ids if not all(
+        per[a] or lo[a] - 1e-9 <= O.bodies[i].state.pos[a] - shift[a] <= hi[a] + 1e-9
+        for a in range(3)))
+    coll = O.engines[1]
+    sys.stderr.write("yade_bed.py: cell %s, shift %s; verletDist=%g (negative: fraction of min radius), "
+                     "collider reinits=%d; %d contacts (%d with walls, %d across periodic boundaries); "
+                     "%d particles outside the box on bounded axes\n"
+                     % (size, shift, coll.verletDist, coll.numReinit, len(real), walls, across, outside))
+    out = dict(particles=len(ids), steps=steps, dt=dt, wall_seconds=wall,
+               particle_steps_per_second=len(ids) * steps / wall if wall > 0 else None,
+               yade_version=str(config.version), threads=O.numThreads, contacts=len(real),
+               max_z_drift=drift)
+    sys.stdout.write("YADE_BENCH " + json.dumps(out) + "\n")
+    sys.stdout.flush()
+
+
+main(sys.argv)

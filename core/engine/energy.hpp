@@ -1,0 +1,38 @@
+#pragma once
+
+namespace ff {
+
+// The energy ledger: what is stored now and what has been dissipated or put in since the
+// start. Balance: stored() + dissipated() - wall_work is constant (up to integration error).
+struct EnergyLedger {
+  double kinetic_translational = 0.0, kinetic_rotational = 0.0, gravitational = 0.0;
+  double elastic_normal = 0.0, elastic_shear = 0.0, elastic_rolling = 0.0, vdw_potential = 0.0;
+  double dissipated_normal_dashpot = 0.0, dissipated_shear_dashpot = 0.0;
+  double dissipated_sliding = 0.0, dissipated_rolling = 0.0;
+  double wall_work = 0.0;  // work done on the particles by moving walls
+
+  double stored() const {
+    return kinetic_translational + kinetic_rotational + gravitational + elastic_normal +
+           elastic_shear + elastic_rolling + vdw_potential;
+  }
+  double dissipated() const {
+    return dissipated_normal_dashpot + dissipated_shear_dashpot + dissipated_sliding +
+           dissipated_rolling;
+  }
+  // Conserved total: initial stored energy plus wall work.
+  double balance() const { return stored() + dissipated() - wall_work; }
+};
+
+// Per-step dissipation and wall work, accumulated in a fixed order (deterministic).
+struct DissipationTally {
+  double normal_dashpot = 0.0, shear_dashpot = 0.0, sliding = 0.0, rolling = 0.0, wall_work = 0.0;
+  void add(const DissipationTally& o) {
+    normal_dashpot += o.normal_dashpot;
+    shear_dashpot += o.shear_dashpot;
+    sliding += o.sliding;
+    rolling += o.rolling;
+    wall_work += o.wall_work;
+  }
+};
+
+}  // namespace ff

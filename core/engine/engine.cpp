@@ -1,0 +1,449 @@
+#include "core/engine/engine.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <numeric>
+#include <sstream>
+#include <stdexcept>
+#include <unordered_map>
+
+namespace ff {
+
+namespace {
+
+constexpr int kBlock = 64;  // rows per work unit; fixed, so sums never depend on threads
+
+std::uint64_t spread_bits(std::uint64_t v) {
+  v &= 0x1fffff;
+  v = (v | v << 32) & 0x1f00000000ffffULL;
+  v = (v | v << 16) & 0x1f0000ff0000ffULL;
+  v = (v | v << 8) & 0x100f00f00f00f00fULL;
+  v = (v | v << 4) & 0x10c30c30c30c30c3ULL;
+  v = (v | v << 2) & 0x1249249249249249ULL;
+  return v;
+}
+
+std::uint64_t morton(const std::array<int, 3>& c) {
+  return spread_bits(std::uint64_t(c[0])) | spread_bits(std::uint64_t(c[1])) << 1 |
+         spread_bits(std::uint64_t(c[2])) << 2;
+}
+
+std::uint64_t pair_key(std::int64_t a, std::int64_t b) {
+  if (a > b) std::swap(a, b);
+  return std::uint64_t(a) << 32 | std::uint64_t(b);
+}
+
+bool has_history(const model::ContactHistory& h) {
+  return h.shear.squaredNorm() > 0.0 || h.rolling.squaredNorm() > 0.0;
+}
+
+std::string format_bound(const model::TimestepBound& b) {
+  std::ostringstream s;
+  for (const auto& m : b.modes) s << "\n  " << m.mode << ": dt_c = " << m.dt_critical << " s (" << m.where << ")";
+  return s.str();
+}
+
+}  // namespace
+
+std::vector<model::SpeciesRange> species_ranges(const World& world) {
+  std::vector<model::SpeciesRange> ranges;
+  const Particles& p = world.particles;
+  for (int s = 0; s < int(world.species.size()); ++s) {
+    double lo = INFINITY, hi = 0.0;
+    for (std::size_t i = 0; i < p.size(); ++i)
+      if (p.species[i] == s) {
+        lo = std::min(lo, p.radius[i]);
+        hi = std::max(hi, p.radius[i]);
+      }
+    if (hi > 0.0) ranges.push_back({world.species[s].name, world.species[s], lo, hi});
+  }
+  return ranges;
+}
+
+model::TimestepBound timestep_bound(const World& world, const model::Slots& slots) {
+  std::vector<model::Material> walls;
+  for (const Wall& w : world.walls) {
+    model::Material m = world.wall_materials.at(w.material);
+    if (!w.adhesion) m.hamaker = 0.0;  // no vdW mode against this wall
+    walls.push_back(m);
+  }
+  return model::timestep_bound(slots, species_ranges(world), walls);
+}
+
+Engine::Engine(World world, model::Slots slots, EngineOptions options)
+    : world_(std::move(world)), slots_(slots), options_(options) {
+  Particles& p = world_.particles;
+  species_count_ = int(world_.species.size());
+  if (species_count_ == 0) throw std::invalid_argument("species: at least one species is required");
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (p.species[i] < 0 || p.species[i] >= species_count_)
+      throw std::invalid_argument("particle " + std::to_string(p.id[i]) + ": species index out of range");
+    if (!(p.radius[i] > 0.0))
+      throw std::invalid_argument("particle " + std::to_string(p.id[i]) + ": radius must be > 0");
+  }
+  for (const Wall& w : world_.walls)
+    if (w.material < 0 || w.material >= int(world_.wall_materials.size()))
+      throw std::invalid_argument("wall " + w.name + ": material index out of range");
+
+  for (const auto& a : world_.species)
+    for (const auto& b : world_.species) pair_mix_.push_back(model::mix(a, b));
+  for (const auto& a : world_.species)
+    for (const auto& w : world_.wall_materials) wall_mix_.push_back(model::mix(a, w));
+
+  if (options_.skin <= 0.0) {
+    double r_min = INFINITY;
+    for (double r : p.radius) r_min = std::min(r_min, r);
+    options_.skin = std::isfinite(r_min) ? 0.25 * r_min : 1e-6;
+  }
+  if (p.size() > 0) {
+    bound_ = ff::timestep_bound(world_, slots_);
+    if (!(options_.dt > 0.0)) throw std::invalid_argument("timestep: dt must be > 0");
+    if (options_.dt > bound_.dt_critical && !options_.force_timestep) {
+      std::ostringstream s;
+      s << "timestep: dt = " << options_.dt << " s is above the stability bound dt_c = "
+        << bound_.dt_critical << " s (" << bound_.controlling
+        << "); lower it, or set timestep.force = true to run anyway. Bound per mode:"
+        << format_bound(bound_);
+      throw std::invalid_argument(s.str());
+    }
+  }
+  rebuild();
+
+  // Refuse an input whose particles start deeply overlapped: it would explode on step one.
+  const double tol = options_.overlap_tolerance;
+  for (int i = 0; i < int(p.size()); ++i) {
+    for (int q = list_.row_begin[i]; q < list_.row_begin[i + 1]; ++q) {
+      const int j = list_.partner[q];
+      const double d = (p.x[j] + list_.shift(q) - p.x[i]).norm();
+      const double overlap = p.radius[i] + p.radius[j] - d;
+      if (overlap > tol * std::min(p.radius[i], p.radius[j])) {
+        std::ostringstream s;
+        s << "particles: " << p.id[i] << " and " << p.id[j] << " overlap by " << overlap
+          << " m, more than the tolerance " << tol << " x the smaller radius";
+        throw std::invalid_argument(s.str());
+      }
+    }
+    for (int s = list_.wall_begin[i]; s < list_.wall_begin[i + 1]; ++s) {
+      const Wall& w = world_.walls[list_.wall_index[s]];
+      Vec3 n;
+      double dist = 0.0;
+      if (w.surface_distance(p.x[i], world_.time, n, dist) &&
+          p.radius[i] - dist > tol * p.radius[i]) {
+        std::ostringstream m;
+        m << "particles: " << p.id[i] << " overlaps wall '" << w.name << "' by "
+          << p.radius[i] - dist << " m, more than the tolerance " << tol << " x its radius";
+        throw std::invalid_argument(m.str());
+      }
+    }
+  }
+  forces(0.0);
+}
+
+int Engine::index_of(std::int64_t id) const {
+  const auto& ids = world_.particles.id;
+  const auto it = std::find(ids.begin(), ids.end(), id);
+  if (it == ids.end()) throw std::out_of_range("no particle with id " + std::to_string(id));
+  return int(it - ids.begin());
+}
+
+double Engine::max_wall_displacement() const {
+  double d = 0.0;
+  for (std::size_t w = 0; w < world_.walls.size(); ++w)
+    d = std::max(d, (world_.walls[w].motion.displacement(world_.time) - reference_wall_shift_[w]).norm());
+  return d;
+}
+
+void Engine::rebuild() {
+  Particles& p = world_.particles;
+  std::unordered_map<std::uint64_t, model::ContactHistory> pair_history;
+  std::unordered_map<std::uint64_t, model::ContactHistory> wall_history;
+  for (int i = 0; i < int(list_.row_begin.size()) - 1; ++i) {
+    for (int q = list_.row_begin[i]; q < list_.row_begin[i + 1]; ++q)
+      if (has_history(list_.history[q]))
+        pair_history[pair_key(p.id[i], p.id[list_.partner[q]])] = list_.history[q];
+    for (int s = list_.wall_begin[i]; s < list_.wall_begin[i + 1]; ++s)
+      if (has_history(list_.wall_history[s]))
+        wall_history[std::uint64_t(p.id[i]) << 16 | std::uint64_t(list_.wall_index[s])] =
+            list_.wall_history[s];
+  }
+
+  for (auto& x : p.x) x = world_.box.wrap(x);
+  if (options_.sort_particles && p.size() > 1) {
+    const CellGrid grid(p, world_.box, max_pair_cutoff(p, slots_, options_.skin));
+    std::vector<std::uint64_t> code(p.size());
+    for (std::size_t i = 0; i < p.size(); ++i) code[i] = morton(grid.coordinates(p.x[i]));
+    std::vector<int> order(p.size());
+    std::iota(order.begin(), order.end(), 0);
+    std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return code[a] < code[b]; });
+    p.permute(order);
+  }
+
+  list_.build(p, world_.box, world_.walls, world_.time, slots_, options_.skin);
+  if (!pair_history.empty() || !wall_history.empty()) {
+    for (int i = 0; i < int(p.size()); ++i) {
+      for (int q = list_.row_begin[i]; q < list_.row_begin[i + 1]; ++q) {
+        const auto it = pair_history.find(pair_key(p.id[i], p.id[list_.partner[q]]));
+        if (it != pair_history.end()) list_.history[q] = it->second;
+      }
+      for (int s = list_.wall_begin[i]; s < list_.wall_begin[i + 1]; ++s) {
+        const auto it = wall_history.find(std::uint64_t(p.id[i]) << 16 | std::uint64_t(list_.wall_index[s]));
+        if (it != wall_history.end()) list_.wall_history[s] = it->second;
+      }
+    }
+  }
+
+  pair_force_.assign(list_.pair_count(), Vec3::Zero());
+  pair_torque_a_.assign(list_.pair_count(), Vec3::Zero());
+  pair_torque_b_.assign(list_.pair_count(), Vec3::Zero());
+  wall_force_.assign(list_.wall_index.size(), Vec3::Zero());
+  reference_x_ = p.x;
+  reference_wall_shift_.clear();
+  for (const Wall& w : world_.walls) reference_wall_shift_.push_back(w.motion.displacement(world_.time));
+  rebuild_pending_ = false;
+  ++rebuilds_;
+}
+
+template <bool kN, bool kT, bool kR, bool kA, bool kE>
+void Engine::compute_forces(double history_dt) {
+  Particles& p = world_.particles;
+  const NeighbourList& list = list_;
+  const int n = int(p.size());
+  const int blocks = (n + kBlock - 1) / kBlock;
+  const double t_now = world_.time;
+  const Vec3 gravity = world_.gravity;
+  const int species = species_count_;
+  const int wall_materials = int(world_.wall_materials.size());
+  if constexpr (kE) block_tally_.assign(2 * blocks, DissipationTally{});
+  auto& history = list_.history;
+  auto& wall_history = list_.wall_history;
+
+#pragma omp parallel if (blocks > 1)
+  {
+#pragma omp for schedule(dynamic, 1)
+    for (int b = 0; b < blocks; ++b) {
+      DissipationTally tally;
+      const int end = std::min(n, (b + 1) * kBlock);
+      for (int i = b * kBlock; i < end; ++i) {
+        const Vec3 xi = p.x[i];
+        const double ri = p.radius[i];
+        const model::MixedMaterial* mix_row = &pair_mix_[p.species[i] * species];
+        for (int q = list.row_begin[i]; q < list.row_begin[i + 1]; ++q) {
+          const int j = list.partner[q];
+          const Vec3 d = p.x[j] + list.shifts[list.image[q]] - xi;
+          const double rj = p.radius[j];
+          const double sum = ri + rj;
+          const double req = ri * rj / sum;
+          const double reach = kA ? sum + model::vdw_range(req) : sum;
+          const double dist2 = d.squaredNorm();
+          if (dist2 > reach * reach || (!kA && dist2 >= sum * sum)) {
+            history[q] = model::ContactHistory{};
+            pair_force_[q].setZero();
+            pair_torque_a_[q].setZero();
+            pair_torque_b_[q].setZero();
+            continue;
+          }
+          const double dist = std::sqrt(dist2);
+          const Vec3 nrm = d / dist;
+          const double overlap = sum - dist;
+          const model::MixedMaterial& mix = mix_row[p.species[j]];
+          model::ContactCoefficients c;
+          double lever_i = ri, lever_j = rj;
+          if (overlap > 0.0) {
+            c = model::pair_coefficients(mix, ri, rj, p.mass[i], p.mass[j]);
+            lever_i -= 0.5 * overlap;
+            lever_j -= 0.5 * overlap;
+          } else {
+            c.req = req;
+            c.hamaker = mix.hamaker;
+            c.z0 = mix.z0;
+          }
+          model::ContactGeometry g;
+          g.n = nrm;
+          g.overlap = overlap;
+          g.v_contact = (p.v[j] - lever_j * p.w[j].cross(nrm)) - (p.v[i] + lever_i * p.w[i].cross(nrm));
+          g.w_relative = p.w[i] - p.w[j];
+          const model::ContactForces out =
+              model::evaluate_contact<kN, kT, kR, kA>(c, g, history[q], history_dt);
+          const Vec3 shear_moment = nrm.cross(out.shear);
+          pair_force_[q] = out.force_on_b;
+          pair_torque_a_[q] = out.rolling_moment - lever_i * shear_moment;
+          pair_torque_b_[q] = -out.rolling_moment - lever_j * shear_moment;
+          if constexpr (kE) {
+            tally.normal_dashpot += out.normal_dashpot;
+            tally.shear_dashpot += out.shear_dashpot;
+            tally.sliding += out.sliding;
+            tally.rolling += out.rolling_slip;
+          }
+        }
+      }
+      if constexpr (kE) block_tally_[b] = tally;
+    }
+
+#pragma omp for schedule(dynamic, 1)
+    for (int b = 0; b < blocks; ++b) {
+      DissipationTally tally;
+      const int end = std::min(n, (b + 1) * kBlock);
+      for (int k = b * kBlock; k < end; ++k) {
+        Vec3 f = p.mass[k] * gravity;
+        Vec3 t = Vec3::Zero();
+        for (int c = list.column_begin[k]; c < list.column_begin[k + 1]; ++c) {
+          const int q = list.column_pair[c];
+          f += pair_force_[q];
+          t += pair_torque_b_[q];
+        }
+        for (int q = list.row_begin[k]; q < list.row_begin[k + 1]; ++q) {
+          f -= pair_force_[q];
+          t += pair_torque_a_[q];
+        }
+        const double rk = p.radius[k];
+        for (int s = list.wall_begin[k]; s < list.wall_begin[k + 1]; ++s) {
+          const Wall& wall = world_.walls[list.wall_index[s]];
+          Vec3 nrm;
+          double dist = 0.0;
+          const bool adhesive = kA && wall.adhesion;
+          if (!wall.active || !wall.surface_distance(p.x[k], t_now, nrm, dist) ||
+              dist > rk + (adhesive ? model::vdw_range(rk) : 0.0) ||
+              (!adhesive && dist >= rk)) {
+            wall_history[s] = model::ContactHistory{};
+            wall_force_[s].setZero();
+            continue;
+          }
+          const double overlap = rk - dist;
+          const model::MixedMaterial& mix = wall_mix_[p.species[k] * wall_materials + wall.material];
+          model::ContactCoefficients c;
+          double lever = rk;
+          if (overlap > 0.0) {
+            c = model::wall_coefficients(mix, rk, p.mass[k]);
+            lever -= 0.5 * overlap;
+          } else {
+            c.req = rk;
+            c.hamaker = mix.hamaker;
+            c.z0 = mix.z0;
+          }
+          const Vec3 v_wall = wall.velocity_at(t_now);
+          model::ContactGeometry g;
+          g.n = nrm;
+          g.overlap = overlap;
+          g.v_contact = p.v[k] - lever * p.w[k].cross(nrm) - v_wall;
+          g.w_relative = -p.w[k];
+          const model::ContactForces out =
+              adhesive ? model::evaluate_contact<kN, kT, kR, kA>(c, g, wall_history[s], history_dt)
+                       : model::evaluate_contact<kN, kT, kR, false>(c, g, wall_history[s], history_dt);
+          f += out.force_on_b;
+          t += -out.rolling_moment - lever * nrm.cross(out.shear);
+          wall_force_[s] = -out.force_on_b;
+          if constexpr (kE) {
+            tally.normal_dashpot += out.normal_dashpot;
+            tally.shear_dashpot += out.shear_dashpot;
+            tally.sliding += out.sliding;
+            tally.rolling += out.rolling_slip;
+            tally.wall_work += out.force_on_b.dot(v_wall) * history_dt;
+          }
+        }
+        p.f[k] = f;
+        p.t[k] = t;
+      }
+      if constexpr (kE) block_tally_[blocks + b] = tally;
+    }
+  }
+  if constexpr (kE)
+    for (const auto& t : block_tally_) dissipated_.add(t);
+}
+
+void Engine::forces(double history_dt) {
+  // Compile-time composition of the slots: one instantiation per combination.
+  using Fn = void (Engine::*)(double);
+  static const Fn table[32] = {
+#define FF_ENTRY(i) &Engine::compute_forces<bool(i & 1), bool(i & 2), bool(i & 4), bool(i & 8), bool(i & 16)>
+      FF_ENTRY(0),  FF_ENTRY(1),  FF_ENTRY(2),  FF_ENTRY(3),  FF_ENTRY(4),  FF_ENTRY(5),
+      FF_ENTRY(6),  FF_ENTRY(7),  FF_ENTRY(8),  FF_ENTRY(9),  FF_ENTRY(10), FF_ENTRY(11),
+      FF_ENTRY(12), FF_ENTRY(13), FF_ENTRY(14), FF_ENTRY(15), FF_ENTRY(16), FF_ENTRY(17),
+      FF_ENTRY(18), FF_ENTRY(19), FF_ENTRY(20), FF_ENTRY(21), FF_ENTRY(22), FF_ENTRY(23),
+      FF_ENTRY(24), FF_ENTRY(25), FF_ENTRY(26), FF_ENTRY(27), FF_ENTRY(28), FF_ENTRY(29),
+      FF_ENTRY(30), FF_ENTRY(31),
+#undef FF_ENTRY
+  };
+  const int index = int(slots_.normal) | int(slots_.tangential) << 1 | int(slots_.rolling) << 2 |
+                    int(slots_.adhesion) << 3 | int(options_.track_energy) << 4;
+  (this->*table[index])(history_dt);
+}
+
+void Engine::step() {
+  Particles& p = world_.particles;
+  const int n = int(p.size());
+  const double dt = options_.dt;
+  const double half = 0.5 * dt;
+  double max_d2 = 0.0;
+#pragma omp parallel for schedule(static) reduction(max : max_d2) if (n > 4 * kBlock)
+  for (int i = 0; i < n; ++i) {
+    p.v[i] += half * p.inv_mass[i] * p.f[i];
+    p.w[i] += half * p.inv_inertia[i] * p.t[i];
+    p.x[i] += dt * p.v[i];
+    max_d2 = std::max(max_d2, (p.x[i] - reference_x_[i]).squaredNorm());
+  }
+  world_.time += dt;
+  ++steps_;
+  if (rebuild_pending_ || std::sqrt(max_d2) + max_wall_displacement() > 0.5 * options_.skin) rebuild();
+  forces(dt);
+#pragma omp parallel for schedule(static) if (n > 4 * kBlock)
+  for (int i = 0; i < n; ++i) {
+    p.v[i] += half * p.inv_mass[i] * p.f[i];
+    p.w[i] += half * p.inv_inertia[i] * p.t[i];
+  }
+}
+
+void Engine::run(std::int64_t steps) {
+  for (std::int64_t s = 0; s < steps; ++s) step();
+}
+
+EnergyLedger Engine::energy() const {
+  const Particles& p = world_.particles;
+  EnergyLedger e;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    e.kinetic_translational += 0.5 * p.mass[i] * p.v[i].squaredNorm();
+    e.kinetic_rotational += 0.5 / p.inv_inertia[i] * p.w[i].squaredNorm();
+    e.gravitational -= p.mass[i] * world_.gravity.dot(p.x[i]);
+  }
+  auto add = [&](const model::ContactEnergy& c) {
+    e.elastic_normal += c.normal;
+    e.elastic_shear += c.shear;
+    e.elastic_rolling += c.rolling;
+    e.vdw_potential += c.adhesion;
+  };
+  for (int i = 0; i < int(p.size()); ++i) {
+    for (int q = list_.row_begin[i]; q < list_.row_begin[i + 1]; ++q) {
+      const int j = list_.partner[q];
+      const double dist = (p.x[j] + list_.shift(q) - p.x[i]).norm();
+      const double overlap = p.radius[i] + p.radius[j] - dist;
+      const auto c = model::pair_coefficients(pair_mix_[p.species[i] * species_count_ + p.species[j]],
+                                              p.radius[i], p.radius[j], p.mass[i], p.mass[j]);
+      if (overlap > 0.0 || slots_.adhesion) add(model::contact_energy(slots_, c, overlap, list_.history[q]));
+    }
+    for (int s = list_.wall_begin[i]; s < list_.wall_begin[i + 1]; ++s) {
+      const Wall& w = world_.walls[list_.wall_index[s]];
+      Vec3 nrm;
+      double dist = 0.0;
+      if (!w.active || !w.surface_distance(p.x[i], world_.time, nrm, dist)) continue;
+      const auto c = model::wall_coefficients(
+          wall_mix_[p.species[i] * int(world_.wall_materials.size()) + w.material], p.radius[i], p.mass[i]);
+      model::Slots s_wall = slots_;
+      s_wall.adhesion = slots_.adhesion && w.adhesion;
+      add(model::contact_energy(s_wall, c, p.radius[i] - dist, list_.wall_history[s]));
+    }
+  }
+  e.dissipated_normal_dashpot = dissipated_.normal_dashpot;
+  e.dissipated_shear_dashpot = dissipated_.shear_dashpot;
+  e.dissipated_sliding = dissipated_.sliding;
+  e.dissipated_rolling = dissipated_.rolling;
+  e.wall_work = dissipated_.wall_work;
+  return e;
+}
+
+std::vector<Vec3> Engine::wall_forces() const {
+  std::vector<Vec3> out(world_.walls.size(), Vec3::Zero());
+  for (std::size_t s = 0; s < list_.wall_index.size(); ++s) out[list_.wall_index[s]] += wall_force_[s];
+  return out;
+}
+
+}  // namespace ff

@@ -1,0 +1,81 @@
+#pragma once
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/engine/energy.hpp"
+#include "core/model/calibration.hpp"
+#include "core/model/contact_model.hpp"
+#include "core/search/neighbour_list.hpp"
+#include "core/world/world.hpp"
+
+namespace ff {
+
+struct EngineOptions {
+  double dt = 0.0;                 // the timestep, s (> 0)
+  bool force_timestep = false;     // allow dt above the stability bound
+  double skin = 0.0;               // Verlet skin, m; 0 = default (0.25 x smallest radius)
+  bool track_energy = true;        // integrate dissipation and wall work every step
+  bool sort_particles = true;      // reorder along a space-filling curve at each rebuild
+  double overlap_tolerance = 0.01; // allowed initial overlap, fraction of the smaller radius
+};
+
+// Radius range of each species present, for the timestep bound.
+std::vector<model::SpeciesRange> species_ranges(const World& world);
+model::TimestepBound timestep_bound(const World& world, const model::Slots& slots);
+
+// The step: forces over the Verlet list, velocity Verlet for translation and rotation, the
+// energy ledger. Deterministic at any thread count: each pair's force is computed once into its
+// own slot and every particle sums its slots in a fixed order.
+class Engine {
+ public:
+  Engine(World world, model::Slots slots, EngineOptions options);
+
+  void step();
+  void run(std::int64_t steps);
+
+  const World& world() const { return world_; }
+  World& world() { return world_; }  // walls may be changed between steps (cases)
+  double time() const { return world_.time; }
+  double dt() const { return options_.dt; }
+  std::int64_t steps() const { return steps_; }
+  std::int64_t rebuilds() const { return rebuilds_; }
+  const model::Slots& slots() const { return slots_; }
+  const model::TimestepBound& bound() const { return bound_; }
+  const NeighbourList& neighbours() const { return list_; }
+
+  // Index of a particle by its stable id (the engine reorders particles).
+  int index_of(std::int64_t id) const;
+  // Stored energies now plus the accumulated dissipation and wall work.
+  EnergyLedger energy() const;
+  // Net force each wall receives from the particles at the last force evaluation.
+  std::vector<Vec3> wall_forces() const;
+  // Call after changing walls (activation, motion) so the wall candidate lists are rebuilt.
+  void walls_changed() { rebuild_pending_ = true; }
+
+ private:
+  template <bool kN, bool kT, bool kR, bool kA, bool kE>
+  void compute_forces(double history_dt);
+  void forces(double history_dt);
+  void rebuild();
+  double max_wall_displacement() const;
+
+  World world_;
+  model::Slots slots_;
+  EngineOptions options_;
+  model::TimestepBound bound_;
+  NeighbourList list_;
+  std::vector<model::MixedMaterial> pair_mix_;  // species x species
+  std::vector<model::MixedMaterial> wall_mix_;  // species x wall material
+  int species_count_ = 0;
+  std::vector<Vec3> pair_force_, pair_torque_a_, pair_torque_b_, wall_force_;
+  std::vector<Vec3> reference_x_;
+  std::vector<Vec3> reference_wall_shift_;
+  std::vector<DissipationTally> block_tally_;
+  DissipationTally dissipated_;
+  std::int64_t steps_ = 0, rebuilds_ = 0;
+  bool rebuild_pending_ = false;
+  double max_displacement_ = 0.0;
+};
+
+}  // namespace ff

@@ -1,0 +1,132 @@
+#pragma once
+#include <string>
+#include <vector>
+
+#include "core/model/adhesion.hpp"
+#include "core/model/damping.hpp"
+#include "core/model/normal.hpp"
+#include "core/model/rolling.hpp"
+#include "core/model/tangential.hpp"
+#include "core/model/vec.hpp"
+
+namespace ff::model {
+
+// Material parameters of one species (or of the walls). SI units.
+struct Material {
+  std::string name;
+  double density = 5500.0;
+  double modulus = 10e6;          // apparent modulus E_c
+  double restitution = 0.6;
+  double stiffness_ratio = 2.0;   // kn / ks
+  double friction = 0.35;         // mu
+  double rolling_friction = 0.2;  // mu_r
+  double hamaker = 1.6e-19;       // A
+  double z0 = 0.7e-9;             // vdW cut-off
+};
+
+// Which law fills each slot; "none" switches a slot off. Chosen at run time, dispatched at
+// compile time (see Engine), so the inner loop has no virtual calls.
+struct Slots {
+  bool normal = true;      // "linear_spring_dashpot" | "none"
+  bool tangential = true;  // "incremental_coulomb" | "none"
+  bool rolling = true;     // "spring_slider" | "none"
+  bool adhesion = true;    // "vdw_ramp" | "none"
+};
+
+// Parameters of one (material a, material b) combination after mixing.
+struct MixedMaterial {
+  double modulus, beta, stiffness_ratio, friction, rolling_friction, hamaker, z0;
+};
+
+// Coefficients of one contact, from the mixed material and the two bodies.
+struct ContactCoefficients {
+  double kn = 0.0, ks = 0.0, eta_n = 0.0, eta_s = 0.0, kr = 0.0;
+  double friction = 0.0, rolling_friction = 0.0, req = 0.0, hamaker = 0.0, z0 = 0.0;
+};
+
+// Contact state carried across steps and neighbour-list rebuilds.
+struct ContactHistory {
+  Vec3 shear = Vec3::Zero();    // elastic shear spring force on b
+  Vec3 rolling = Vec3::Zero();  // rolling moment on a
+};
+
+// What one contact evaluation produces. Torques from the shear force are the caller's
+// (they need the lever arms); `rolling_moment` acts on a, its opposite on b.
+struct ContactForces {
+  Vec3 force_on_b = Vec3::Zero();
+  Vec3 shear = Vec3::Zero();
+  Vec3 rolling_moment = Vec3::Zero();
+  // energy dissipated this step, per channel
+  double normal_dashpot = 0.0, shear_dashpot = 0.0, sliding = 0.0, rolling_slip = 0.0;
+};
+
+struct ContactGeometry {
+  Vec3 n;               // unit normal from a to b
+  double overlap;       // Ra + Rb - d (> 0 in contact), surface gap = -overlap
+  Vec3 v_contact;       // velocity of b relative to a at the contact point, rotation included
+  Vec3 w_relative;      // wa - wb
+};
+
+// Pair mixing [choice, documented in docs/model.md]: moduli in series, restitution, stiffness
+// ratio, friction, rolling friction and z0 as arithmetic means, Hamaker A12 = sqrt(A1 A2).
+MixedMaterial mix(const Material& a, const Material& b);
+
+// Eq. 1-7: coefficients of a particle pair.
+ContactCoefficients pair_coefficients(const MixedMaterial& m, double ra, double rb, double ma,
+                                      double mb);
+// The same for a particle on a wall (a particle of infinite radius and mass): Req = R, m_c = m,
+// kn = 4 Ec R [choice, MODEL.md].
+ContactCoefficients wall_coefficients(const MixedMaterial& m, double r, double mass);
+
+// One contact: the composition of the slots. Pure apart from the history it updates.
+template <bool kNormal, bool kTangential, bool kRolling, bool kAdhesion>
+inline ContactForces evaluate_contact(const ContactCoefficients& c, const ContactGeometry& g,
+                                      ContactHistory& h, double dt) {
+  ContactForces out;
+  if (g.overlap > 0.0) {
+    const double overlap_rate = -g.v_contact.dot(g.n);
+    double normal_elastic = 0.0;
+    if constexpr (kNormal) {
+      const NormalForce fn = linear_normal_force(c.kn, c.eta_n, g.overlap, overlap_rate);
+      normal_elastic = fn.elastic;
+      out.force_on_b = fn.total * g.n;
+      out.normal_dashpot = c.eta_n * overlap_rate * overlap_rate * dt;
+    }
+    if constexpr (kTangential) {
+      const Vec3 v_t = g.v_contact - g.n * g.v_contact.dot(g.n);
+      const TangentialResult t = incremental_coulomb(h.shear, g.n, v_t, c.ks, c.eta_s, c.friction,
+                                                     normal_elastic, dt);
+      out.shear = t.force;
+      out.force_on_b += t.force;
+      out.sliding = t.slip_dissipation;
+      if (!t.sliding) out.shear_dashpot = c.eta_s * v_t.squaredNorm() * dt;
+    }
+    if constexpr (kRolling) {
+      const RollingResult r = rolling_spring_slider(h.rolling, g.n, g.w_relative, c.kr,
+                                                    c.rolling_friction, c.req, normal_elastic, dt);
+      out.rolling_moment = r.moment;
+      out.rolling_slip = r.slip_dissipation;
+    }
+  } else {
+    h = ContactHistory{};  // the mechanical contact has ended: its springs are released
+    if constexpr (kAdhesion) {
+      out.force_on_b = -vdw_force(c.hamaker, c.req, c.z0, -g.overlap) * g.n;
+    }
+  }
+  return out;
+}
+
+// Elastic energy stored in a contact and its vdW potential (for the energy ledger).
+struct ContactEnergy {
+  double normal = 0.0, shear = 0.0, rolling = 0.0, adhesion = 0.0;
+};
+ContactEnergy contact_energy(const Slots& slots, const ContactCoefficients& c, double overlap,
+                             const ContactHistory& h);
+
+// Interaction range beyond contact that the neighbour search must cover for a pair of
+// equivalent radius req (zero without adhesion).
+inline double interaction_range(const Slots& slots, double req) {
+  return slots.adhesion ? vdw_range(req) : 0.0;
+}
+
+}  // namespace ff::model

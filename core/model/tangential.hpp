@@ -1,0 +1,40 @@
+#pragma once
+#include "core/model/vec.hpp"
+
+namespace ff::model {
+
+struct TangentialResult {
+  Vec3 force;               // shear force on b: spring plus dashpot (dashpot off while sliding)
+  bool sliding;
+  double slip_dissipation;  // energy dissipated by the Coulomb cap this step
+};
+
+// Keeps an incremental spring or moment in the current tangent plane with its magnitude:
+// a rotation of the contact rotates the stored state instead of shrinking it.
+inline Vec3 rotate_into_tangent_plane(const Vec3& stored, const Vec3& n) {
+  const double before = stored.squaredNorm();
+  if (before == 0.0) return stored;
+  Vec3 projected = stored - n * n.dot(stored);
+  const double after = projected.squaredNorm();
+  if (after == 0.0) return Vec3::Zero();
+  return projected * std::sqrt(before / after);
+}
+
+// Eq. 2, 3: incremental shear spring dFs = -ks v_t dt with the Coulomb cap |Fs| <= mu Fn_e;
+// the shear dashpot -eta_s v_t acts only while sticking (PFC convention).
+// `spring` is the contact's history, updated in place.
+inline TangentialResult incremental_coulomb(Vec3& spring, const Vec3& n, const Vec3& v_t,
+                                            double ks, double eta_s, double mu,
+                                            double normal_elastic, double dt) {
+  spring = rotate_into_tangent_plane(spring, n) - ks * dt * v_t;
+  const double limit = mu * (normal_elastic > 0.0 ? normal_elastic : 0.0);
+  const double magnitude = spring.norm();
+  if (magnitude > limit) {
+    const Vec3 trial = spring;
+    spring = magnitude > 0.0 ? Vec3(spring * (limit / magnitude)) : Vec3::Zero();
+    return {spring, true, (trial - spring).dot(spring) / ks};
+  }
+  return {spring - eta_s * v_t, false, 0.0};
+}
+
+}  // namespace ff::model
