@@ -20,21 +20,37 @@ find_package(Threads REQUIRED)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 
-# Provenance baked into the binary: the build type and compiler; the code version is read from
-# git at run time (core/io/provenance.cpp), so a rebuild is not needed to notice a dirty tree.
+# Provenance baked into the binary: build type, compiler, and the code version (git describe
+# with a dirty flag) re-read at every build by cmake/version.cmake.
+set(FINEFLOW_GENERATED ${CMAKE_CURRENT_BINARY_DIR}/generated)
+add_custom_target(fineflow_version
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}
+          -DOUTPUT=${FINEFLOW_GENERATED}/fineflow_version.hpp -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/version.cmake
+  BYPRODUCTS ${FINEFLOW_GENERATED}/fineflow_version.hpp
+  COMMENT "Recording the code version")
+
 add_library(fineflow_core
   core/model/contact_model.cpp
   core/model/calibration.cpp
   core/world/walls.cpp
   core/search/neighbour_list.cpp
   core/engine/engine.cpp
+  core/io/units.cpp
+  core/io/json_reader.cpp
+  core/io/case_file.cpp
+  core/io/snapshot.cpp
+  core/io/vtk.cpp
+  core/io/provenance.cpp
+  core/io/run_folder.cpp
+  core/cases/scene.cpp
 )
+add_dependencies(fineflow_core fineflow_version)
+target_include_directories(fineflow_core PRIVATE ${FINEFLOW_GENERATED})
 target_include_directories(fineflow_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(fineflow_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
 target_compile_definitions(fineflow_core PUBLIC
   FINEFLOW_BUILD_TYPE="${CMAKE_BUILD_TYPE}"
-  FINEFLOW_COMPILER="${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}"
-  FINEFLOW_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+  FINEFLOW_COMPILER="${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}")
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/core/app/main.cpp)
   add_executable(fineflow core/app/main.cpp)

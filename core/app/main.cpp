@@ -1,0 +1,135 @@
+// The `fineflow` command: run a case, print its timestep bound, calibrate z0 (Eq. 12).
+#include <omp.h>
+
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+
+#include "core/cases/scene.hpp"
+#include "core/io/case_file.hpp"
+#include "core/io/provenance.hpp"
+#include "core/io/run_folder.hpp"
+#include "core/model/calibration.hpp"
+
+namespace {
+
+using namespace ff;
+
+int run_command(const std::string& case_path, const std::string& out_dir, int threads) {
+  if (threads > 0) omp_set_num_threads(threads);
+  std::filesystem::create_directories(out_dir);
+  io::RunRecord record(out_dir, {{"case_file", case_path}});
+  try {
+    const io::CaseFile c = io::load_case(case_path);
+    record.data()["case_id"] = c.case_id;
+    record.data()["case_type"] = c.case_type;
+    record.data()["seed"] = c.canonical.value("seed", 0);
+    {
+      std::ofstream out(out_dir + "/case.json");
+      out << c.canonical.dump(2) << '\n';
+    }
+    record.write();
+    cases::RunSummary summary;
+    if (c.scene) {
+      io::RunFolder folder(out_dir, c.scene->common.output.vtk);
+      summary = cases::run_scene(*c.scene, folder, record);
+    }
+    record.data()["steps"] = summary.steps;
+    record.data()["simulated_time"] = summary.simulated_time;
+    record.data()["compute_seconds"] = summary.wall_seconds;
+    record.data()["particle_steps_per_second"] = summary.particle_steps_per_second;
+    record.data()["stages"] = summary.stages;
+    record.complete();
+    std::printf("fineflow run: %s case %s completed: %lld steps, %.4g s simulated, %.3g particle-steps/s\n"
+                "  stages: %zu snapshots in %s/snapshots, run record %s/run.json\n",
+                c.case_type.c_str(), c.case_id.c_str(), static_cast<long long>(summary.steps),
+                summary.simulated_time, summary.particle_steps_per_second, summary.stages.size(),
+                out_dir.c_str(), out_dir.c_str());
+    return 0;
+  } catch (const std::exception& e) {
+    record.fail(e.what());
+    std::fprintf(stderr, "fineflow run: error: %s\n", e.what());
+    return 2;
+  }
+}
+
+int timestep_command(const std::string& case_path) {
+  const io::CaseFile c = io::load_case(case_path);
+  const World& world = c.scene->world;
+  const io::CommonSpec& common = c.scene->common;
+  const model::TimestepBound b = ff::timestep_bound(world, common.slots);
+  std::printf("timestep bound (Eq. 13, dt_c = 2/omega) per mode:\n");
+  for (const auto& m : b.modes)
+    std::printf("  %-26s omega = %.4e rad/s  dt_c = %.4e s  (%s)\n", m.mode.c_str(), m.omega,
+                m.dt_critical, m.where.c_str());
+  const EngineOptions o = io::engine_options(common, b);
+  std::printf("bound: dt_c = %.4e s (%s)\n", b.dt_critical, b.controlling.c_str());
+  if (common.timestep.dt)
+    std::printf("dt used: %.4e s (explicit, %.3f x bound)%s\n", o.dt, o.dt / b.dt_critical,
+                o.dt > b.dt_critical ? (common.timestep.force ? " ABOVE THE BOUND (forced)" : " ABOVE THE BOUND: the run will refuse it") : "");
+  else
+    std::printf("dt used: %.4e s (safety %.3g x bound)\n", o.dt, common.timestep.safety);
+  return o.dt > b.dt_critical && !common.timestep.force ? 3 : 0;
+}
+
+double quantity(const std::string& text, io::Dimension d, const char* option) {
+  try {
+    return io::parse_quantity(text, d);
+  } catch (const std::exception& e) {
+    throw std::invalid_argument(std::string(option) + ": " + e.what());
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"fineflow: DEM study system for fine metal powders (Ma et al. 2019)"};
+  app.require_subcommand(1);
+
+  std::string case_path, out_dir;
+  int threads = 0;
+  auto* run = app.add_subcommand("run", "run a case file into a run folder");
+  run->add_option("case", case_path, "case file (JSON)")->required();
+  run->add_option("--out", out_dir, "run folder to write")->required();
+  run->add_option("--threads", threads, "OpenMP threads (default: all)")->check(CLI::PositiveNumber);
+
+  auto* timestep = app.add_subcommand("timestep", "print the timestep bound per mode and the dt a case uses");
+  timestep->add_option("case", case_path, "case file (JSON)")->required();
+
+  std::string radius = "10 um", z0 = "0.7 nm", hamaker = "1.6e-19 J", density = "5500", gravity = "9.81";
+  auto* calibrate = app.add_subcommand("calibrate", "Eq. 12: cut-off z0 from the adhering radius, and back");
+  calibrate->require_subcommand(1);
+  auto* cz0 = calibrate->add_subcommand("z0", "z0 from a critical radius (Eq. 12)");
+  cz0->add_option("--radius", radius, "critical radius, e.g. \"10 um\"")->required();
+  auto* cr = calibrate->add_subcommand("radius", "critical radius from z0 (inverse of Eq. 12)");
+  cr->add_option("--z0", z0, "cut-off distance, e.g. \"0.7 nm\"")->required();
+  for (auto* sub : {cz0, cr}) {
+    sub->add_option("--hamaker", hamaker, "Hamaker coefficient (default 1.6e-19 J)");
+    sub->add_option("--density", density, "particle density (default 5500 kg/m^3)");
+    sub->add_option("--gravity", gravity, "gravity (default 9.81 m/s^2)");
+  }
+
+  CLI11_PARSE(app, argc, argv);
+  try {
+    if (*run) return run_command(case_path, out_dir, threads);
+    if (*timestep) return timestep_command(case_path);
+    const double a = quantity(hamaker, io::Dimension::Energy, "--hamaker");
+    const double rho = quantity(density, io::Dimension::Density, "--density");
+    const double g = quantity(gravity, io::Dimension::Acceleration, "--gravity");
+    if (*cz0) {
+      const double r = quantity(radius, io::Dimension::Length, "--radius");
+      std::printf("Eq. 12: z0 <= 3 A r / (4 pi rho g r^4 + 8 A) = %.6g nm  (r = %g um, A = %g J, rho = %g kg/m^3, g = %g m/s^2)\n",
+                  model::cutoff_from_radius(r, a, rho, g) * 1e9, r * 1e6, a, rho, g);
+    } else {
+      const double z = quantity(z0, io::Dimension::Length, "--z0");
+      std::printf("inverse of Eq. 12: critical radius = %.6g um  (z0 = %g nm, A = %g J, rho = %g kg/m^3, g = %g m/s^2)\n",
+                  model::critical_radius_from_cutoff(z, a, rho, g) * 1e6, z * 1e9, a, rho, g);
+    }
+    return 0;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "fineflow: error: %s\n", e.what());
+    return 2;
+  }
+}

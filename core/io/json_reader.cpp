@@ -1,0 +1,187 @@
+#include "core/io/json_reader.hpp"
+
+#include <fstream>
+#include <sstream>
+
+namespace ff::io {
+
+std::string Range::describe() const {
+  std::ostringstream s;
+  if (min && max) s << (min_open ? "(" : "[") << *min << ", " << *max << (max_open ? ")" : "]");
+  else if (min) s << (min_open ? "> " : ">= ") << *min;
+  else if (max) s << (max_open ? "< " : "<= ") << *max;
+  else s << "any value";
+  return s.str();
+}
+
+bool Range::contains(double v) const {
+  if (min && (min_open ? !(v > *min) : !(v >= *min))) return false;
+  if (max && (max_open ? !(v < *max) : !(v <= *max))) return false;
+  return true;
+}
+
+ObjectReader::ObjectReader(const json& object, std::string path, json& canonical)
+    : object_(object), path_(std::move(path)), canonical_(canonical) {
+  if (!object_.is_object()) throw CaseError(path_, "must be an object");
+  if (!canonical_.is_object()) canonical_ = json::object();
+}
+
+const json& ObjectReader::get(const std::string& key) const { return object_.at(key); }
+
+double ObjectReader::scalar(const json& value, const std::string& path, Dimension d) const {
+  if (value.is_number()) return value.get<double>();
+  if (value.is_string()) {
+    try {
+      return parse_quantity(value.get<std::string>(), d);
+    } catch (const std::invalid_argument& e) {
+      throw CaseError(path, e.what());
+    }
+  }
+  throw CaseError(path, std::string("must be a number (SI) or a string with a unit of ") +
+                            dimension_name(d) + " (" + allowed_units(d) + ")");
+}
+
+double ObjectReader::number(const std::string& key, Dimension d, std::optional<double> fallback,
+                            Range range) {
+  read_.insert(key);
+  double v;
+  if (!has(key)) {
+    if (!fallback) throw CaseError(path_of(key), std::string("is required (") + dimension_name(d) + ")");
+    v = *fallback;
+  } else {
+    v = scalar(get(key), path_of(key), d);
+  }
+  if (!std::isfinite(v)) throw CaseError(path_of(key), "must be finite");
+  if (!range.contains(v)) {
+    std::ostringstream s;
+    s << "is " << v << ", allowed " << range.describe() << " (SI units)";
+    throw CaseError(path_of(key), s.str());
+  }
+  canonical_[key] = v;
+  return v;
+}
+
+Vec3 ObjectReader::vector(const std::string& key, Dimension d, std::optional<Vec3> fallback) {
+  read_.insert(key);
+  Vec3 v;
+  if (!has(key)) {
+    if (!fallback) throw CaseError(path_of(key), "is required (an array of 3 values)");
+    v = *fallback;
+  } else {
+    const json& a = get(key);
+    if (!a.is_array() || a.size() != 3) throw CaseError(path_of(key), "must be an array of 3 values");
+    for (int k = 0; k < 3; ++k) v[k] = scalar(a[k], path_of(key) + "[" + std::to_string(k) + "]", d);
+  }
+  for (int k = 0; k < 3; ++k)
+    if (!std::isfinite(v[k])) throw CaseError(path_of(key), "must be finite");
+  canonical_[key] = {v[0], v[1], v[2]};
+  return v;
+}
+
+std::int64_t ObjectReader::integer(const std::string& key, std::optional<std::int64_t> fallback,
+                                   Range range) {
+  read_.insert(key);
+  std::int64_t v;
+  if (!has(key)) {
+    if (!fallback) throw CaseError(path_of(key), "is required (an integer)");
+    v = *fallback;
+  } else {
+    const json& value = get(key);
+    if (!value.is_number_integer()) throw CaseError(path_of(key), "must be an integer");
+    v = value.get<std::int64_t>();
+  }
+  if (!range.contains(double(v)))
+    throw CaseError(path_of(key), "is " + std::to_string(v) + ", allowed " + range.describe());
+  canonical_[key] = v;
+  return v;
+}
+
+bool ObjectReader::boolean(const std::string& key, std::optional<bool> fallback) {
+  read_.insert(key);
+  bool v;
+  if (!has(key)) {
+    if (!fallback) throw CaseError(path_of(key), "is required (true or false)");
+    v = *fallback;
+  } else {
+    if (!get(key).is_boolean()) throw CaseError(path_of(key), "must be true or false");
+    v = get(key).get<bool>();
+  }
+  canonical_[key] = v;
+  return v;
+}
+
+std::string ObjectReader::text(const std::string& key, std::optional<std::string> fallback,
+                               const std::vector<std::string>& allowed) {
+  read_.insert(key);
+  std::string v;
+  if (!has(key)) {
+    if (!fallback) throw CaseError(path_of(key), "is required (a string)");
+    v = *fallback;
+  } else {
+    if (!get(key).is_string()) throw CaseError(path_of(key), "must be a string");
+    v = get(key).get<std::string>();
+  }
+  if (!allowed.empty() && std::find(allowed.begin(), allowed.end(), v) == allowed.end()) {
+    std::string list;
+    for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + ("\"" + a + "\"");
+    throw CaseError(path_of(key), "is \"" + v + "\", allowed: " + list);
+  }
+  canonical_[key] = v;
+  return v;
+}
+
+std::array<bool, 3> ObjectReader::flags3(const std::string& key, std::array<bool, 3> fallback) {
+  read_.insert(key);
+  std::array<bool, 3> v = fallback;
+  if (has(key)) {
+    const json& a = get(key);
+    if (!a.is_array() || a.size() != 3) throw CaseError(path_of(key), "must be an array of 3 booleans");
+    for (int k = 0; k < 3; ++k) {
+      if (!a[k].is_boolean()) throw CaseError(path_of(key) + "[" + std::to_string(k) + "]", "must be true or false");
+      v[k] = a[k].get<bool>();
+    }
+  }
+  canonical_[key] = {v[0], v[1], v[2]};
+  return v;
+}
+
+const json* ObjectReader::object(const std::string& key, bool required) {
+  read_.insert(key);
+  if (!has(key)) {
+    if (required) throw CaseError(path_of(key), "is required (an object)");
+    return nullptr;
+  }
+  if (!get(key).is_object()) throw CaseError(path_of(key), "must be an object");
+  return &get(key);
+}
+
+const json* ObjectReader::array(const std::string& key, bool required) {
+  read_.insert(key);
+  if (!has(key)) {
+    if (required) throw CaseError(path_of(key), "is required (an array)");
+    return nullptr;
+  }
+  if (!get(key).is_array()) throw CaseError(path_of(key), "must be an array");
+  return &get(key);
+}
+
+void ObjectReader::finish() const {
+  for (auto it = object_.begin(); it != object_.end(); ++it)
+    if (!read_.count(it.key())) {
+      std::string known;
+      for (const auto& k : read_) known += (known.empty() ? "" : ", ") + k;
+      throw CaseError(path_of(it.key()), "unknown key (allowed here: " + known + ")");
+    }
+}
+
+json load_json_file(const std::string& file) {
+  std::ifstream in(file);
+  if (!in) throw CaseError(file, "cannot open the file");
+  try {
+    return json::parse(in);
+  } catch (const json::parse_error& e) {
+    throw CaseError(file, std::string("is not valid JSON: ") + e.what());
+  }
+}
+
+}  // namespace ff::io

@@ -1,0 +1,77 @@
+#pragma once
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <set>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "core/io/units.hpp"
+#include "core/model/vec.hpp"
+
+namespace ff::io {
+
+using nlohmann::json;
+
+// A case-file error: names the JSON path and what is allowed.
+class CaseError : public std::runtime_error {
+ public:
+  CaseError(const std::string& path, const std::string& what)
+      : std::runtime_error(path + ": " + what), path_(path) {}
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+};
+
+struct Range {
+  std::optional<double> min, max;  // bounds
+  bool min_open = false, max_open = false;
+  std::string describe() const;
+  bool contains(double v) const;
+};
+inline Range positive() { return {0.0, std::nullopt, true, false}; }
+inline Range non_negative() { return {0.0, std::nullopt, false, false}; }
+
+// Reads one JSON object: every key read is checked for type, unit and range, and written in
+// SI (defaults filled in) to `canonical`; finish() refuses keys nobody read.
+class ObjectReader {
+ public:
+  ObjectReader(const json& object, std::string path, json& canonical);
+  ObjectReader(const ObjectReader&) = delete;
+
+  bool has(const std::string& key) const { return object_.contains(key); }
+  const std::string& path() const { return path_; }
+  std::string path_of(const std::string& key) const { return path_ + "." + key; }
+
+  double number(const std::string& key, Dimension d, std::optional<double> fallback = {},
+                Range range = {});
+  Vec3 vector(const std::string& key, Dimension d, std::optional<Vec3> fallback = {});
+  std::int64_t integer(const std::string& key, std::optional<std::int64_t> fallback = {},
+                       Range range = {});
+  bool boolean(const std::string& key, std::optional<bool> fallback = {});
+  std::string text(const std::string& key, std::optional<std::string> fallback = {},
+                   const std::vector<std::string>& allowed = {});
+  std::array<bool, 3> flags3(const std::string& key, std::array<bool, 3> fallback);
+
+  // Sub-object and array access: the caller reads them with their own readers.
+  const json* object(const std::string& key, bool required);
+  const json* array(const std::string& key, bool required);
+  json& canonical_slot(const std::string& key) { return canonical_[key]; }
+
+  void finish() const;
+
+ private:
+  const json& get(const std::string& key) const;
+  double scalar(const json& value, const std::string& path, Dimension d) const;
+
+  const json& object_;
+  std::string path_;
+  json& canonical_;
+  std::set<std::string> read_;
+};
+
+// Parses a file as JSON; a missing or malformed file is a CaseError naming it.
+json load_json_file(const std::string& file);
+
+}  // namespace ff::io

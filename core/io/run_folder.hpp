@@ -1,0 +1,30 @@
+#pragma once
+#include <cstdio>
+#include <string>
+
+#include "core/engine/engine.hpp"
+#include "core/io/vtk.hpp"
+
+namespace ff::io {
+
+// The run folder every case type writes (DESIGN.md): snapshots/<stage>.csv, vtk/<stage>.vtp
+// with the walls in vtk/<stage>_walls.vtp and vtk/run.pvd, series.csv (energy ledger).
+class RunFolder {
+ public:
+  RunFolder(std::string dir, bool vtk);
+  ~RunFolder();
+  RunFolder(const RunFolder&) = delete;
+
+  const std::string& dir() const { return dir_; }
+  // Writes the stage's snapshot (and VTK); returns the snapshot path relative to dir.
+  std::string write_stage(const Engine& engine, const std::string& stage);
+  void append_series(const Engine& engine);
+
+ private:
+  std::string dir_;
+  bool vtk_;
+  PvdCollection pvd_;
+  std::FILE* series_ = nullptr;
+};
+
+}  // namespace ff::io

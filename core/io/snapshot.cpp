@@ -1,0 +1,122 @@
+#include "core/io/snapshot.hpp"
+
+#include <algorithm>
+#include <cstdio>
+#include <fstream>
+#include <numeric>
+#include <sstream>
+
+namespace ff::io {
+
+namespace {
+json vec(const Vec3& v) { return {v[0], v[1], v[2]}; }
+const char* kColumns = "id,species,radius,mass,x,y,z,vx,vy,vz,wx,wy,wz";
+}  // namespace
+
+json snapshot_header(const World& world, const std::string& stage, std::int64_t step,
+                     const std::string& solver) {
+  json h;
+  h["format"] = "fineflow-snapshot";
+  h["version"] = kSnapshotVersion;
+  h["solver"] = solver;
+  h["stage"] = stage;
+  h["time"] = world.time;
+  h["step"] = step;
+  h["box"] = {{"lo", vec(world.box.lo)},
+              {"hi", vec(world.box.hi)},
+              {"periodic", {world.box.periodic[0], world.box.periodic[1], world.box.periodic[2]}}};
+  h["walls"] = json::array();
+  for (const Wall& w : world.walls) {
+    json j;
+    j["name"] = w.name;
+    j["type"] = wall_type_name(w.type);
+    const Vec3 shift = w.motion.displacement(world.time);
+    switch (w.type) {
+      case WallType::Plane:
+        j["point"] = vec(w.point + shift);
+        j["normal"] = vec(w.normal);
+        break;
+      case WallType::Box:
+        j["center"] = vec(w.center + shift);
+        j["half_extents"] = vec(w.half_extents);
+        break;
+      case WallType::Cylinder:
+        j["center"] = vec(w.center + shift);
+        j["radius"] = w.radius;
+        j["height"] = w.height;
+        break;
+    }
+    j["velocity"] = vec(w.velocity_at(world.time));
+    j["active"] = w.active;
+    h["walls"].push_back(j);
+  }
+  h["species"] = json::array();
+  for (const auto& s : world.species) h["species"].push_back(s.name);
+  return h;
+}
+
+std::vector<SnapshotParticle> snapshot_rows(const World& world) {
+  const Particles& p = world.particles;
+  std::vector<int> order(p.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](int a, int b) { return p.id[a] < p.id[b]; });
+  std::vector<SnapshotParticle> rows;
+  rows.reserve(p.size());
+  for (int i : order)
+    rows.push_back({p.id[i], p.species[i], p.radius[i], p.mass[i], world.box.wrap(p.x[i]), p.v[i], p.w[i]});
+  return rows;
+}
+
+void write_snapshot(const std::string& file, const Snapshot& s) {
+  const std::string partial = file + ".partial";
+  {
+    std::FILE* out = std::fopen(partial.c_str(), "w");
+    if (!out) throw std::runtime_error("cannot write " + partial);
+    std::fprintf(out, "# fineflow-snapshot %s\n%s\n", s.header.dump().c_str(), kColumns);
+    for (const auto& r : s.particles)
+      std::fprintf(out,
+                   "%lld,%d,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n",
+                   static_cast<long long>(r.id), r.species, r.radius, r.mass, r.x[0], r.x[1], r.x[2],
+                   r.v[0], r.v[1], r.v[2], r.w[0], r.w[1], r.w[2]);
+    if (std::fclose(out) != 0) throw std::runtime_error("cannot write " + partial);
+  }
+  // a reader never sees a half-written snapshot
+  if (std::rename(partial.c_str(), file.c_str()) != 0) throw std::runtime_error("cannot rename " + partial);
+}
+
+Snapshot read_snapshot(const std::string& file) {
+  std::ifstream in(file);
+  if (!in) throw CaseError(file, "cannot open the snapshot");
+  Snapshot s;
+  std::string line;
+  const std::string magic = "# fineflow-snapshot ";
+  if (!std::getline(in, line) || line.rfind(magic, 0) != 0)
+    throw CaseError(file, "not a fineflow snapshot (line 1 must start with '" + magic + "')");
+  try {
+    s.header = json::parse(line.substr(magic.size()));
+  } catch (const json::parse_error& e) {
+    throw CaseError(file, std::string("corrupt snapshot header: ") + e.what());
+  }
+  if (!s.header.contains("version") || !s.header["version"].is_number_integer() ||
+      s.header["version"].get<int>() != kSnapshotVersion)
+    throw CaseError(file, "snapshot version " + (s.header.contains("version") ? s.header["version"].dump() : "missing") +
+                              " is not supported (this build reads version " + std::to_string(kSnapshotVersion) + ")");
+  if (!std::getline(in, line) || line != kColumns)
+    throw CaseError(file, std::string("line 2 must be the column names ") + kColumns);
+  int row = 2;
+  while (std::getline(in, line)) {
+    ++row;
+    if (line.empty()) continue;
+    SnapshotParticle p{};
+    long long id = 0;
+    const int n = std::sscanf(line.c_str(), "%lld,%d,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf", &id,
+                              &p.species, &p.radius, &p.mass, &p.x[0], &p.x[1], &p.x[2], &p.v[0],
+                              &p.v[1], &p.v[2], &p.w[0], &p.w[1], &p.w[2]);
+    if (n != 13) throw CaseError(file + ":" + std::to_string(row), "expected 13 comma-separated values");
+    p.id = id;
+    s.particles.push_back(p);
+  }
+  return s;
+}
+
+}  // namespace ff::io

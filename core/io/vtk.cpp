@@ -1,0 +1,122 @@
+#include "core/io/vtk.hpp"
+
+#include <array>
+#include <cmath>
+#include <fstream>
+#include <numbers>
+#include <stdexcept>
+
+#include "core/io/snapshot.hpp"
+
+namespace ff::io {
+
+namespace {
+
+std::ofstream open(const std::string& file) {
+  std::ofstream out(file);
+  if (!out) throw std::runtime_error("cannot write " + file);
+  out.precision(9);
+  return out;
+}
+
+void vector_array(std::ofstream& out, const char* name, const std::vector<Vec3>& values) {
+  out << "<DataArray type=\"Float64\" Name=\"" << name << "\" NumberOfComponents=\"3\" format=\"ascii\">\n";
+  for (const Vec3& v : values) out << v[0] << ' ' << v[1] << ' ' << v[2] << '\n';
+  out << "</DataArray>\n";
+}
+
+}  // namespace
+
+void write_particles_vtp(const std::string& file, const World& world) {
+  const auto rows = snapshot_rows(world);
+  std::vector<Vec3> x, v, w;
+  for (const auto& r : rows) {
+    x.push_back(r.x);
+    v.push_back(r.v);
+    w.push_back(r.w);
+  }
+  auto out = open(file);
+  out << "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\">\n"
+      << "<PolyData>\n<Piece NumberOfPoints=\"" << rows.size()
+      << "\" NumberOfVerts=\"0\" NumberOfLines=\"0\" NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n"
+      << "<PointData Scalars=\"radius\">\n<DataArray type=\"Float64\" Name=\"radius\" format=\"ascii\">\n";
+  for (const auto& r : rows) out << r.radius << '\n';
+  out << "</DataArray>\n<DataArray type=\"Int64\" Name=\"id\" format=\"ascii\">\n";
+  for (const auto& r : rows) out << r.id << '\n';
+  out << "</DataArray>\n<DataArray type=\"Int32\" Name=\"species\" format=\"ascii\">\n";
+  for (const auto& r : rows) out << r.species << '\n';
+  out << "</DataArray>\n";
+  vector_array(out, "velocity", v);
+  vector_array(out, "angular_velocity", w);
+  out << "</PointData>\n<Points>\n";
+  vector_array(out, "position", x);
+  out << "</Points>\n</Piece>\n</PolyData>\n</VTKFile>\n";
+}
+
+void write_walls_vtp(const std::string& file, const World& world) {
+  std::vector<Vec3> points;
+  std::vector<std::vector<int>> polys;
+  const Vec3 lo = world.box.lo, hi = world.box.hi;
+  const double span = (hi - lo).norm();
+  for (const Wall& wall : world.walls) {
+    if (!wall.active) continue;
+    const Vec3 shift = wall.motion.displacement(world.time);
+    const int base = int(points.size());
+    if (wall.type == WallType::Plane) {
+      // a square patch of the domain's size around the point
+      Vec3 a = wall.normal.unitOrthogonal(), b = wall.normal.cross(a);
+      const Vec3 c = wall.point + shift;
+      for (const auto& [s, t] : std::array<std::pair<double, double>, 4>{{{-1, -1}, {1, -1}, {1, 1}, {-1, 1}}})
+        points.push_back(c + 0.5 * span * (s * a + t * b));
+      polys.push_back({base, base + 1, base + 2, base + 3});
+    } else if (wall.type == WallType::Box) {
+      for (int k = 0; k < 8; ++k) {
+        const Vec3 corner((k & 1 ? 1 : -1) * wall.half_extents[0], (k & 2 ? 1 : -1) * wall.half_extents[1],
+                          (k & 4 ? 1 : -1) * wall.half_extents[2]);
+        points.push_back(wall.center + shift + wall.axes * corner);
+      }
+      const int faces[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+      for (const auto& f : faces) polys.push_back({base + f[0], base + f[1], base + f[2], base + f[3]});
+    } else {
+      const int segments = 48;
+      for (int k = 0; k < segments; ++k) {
+        const double a = 2.0 * std::numbers::pi * k / segments;
+        const Vec3 rim = wall.center + shift + Vec3(wall.radius * std::cos(a), wall.radius * std::sin(a), 0.0);
+        points.push_back(rim);
+        points.push_back(rim + Vec3(0.0, 0.0, wall.height));
+      }
+      for (int k = 0; k < segments; ++k) {
+        const int n = (k + 1) % segments;
+        polys.push_back({base + 2 * k, base + 2 * n, base + 2 * n + 1, base + 2 * k + 1});
+      }
+    }
+  }
+  auto out = open(file);
+  out << "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\">\n"
+      << "<PolyData>\n<Piece NumberOfPoints=\"" << points.size() << "\" NumberOfPolys=\"" << polys.size() << "\">\n<Points>\n";
+  vector_array(out, "position", points);
+  out << "</Points>\n<Polys>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n";
+  for (const auto& p : polys) {
+    for (int i : p) out << i << ' ';
+    out << '\n';
+  }
+  out << "</DataArray>\n<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n";
+  std::size_t offset = 0;
+  for (const auto& p : polys) out << (offset += p.size()) << '\n';
+  out << "</DataArray>\n</Polys>\n</Piece>\n</PolyData>\n</VTKFile>\n";
+}
+
+void PvdCollection::add(double time, int part, const std::string& relative_file) {
+  entries_.push_back({time, part, relative_file});
+}
+
+void PvdCollection::write() const {
+  auto out = open(file_);
+  out.precision(17);
+  out << "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n";
+  for (const auto& e : entries_)
+    out << "<DataSet timestep=\"" << e.time << "\" part=\"" << e.part << "\" file=\"" << e.file << "\"/>\n";
+  out << "</Collection>\n</VTKFile>\n";
+}
+
+}  // namespace ff::io
