@@ -43,6 +43,9 @@ add_library(fineflow_core
   core/io/provenance.cpp
   core/io/run_folder.cpp
   core/cases/scene.cpp
+  core/cases/psd.cpp
+  core/cases/packing.cpp
+  core/cases/deposition.cpp
 )
 add_dependencies(fineflow_core fineflow_version)
 target_include_directories(fineflow_core PRIVATE ${FINEFLOW_GENERATED})

@@ -1,6 +1,7 @@
 #include "core/io/case_file.hpp"
 
 #include <cstdio>
+#include <cstdlib>
 #include <map>
 
 namespace ff::io {
@@ -255,9 +256,27 @@ SceneCase read_scene(ObjectReader& root) {
 
 }  // namespace
 
+namespace {
+// Numbers at 15 significant digits: "400 um", "0.4 mm" and 4e-4 differ in the last bit after
+// unit conversion but are one case.
+json rounded(const json& j) {
+  if (j.is_number_float()) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%.15g", j.get<double>());
+    return std::strtod(b, nullptr);
+  }
+  if (j.is_array() || j.is_object()) {
+    json out = j;
+    for (auto it = out.begin(); it != out.end(); ++it) *it = rounded(*it);
+    return out;
+  }
+  return j;
+}
+}  // namespace
+
 std::string hash_canonical(const json& canonical) {
   std::uint64_t h = 1469598103934665603ULL;
-  for (unsigned char ch : canonical.dump()) {
+  for (unsigned char ch : rounded(canonical).dump()) {
     h ^= ch;
     h *= 1099511628211ULL;
   }

@@ -1,0 +1,171 @@
+// Whole-engine throughput on a settled bed (issue 2, section 6): 8000 particles of 45-150 um on
+// a floor, periodic in y, the paper model with vdW. Reports particle-steps per second at 1 and 2
+// threads and, in the same run, YADE on the same bed with its built-in ViscEl law (its fastest,
+// no vdW), and the ratio. A benchmark, not a test: it asserts nothing.
+#include <omp.h>
+
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <random>
+#include <string>
+
+#include "core/cases/deposition.hpp"
+#include "core/cases/packing.hpp"
+#include "core/cases/psd.hpp"
+#include "core/engine/engine.hpp"
+#include "core/io/provenance.hpp"
+#include "core/io/snapshot.hpp"
+
+namespace {
+
+using namespace ff;
+
+constexpr double kLength = 1.6e-3;  // bed length (walls) and periodic width, m
+
+World bed_world(std::size_t count, std::uint64_t seed) {
+  World w;
+  model::Material steel;
+  steel.name = "steel";
+  w.species = {steel};
+  w.wall_materials = {steel};
+  std::mt19937_64 rng(seed);
+  const auto diameters = cases::sample_lognormal_diameters(89e-6, 0.30, 45e-6, 150e-6, count, rng);
+  std::vector<double> radii;
+  double volume = 0.0;
+  for (double d : diameters) {
+    radii.push_back(0.5 * d);
+    volume += M_PI / 6.0 * d * d * d;
+  }
+  const double height = volume / (0.28 * kLength * kLength);  // insertion at solid fraction 0.28
+  w.box.lo = Vec3(0.0, 0.0, 0.0);
+  w.box.hi = Vec3(kLength, kLength, height);
+  w.box.periodic = {false, true, false};
+  const auto x = cases::insert_without_overlap(radii, w.box.lo, w.box.hi, w.box, rng);
+  for (std::size_t i = 0; i < radii.size(); ++i)
+    w.particles.add(std::int64_t(i), 0, radii[i], steel.density, x[i], Vec3::Zero(), Vec3::Zero());
+  Wall floor, left, right;
+  floor.name = "floor";
+  floor.normal = Vec3::UnitZ();
+  left.name = "x_lo";
+  left.normal = Vec3::UnitX();
+  left.adhesion = false;
+  right.name = "x_hi";
+  right.point = Vec3(kLength, 0.0, 0.0);
+  right.normal = -Vec3::UnitX();
+  right.adhesion = false;
+  w.walls = {floor, left, right};
+  return w;
+}
+
+double run_timed(const World& world, const model::Slots& slots, double dt, int threads, int steps,
+                 std::size_t* pairs) {
+  omp_set_num_threads(threads);
+  EngineOptions o;
+  o.dt = dt;
+  o.track_energy = false;
+  o.force_timestep = true;  // vdW-free variants reuse the paper model's dt
+  Engine e(world, slots, o);
+  e.run(std::min(200, steps / 5));
+  const auto t0 = std::chrono::steady_clock::now();
+  e.run(steps);
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (pairs) *pairs = e.neighbours().pair_count();
+  return double(steps) * double(world.particles.size()) / s;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"fineflow bed throughput benchmark (core vs YADE ViscEl)"};
+  std::size_t count = 8000;
+  int steps = 2000, yade_steps = 1000;
+  std::string bed_file, yade_script = std::string(FINEFLOW_SOURCE_DIR) + "/bench/yade_bed.py";
+  bool no_yade = false;
+  app.add_option("--particles", count, "particles in the bed");
+  app.add_option("--steps", steps, "timed steps per core run");
+  app.add_option("--yade-steps", yade_steps, "timed steps of the YADE run");
+  app.add_option("--bed", bed_file, "settled bed snapshot (generated if missing)");
+  app.add_option("--yade-script", yade_script, "YADE side of the benchmark");
+  app.add_flag("--no-yade", no_yade, "skip YADE");
+  CLI11_PARSE(app, argc, argv);
+  if (bed_file.empty()) bed_file = "bench_bed_" + std::to_string(count) + ".csv";
+
+  model::Slots paper;  // all slots on: the paper model with vdW
+  World world = bed_world(count, 2019);
+  const double dt = 0.2 * timestep_bound(world, paper).dt_critical;
+
+  if (std::filesystem::exists(bed_file)) {
+    const io::Snapshot s = io::read_snapshot(bed_file);
+    if (s.particles.size() != count) {
+      std::fprintf(stderr, "%s holds %zu particles, not %zu: delete it or pass --bed\n", bed_file.c_str(),
+                   s.particles.size(), count);
+      return 2;
+    }
+    for (std::size_t i = 0; i < count; ++i) {
+      world.particles.x[i] = s.particles[i].x;
+      world.particles.v[i] = s.particles[i].v;
+      world.particles.w[i] = s.particles[i].w;
+    }
+    world.box = PeriodicBox{Vec3(0, 0, 0), Vec3(kLength, kLength, world.box.hi.z()), {false, true, false}};
+    std::printf("bed: %s (%zu particles)\n", bed_file.c_str(), count);
+  } else {
+    std::printf("bed: generating and settling %zu particles (dt = %.3g s); cached in %s\n", count, dt, bed_file.c_str());
+    EngineOptions o;
+    o.dt = dt;
+    o.track_energy = false;
+    Engine e(world, paper, o);
+    double mgd = 0.0;
+    for (std::size_t i = 0; i < count; ++i) mgd += world.particles.mass[i] * 9.81 * 2.0 * world.particles.radius[i];
+    const double fall_time = std::sqrt(2.0 * world.box.hi.z() / 9.81);
+    const auto r = cases::settle(e, 1e-4 * mgd / double(count), fall_time, 0.2);
+    std::printf("bed: %s after %lld steps, mean KE %.3g J\n", r.settled ? "settled" : "NOT settled",
+                static_cast<long long>(r.steps), r.mean_kinetic_energy);
+    World settled = e.world();
+    settled.time = 0.0;
+    io::write_snapshot(bed_file, {io::snapshot_header(settled, "bed", 0, "core"), io::snapshot_rows(settled)});
+    for (const auto& p : io::snapshot_rows(settled)) {
+      world.particles.x[p.id] = p.x;
+      world.particles.v[p.id] = p.v;
+      world.particles.w[p.id] = p.w;
+    }
+  }
+
+  model::Slots no_vdw = paper;
+  no_vdw.adhesion = false;
+  std::size_t pairs = 0;
+  const double core1 = run_timed(world, paper, dt, 1, steps, &pairs);
+  const double core2 = run_timed(world, paper, dt, 2, steps, nullptr);
+  const double core1_novdw = run_timed(world, no_vdw, dt, 1, steps, nullptr);
+
+  double yade = 0.0;
+  std::string yade_line;
+  if (!no_yade) {
+    const std::string cmd = "yade -j 1 -n -x " + yade_script + " " + bed_file + " " + std::to_string(yade_steps) +
+                            " " + std::to_string(dt) + " 2>/dev/null";
+    std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(cmd.c_str(), "r"), pclose);
+    char buffer[4096];
+    while (pipe && std::fgets(buffer, sizeof buffer, pipe.get())) {
+      const std::string line(buffer);
+      if (line.rfind("YADE_BENCH ", 0) == 0) yade_line = line.substr(11);
+    }
+    if (!yade_line.empty()) yade = io::json::parse(yade_line).value("particle_steps_per_second", 0.0);
+    else std::fprintf(stderr, "YADE run failed or printed no YADE_BENCH line: %s\n", cmd.c_str());
+  }
+
+  const io::json prov = io::provenance();
+  std::printf("\nbed throughput, %zu particles, %zu list pairs, dt = %.3g s, code %s (%s)\n", count, pairs, dt,
+              prov["code_version"].get<std::string>().c_str(), prov["build_type"].get<std::string>().c_str());
+  std::printf("  %-44s %12s\n", "run", "p-steps/s");
+  std::printf("  %-44s %12.3e\n", "core, paper model with vdW, 1 thread", core1);
+  std::printf("  %-44s %12.3e  (x%.2f of 1 thread)\n", "core, paper model with vdW, 2 threads", core2, core2 / core1);
+  std::printf("  %-44s %12.3e\n", "core, paper model without vdW, 1 thread", core1_novdw);
+  if (yade > 0.0) {
+    std::printf("  %-44s %12.3e\n", "YADE ViscEl (no vdW), 1 thread", yade);
+    std::printf("ratio core(paper, vdW, 1 thread) / YADE(ViscEl, 1 thread) = %.2f\n", core1 / yade);
+    std::printf("YADE run: %s", yade_line.c_str());
+  }
+  return 0;
+}

@@ -1,0 +1,24 @@
+#pragma once
+#include <cstdint>
+
+#include "core/engine/engine.hpp"
+#include "core/io/provenance.hpp"
+
+namespace ff::cases {
+
+struct SettleResult {
+  bool settled;                   // false: stopped at max_time
+  double mean_kinetic_energy;     // per particle, J, at the end
+  std::int64_t steps;
+};
+
+// Runs the engine until the mean kinetic energy per particle (translational + rotational) is
+// below `threshold` J, checked every `check_every` steps once `min_time` has passed (so a pile
+// released at rest is not taken as settled), or until `max_time` of simulated time has passed.
+// Shows progress.
+SettleResult settle(Engine& engine, double threshold, double min_time, double max_time,
+                    int check_every = 200, double progress_seconds = 2.0);
+
+double mean_kinetic_energy(const Particles& p);
+
+}  // namespace ff::cases

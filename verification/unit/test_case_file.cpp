@@ -1,0 +1,203 @@
+// Case-file validation: every class of bad input is refused with one message naming the JSON
+// path and what is allowed; the canonical form (and so the case id) ignores key order and units.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "core/cases/scene.hpp"
+#include "core/io/case_file.hpp"
+#include "core/io/snapshot.hpp"
+
+namespace ff::io {
+namespace {
+
+json minimal_scene() {
+  return json::parse(R"({
+    "case_type": "scene",
+    "domain": {"lo": [0, 0, 0], "hi": ["400 um", "400 um", "400 um"], "periodic": [false, true, false]},
+    "duration": "0.1 ms",
+    "particles": [{"radius": "20 um", "position": ["100 um", "100 um", "30 um"]},
+                  {"radius": "30 um", "position": ["200 um", "100 um", "40 um"]}],
+    "walls": [{"type": "plane", "point": [0, 0, 0], "normal": [0, 0, 1]}]
+  })");
+}
+
+// The error message of parsing `doc`, or "" if it parsed.
+std::string error_of(const json& doc) {
+  try {
+    parse_case(doc);
+  } catch (const CaseError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+void expect_error(const json& doc, const std::string& path, const std::string& words) {
+  const std::string message = error_of(doc);
+  ASSERT_FALSE(message.empty()) << "accepted bad input, expected an error at " << path;
+  EXPECT_EQ(message.rfind(path + ": ", 0), 0u) << message;
+  EXPECT_NE(message.find(words), std::string::npos) << message;
+}
+
+TEST(CaseFile, MinimalSceneParsesWithDefaults) {
+  const CaseFile c = parse_case(minimal_scene());
+  ASSERT_TRUE(c.scene);
+  EXPECT_EQ(c.scene->world.particles.size(), 2u);
+  EXPECT_DOUBLE_EQ(c.scene->world.particles.radius[0], 20e-6);
+  EXPECT_DOUBLE_EQ(c.scene->duration, 1e-4);
+  EXPECT_DOUBLE_EQ(c.scene->world.species[0].z0, 0.7e-9);
+  EXPECT_DOUBLE_EQ(c.canonical["materials"]["steel"]["modulus"].get<double>(), 10e6);
+  EXPECT_EQ(c.case_id.size(), 16u);
+}
+
+TEST(CaseFile, CanonicalFormIgnoresKeyOrderAndUnits) {
+  json a = minimal_scene();
+  json b = minimal_scene();
+  b["particles"][0]["radius"] = 2e-5;            // SI number instead of "20 um"
+  b["domain"]["hi"] = {"0.4 mm", 4e-4, "400000 nm"};
+  EXPECT_EQ(parse_case(a).case_id, parse_case(b).case_id);
+  b["seed"] = 2;
+  EXPECT_NE(parse_case(a).case_id, parse_case(b).case_id);
+}
+
+TEST(CaseFile, UnknownKeyNamesItsPathAndTheAllowedKeys) {
+  json d = minimal_scene();
+  d["particles"][1]["radios"] = 1.0;
+  expect_error(d, "$.particles[1].radios", "unknown key (allowed here: ");
+  d = minimal_scene();
+  d["materials"] = {{"steel", {{"modulus", "10 MPa"}, {"poisson", 0.3}}}};
+  expect_error(d, "$.materials.steel.poisson", "unknown key");
+}
+
+TEST(CaseFile, MissingFieldIsNamed) {
+  json d = minimal_scene();
+  d.erase("duration");
+  expect_error(d, "$.duration", "is required");
+  d = minimal_scene();
+  d["particles"][0].erase("position");
+  expect_error(d, "$.particles[0].position", "is required");
+  d = minimal_scene();
+  d.erase("case_type");
+  expect_error(d, "$.case_type", "is required");
+}
+
+TEST(CaseFile, WrongTypeOrUnitIsNamed) {
+  json d = minimal_scene();
+  d["particles"][0]["radius"] = true;
+  expect_error(d, "$.particles[0].radius", "must be a number");
+  d = minimal_scene();
+  d["particles"][0]["radius"] = "20 kg";
+  expect_error(d, "$.particles[0].radius", "allowed: m, mm, um, nm");
+  d = minimal_scene();
+  d["duration"] = "3 um";
+  expect_error(d, "$.duration", "not a unit of time");
+  d = minimal_scene();
+  d["particles"][0]["position"] = {1, 2};
+  expect_error(d, "$.particles[0].position", "array of 3");
+  d = minimal_scene();
+  d["case_type"] = "spreding";
+  expect_error(d, "$.case_type", "allowed: \"scene\"");
+}
+
+TEST(CaseFile, NonPhysicalValuesAreRefusedWithTheAllowedRange) {
+  json d = minimal_scene();
+  d["particles"][0]["radius"] = 0;
+  expect_error(d, "$.particles[0].radius", "allowed > 0");
+  d = minimal_scene();
+  d["materials"] = {{"steel", {{"restitution", 1.2}}}};
+  expect_error(d, "$.materials.steel.restitution", "allowed (0, 1]");
+  d["materials"] = {{"steel", {{"restitution", 0.0}}}};
+  expect_error(d, "$.materials.steel.restitution", "allowed (0, 1]");
+  d["materials"] = {{"steel", {{"friction", -0.1}}}};
+  expect_error(d, "$.materials.steel.friction", "allowed >= 0");
+  d = minimal_scene();
+  d["particles"][0]["position"] = {"100 um", "500 um", "30 um"};  // outside periodic y
+  expect_error(d, "$.particles[0].position", "outside the periodic domain");
+}
+
+TEST(CaseFile, OverlappingParticlesAreRefusedNamingThem) {
+  json d = minimal_scene();
+  d["particles"][1]["position"] = {"140 um", "100 um", "30 um"};  // 10 um overlap, tolerance 0.2 um
+  const CaseFile c = parse_case(d);
+  try {
+    cases::make_engine(c.scene->world, c.scene->common);
+    FAIL() << "overlap accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("particles: 0 and 1 overlap"), std::string::npos) << e.what();
+  }
+}
+
+TEST(CaseFile, TimestepAboveTheBoundIsRefusedUnlessForced) {
+  json d = minimal_scene();
+  d["timestep"] = {{"dt", "1 ms"}};
+  const CaseFile c = parse_case(d);
+  try {
+    cases::make_engine(c.scene->world, c.scene->common);
+    FAIL() << "dt above the bound accepted";
+  } catch (const CaseError& e) {
+    EXPECT_EQ(e.path(), "$.timestep.dt");
+    EXPECT_NE(std::string(e.what()).find("above the stability bound"), std::string::npos) << e.what();
+  }
+  d["timestep"]["force"] = true;
+  const CaseFile forced = parse_case(d);
+  EXPECT_NO_THROW(cases::make_engine(forced.scene->world, forced.scene->common));
+  d["timestep"] = {{"dt", "1 ns"}, {"safety", 0.1}};
+  expect_error(d, "$.timestep", "either dt or safety");
+  d["timestep"] = {{"safety", 1.5}};
+  expect_error(d, "$.timestep.safety", "allowed (0, 1]");
+}
+
+TEST(CaseFile, UnreadableOrMalformedFileIsNamed) {
+  try {
+    load_case("/nonexistent/case.json");
+    FAIL();
+  } catch (const CaseError& e) {
+    EXPECT_NE(std::string(e.what()).find("cannot open"), std::string::npos);
+  }
+  const auto file = std::filesystem::temp_directory_path() / "fineflow_bad_case.json";
+  std::ofstream(file) << "{\"case_type\": \"scene\", ";
+  try {
+    load_case(file.string());
+    FAIL();
+  } catch (const CaseError& e) {
+    EXPECT_NE(std::string(e.what()).find("not valid JSON"), std::string::npos);
+  }
+}
+
+TEST(Snapshot, RoundTripIsExactAndOrderedById) {
+  const CaseFile c = parse_case(minimal_scene());
+  World w = c.scene->world;
+  w.particles.v[1] = Vec3(1.0 / 3.0, -2e-7, M_PI);
+  w.time = 1.0 / 7.0;
+  const auto file = (std::filesystem::temp_directory_path() / "fineflow_snapshot_test.csv").string();
+  write_snapshot(file, {snapshot_header(w, "final", 12, "core"), snapshot_rows(w)});
+  const Snapshot s = read_snapshot(file);
+  ASSERT_EQ(s.particles.size(), 2u);
+  EXPECT_EQ(s.header["stage"], "final");
+  EXPECT_EQ(s.header["time"].get<double>(), w.time);
+  EXPECT_EQ(s.particles[1].v, w.particles.v[1]);  // bit-exact through 17 digits
+  EXPECT_EQ(s.particles[0].x, w.particles.x[0]);
+  EXPECT_EQ(s.particles[1].mass, w.particles.mass[1]);
+}
+
+TEST(Snapshot, CorruptOrNewerFilesAreRefused) {
+  const auto file = (std::filesystem::temp_directory_path() / "fineflow_snapshot_bad.csv").string();
+  std::ofstream(file) << "# fineflow-snapshot {\"format\":\"fineflow-snapshot\",\"version\":99}\n";
+  EXPECT_THROW(read_snapshot(file), CaseError);
+  std::ofstream(file) << "hello\n";
+  EXPECT_THROW(read_snapshot(file), CaseError);
+  const CaseFile c = parse_case(minimal_scene());
+  write_snapshot(file, {snapshot_header(c.scene->world, "x", 0, "core"), snapshot_rows(c.scene->world)});
+  std::ofstream(file, std::ios::app) << "1,2,3\n";
+  try {
+    read_snapshot(file);
+    FAIL();
+  } catch (const CaseError& e) {
+    EXPECT_NE(std::string(e.what()).find(":5: expected 13"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace ff::io

@@ -1,0 +1,72 @@
+// The command line end to end: a good case leaves a complete run folder; a bad one a run.json
+// with status "failed" and the message, and a non-zero exit.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+
+#include "core/io/json_reader.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using ff::io::json;
+
+int run(const std::string& args) {
+  const std::string cmd = std::string(FINEFLOW_BINARY) + " " + args + " > /dev/null 2>&1";
+  return WEXITSTATUS(std::system(cmd.c_str()));
+}
+
+fs::path scratch(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("fineflow_cli_" + name);
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+const char* kScene = R"({
+  "case_type": "scene",
+  "domain": {"lo": [0, 0, 0], "hi": ["400 um", "400 um", "400 um"], "periodic": [false, true, false]},
+  "duration": "0.05 ms", "output": {"interval": "0.02 ms"},
+  "particles": [{"radius": "20 um", "position": ["100 um", "100 um", "25 um"]}],
+  "walls": [{"type": "plane", "point": [0, 0, 0], "normal": [0, 0, 1]}]
+})";
+
+TEST(Cli, RunWritesACompleteRunFolder) {
+  const fs::path dir = scratch("good");
+  std::ofstream(dir / "case.json") << kScene;
+  ASSERT_EQ(run("run " + (dir / "case.json").string() + " --out " + (dir / "out").string()), 0);
+  const json record = json::parse(std::ifstream(dir / "out" / "run.json"));
+  EXPECT_EQ(record["status"], "completed");
+  for (const char* key : {"code_version", "dirty", "build_type", "compiler", "host", "threads", "case_id",
+                          "seed", "steps", "particle_steps_per_second", "wall_seconds"})
+    EXPECT_TRUE(record.contains(key)) << key;
+  EXPECT_TRUE(fs::exists(dir / "out" / "snapshots" / "final.csv"));
+  EXPECT_TRUE(fs::exists(dir / "out" / "snapshots" / "t0000.csv"));
+  EXPECT_TRUE(fs::exists(dir / "out" / "series.csv"));
+  EXPECT_TRUE(fs::exists(dir / "out" / "vtk" / "run.pvd"));
+}
+
+TEST(Cli, BadCaseLeavesAFailedRunRecord) {
+  const fs::path dir = scratch("bad");
+  json bad = json::parse(kScene);
+  bad["particles"][0]["radius"] = "-3 um";
+  std::ofstream(dir / "case.json") << bad.dump();
+  EXPECT_NE(run("run " + (dir / "case.json").string() + " --out " + (dir / "out").string()), 0);
+  const json record = json::parse(std::ifstream(dir / "out" / "run.json"));
+  EXPECT_EQ(record["status"], "failed");
+  EXPECT_NE(record["error"].get<std::string>().find("$.particles[0].radius"), std::string::npos);
+  EXPECT_FALSE(fs::exists(dir / "out" / "snapshots" / "final.csv"));
+}
+
+TEST(Cli, TimestepAndCalibrateCommandsRun) {
+  const fs::path dir = scratch("timestep");
+  std::ofstream(dir / "case.json") << kScene;
+  EXPECT_EQ(run("timestep " + (dir / "case.json").string()), 0);
+  EXPECT_EQ(run("calibrate z0 --radius \"10 um\""), 0);
+  EXPECT_EQ(run("calibrate radius --z0 \"0.7 nm\""), 0);
+  EXPECT_NE(run("calibrate radius --z0 \"0.7 kg\""), 0);
+}
+
+}  // namespace
