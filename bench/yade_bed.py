@@ -15,19 +15,28 @@
 #   not a true Poisson ratio); cn is solved per contact (Schwager & Poeschel 2007, eq. 21) so that
 #   a binary collision of reduced mass m1 m2/(m1+m2) has restitution en, with the normal force clamped
 #   to be non-attractive; cs = 0 (et is ignored in this mode: no tangential damping);
-#   Coulomb friction tan(phi) = 0.35 on the elastic shear spring.
-# Walls: YADE treats a wall as a sphere of the particle's radius and mass (kn = E R, and the damping
-# is solved for m/2, giving en ~ 0.69 against a wall). To get the half-space limit of the series
-# formula (kn = 2 E R) and en = 0.6 on walls, the walls get their own material with a much larger
-# young and the wall bodies a large (inert, non-dynamic) mass.
+#   Coulomb friction tan(phi) = 0.35 on the elastic shear spring. All species share this material;
+#   each particle keeps the snapshot's mass (inertia 2/5 m r^2), i.e. rho = m / (4/3 pi r^3).
+# Walls: Ip2 treats a wall as a sphere of the particle's radius (kn = E R with the particles'
+# material) and a massless wall as having the particle's mass (cn solved for m/2: en ~ 0.69). To get
+# the half-space limit of the series formula, kn = 2 E R, and en = 0.6 on walls, walls get a material
+# with a 1e6 times larger young, and the (fixed, non-dynamic) wall bodies a mass >> a particle's.
 #
 # Periodicity: YADE cells are periodic on all three axes. A non-periodic axis gets a cell longer
-# than the domain by a margin (the walls bound it) and the collider allowBiggerThanPeriod=True so
-# the infinite walls are accepted. Coordinates are shifted so that the domain sits inside the cell.
+# than the domain by a margin on each side (the walls bound the domain), coordinates are shifted so
+# that the domain sits inside the cell, and the collider has allowBiggerThanPeriod=True. Each plane
+# wall is a thin fixed Box whose face is the plane, spanning 100 periods along periodic axes and
+# (almost) the whole cell along the others. Two YADE 2023.02a collider traps shape this:
+#  - an infinite Wall body hangs the periodic insertion sort (InsertionSortCollider::insertionSortPeri)
+#    as soon as a particle crosses a cell boundary, so Wall is unusable in a periodic cell;
+#  - the initial contact search walks along sortAxis only and misses pairs with a body whose bounds
+#    exceed the period along that axis, so sortAxis must be a non-periodic axis and the boxes finite
+#    along it (else particles resting on a wall at load time fall through it).
 import json, math, sys, time
 
 E_C, POISSON, EN, MU, RHO = 10e6, 0.5, 0.6, 0.35, 5500.0
-WALL_YOUNG_FACTOR, WALL_MASS = 1e6, 1.0   # wall stiffness -> half space; reduced mass -> particle mass
+WALL_YOUNG_FACTOR, WALL_MASS = 1e6, 1.0   # wall kn -> half space; reduced mass -> particle mass
+WALL_EXTENT = 100.0                       # wall box half extents along the plane, in cell sizes
 COLUMNS = "id,species,radius,mass,x,y,z,vx,vy,vz,wx,wy,wz".split(",")
 
 
@@ -105,8 +114,8 @@ def main(argv):
 
     from yade import O, utils, config
     from yade.wrapper import (ViscElMat, ForceResetter, InsertionSortCollider, Bo1_Sphere_Aabb,
-                              Bo1_Wall_Aabb, InteractionLoop, Ig2_Sphere_Sphere_ScGeom,
-                              Ig2_Wall_Sphere_ScGeom, Ip2_ViscElMat_ViscElMat_ViscElPhys,
+                              Bo1_Box_Aabb, InteractionLoop, Ig2_Sphere_Sphere_ScGeom,
+                              Ig2_Box_Sphere_ScGeom, Ip2_ViscElMat_ViscElMat_ViscElPhys,
                               Law2_ScGeom_ViscElPhys_Basic, NewtonIntegrator)
     mat = dict(poisson=POISSON, en=EN, frictionAngle=math.atan(MU), density=RHO)
     pmat = O.materials.append(ViscElMat(young=E_C, label="particles", **mat))
@@ -116,6 +125,7 @@ def main(argv):
         O.periodic = True
         O.cell.setBox(*size)
 
+    planes = []   # (axis, coordinate in the cell, sign of the inward normal)
     for w in hdr.get("walls") or []:
         if not w.get("active", True):
             continue
@@ -126,7 +136,15 @@ def main(argv):
         if len(axes) != 1:
             fail("wall %r: normal %r is not axis-aligned" % (w.get("name"), nrm))
         a = axes[0]
-        b = utils.wall(w["point"][a] + shift[a], axis=a, sense=1 if nrm[a] > 0 else -1, material=wmat)
+        if per[a]:
+            fail("wall %r: normal along periodic axis %d" % (w.get("name"), a))
+        sign, c0 = (1 if nrm[a] > 0 else -1), w["point"][a] + shift[a]
+        planes.append((a, c0, sign))
+        half = [WALL_EXTENT * size[k] if per[k] else 0.45 * size[k] for k in range(3)]
+        center = [0.5 * size[k] for k in range(3)]
+        half[a] = 2 * rmax                      # thickness 4 rmax, well inside the cell margin
+        center[a] = c0 - sign * half[a]         # the face on the particles' side is the plane
+        b = utils.box(tuple(center), tuple(half), fixed=True, material=wmat)
         b.state.mass = WALL_MASS
         b.state.vel = tuple(w.get("velocity") or (0, 0, 0))
         O.bodies.append(b)
@@ -142,8 +160,9 @@ def main(argv):
 
     O.engines = [
         ForceResetter(),
-        InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Wall_Aabb()], allowBiggerThanPeriod=True),
-        InteractionLoop([Ig2_Sphere_Sphere_ScGeom(), Ig2_Wall_Sphere_ScGeom()],
+        InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Box_Aabb()], allowBiggerThanPeriod=True,
+                              sortAxis=per.index(False) if False in per else 0),
+        InteractionLoop([Ig2_Sphere_Sphere_ScGeom(), Ig2_Box_Sphere_ScGeom()],
                         [Ip2_ViscElMat_ViscElMat_ViscElPhys()], [Law2_ScGeom_ViscElPhys_Basic()]),
         NewtonIntegrator(damping=0, gravity=(0, 0, -9.81)),
     ]
@@ -152,23 +171,23 @@ def main(argv):
     warm = min(200, steps // 10)
     if warm:
         O.run(warm, True)
-    t0 = time.perf_counter()
+    t0, cpu0 = time.perf_counter(), time.process_time()
     O.run(steps, True)
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - cpu0
 
     ids = list(z0)
     drift = max(abs(O.bodies[i].state.pos[2] - z0[i]) for i in ids)
     real = [i for i in O.interactions if i.isReal]
     across = sum(1 for i in real if any(i.cellDist[a] != 0 for a in range(3)))
     walls = sum(1 for i in real if i.id1 not in z0 or i.id2 not in z0)
-    outside = sum(1 for i in ids if not all(
-        per[a] or lo[a] - 1e-9 <= O.bodies[i].state.pos[a] - shift[a] <= hi[a] + 1e-9
-        for a in range(3)))
+    escaped = sum(1 for i in ids if any(sign * (O.bodies[i].state.pos[a] - c) < 0
+                                        for a, c, sign in planes))
     coll = O.engines[1]
-    sys.stderr.write("yade_bed.py: cell %s, shift %s; verletDist=%g (negative: fraction of min radius), "
-                     "collider reinits=%d; %d contacts (%d with walls, %d across periodic boundaries); "
-                     "%d particles outside the box on bounded axes\n"
-                     % (size, shift, coll.verletDist, coll.numReinit, len(real), walls, across, outside))
+    sys.stderr.write("yade_bed.py: cell %s, shift %s; verletDist=%g, collider reinits=%d; %d contacts "
+                     "(%d with walls, %d across periodic boundaries); %d particle centres behind a wall; "
+                     "timed loop %.3f s wall, %.3f s process CPU\n"
+                     % (size, shift, coll.verletDist, coll.numReinit, len(real), walls, across, escaped,
+                        wall, cpu))
     out = dict(particles=len(ids), steps=steps, dt=dt, wall_seconds=wall,
                particle_steps_per_second=len(ids) * steps / wall if wall > 0 else None,
                yade_version=str(config.version), threads=O.numThreads, contacts=len(real),

@@ -38,6 +38,18 @@ bool has_history(const model::ContactHistory& h) {
   return h.shear.squaredNorm() > 0.0 || h.rolling.squaredNorm() > 0.0;
 }
 
+// A pair's history is oriented: the shear spring is the force on the partner (b), the rolling
+// moment the one on the row particle (a). The list stores a pair under its lower index, which a
+// re-sort can change, so across a rebuild the history is kept in the orientation from the
+// smaller id to the larger and flipped back if the new list holds the pair the other way round.
+model::ContactHistory oriented_by_id(model::ContactHistory h, std::int64_t id_a, std::int64_t id_b) {
+  if (id_a > id_b) {
+    h.shear = -h.shear;
+    h.rolling = -h.rolling;
+  }
+  return h;
+}
+
 std::string format_bound(const model::TimestepBound& b) {
   std::ostringstream s;
   for (const auto& m : b.modes) s << "\n  " << m.mode << ": dt_c = " << m.dt_critical << " s (" << m.where << ")";
@@ -137,7 +149,7 @@ Engine::Engine(World world, model::Slots slots, EngineOptions options)
       }
     }
   }
-  forces(0.0);
+  forces(0.0, 0.0);
 }
 
 int Engine::index_of(std::int64_t id) const {
@@ -161,7 +173,8 @@ void Engine::rebuild() {
   for (int i = 0; i < int(list_.row_begin.size()) - 1; ++i) {
     for (int q = list_.row_begin[i]; q < list_.row_begin[i + 1]; ++q)
       if (has_history(list_.history[q]))
-        pair_history[pair_key(p.id[i], p.id[list_.partner[q]])] = list_.history[q];
+        pair_history[pair_key(p.id[i], p.id[list_.partner[q]])] =
+            oriented_by_id(list_.history[q], p.id[i], p.id[list_.partner[q]]);
     for (int s = list_.wall_begin[i]; s < list_.wall_begin[i + 1]; ++s)
       if (has_history(list_.wall_history[s]))
         wall_history[std::uint64_t(p.id[i]) << 16 | std::uint64_t(list_.wall_index[s])] =
@@ -184,7 +197,8 @@ void Engine::rebuild() {
     for (int i = 0; i < int(p.size()); ++i) {
       for (int q = list_.row_begin[i]; q < list_.row_begin[i + 1]; ++q) {
         const auto it = pair_history.find(pair_key(p.id[i], p.id[list_.partner[q]]));
-        if (it != pair_history.end()) list_.history[q] = it->second;
+        if (it != pair_history.end())
+          list_.history[q] = oriented_by_id(it->second, p.id[i], p.id[list_.partner[q]]);
       }
       for (int s = list_.wall_begin[i]; s < list_.wall_begin[i + 1]; ++s) {
         const auto it = wall_history.find(std::uint64_t(p.id[i]) << 16 | std::uint64_t(list_.wall_index[s]));
@@ -205,7 +219,7 @@ void Engine::rebuild() {
 }
 
 template <bool kN, bool kT, bool kR, bool kA, bool kE>
-void Engine::compute_forces(double history_dt) {
+void Engine::compute_forces(double history_dt, double kick) {
   Particles& p = world_.particles;
   const NeighbourList& list = list_;
   const int n = int(p.size());
@@ -343,6 +357,8 @@ void Engine::compute_forces(double history_dt) {
         }
         p.f[k] = f;
         p.t[k] = t;
+        p.v[k] += kick * p.inv_mass[k] * f;  // the closing half kick of velocity Verlet
+        p.w[k] += kick * p.inv_inertia[k] * t;
       }
       if constexpr (kE) block_tally_[blocks + b] = tally;
     }
@@ -351,9 +367,9 @@ void Engine::compute_forces(double history_dt) {
     for (const auto& t : block_tally_) dissipated_.add(t);
 }
 
-void Engine::forces(double history_dt) {
+void Engine::forces(double history_dt, double kick) {
   // Compile-time composition of the slots: one instantiation per combination.
-  using Fn = void (Engine::*)(double);
+  using Fn = void (Engine::*)(double, double);
   static const Fn table[32] = {
 #define FF_ENTRY(i) &Engine::compute_forces<bool(i & 1), bool(i & 2), bool(i & 4), bool(i & 8), bool(i & 16)>
       FF_ENTRY(0),  FF_ENTRY(1),  FF_ENTRY(2),  FF_ENTRY(3),  FF_ENTRY(4),  FF_ENTRY(5),
@@ -366,7 +382,7 @@ void Engine::forces(double history_dt) {
   };
   const int index = int(slots_.normal) | int(slots_.tangential) << 1 | int(slots_.rolling) << 2 |
                     int(slots_.adhesion) << 3 | int(options_.track_energy) << 4;
-  (this->*table[index])(history_dt);
+  (this->*table[index])(history_dt, kick);
 }
 
 void Engine::step() {
@@ -385,12 +401,7 @@ void Engine::step() {
   world_.time += dt;
   ++steps_;
   if (rebuild_pending_ || std::sqrt(max_d2) + max_wall_displacement() > 0.5 * options_.skin) rebuild();
-  forces(dt);
-#pragma omp parallel for schedule(static) if (n > 4 * kBlock)
-  for (int i = 0; i < n; ++i) {
-    p.v[i] += half * p.inv_mass[i] * p.f[i];
-    p.w[i] += half * p.inv_inertia[i] * p.t[i];
-  }
+  forces(dt, half);
 }
 
 void Engine::run(std::int64_t steps) {

@@ -54,9 +54,11 @@ class Engine {
   void walls_changed() { rebuild_pending_ = true; }
 
  private:
+  // Forces at the current positions; springs advance by history_dt (0 when only priming the
+  // forces), then velocities get the closing half kick `kick` (0 when priming).
   template <bool kN, bool kT, bool kR, bool kA, bool kE>
-  void compute_forces(double history_dt);
-  void forces(double history_dt);
+  void compute_forces(double history_dt, double kick);
+  void forces(double history_dt, double kick);
   void rebuild();
   double max_wall_displacement() const;
 

@@ -1,25 +1,26 @@
 #pragma once
+#include "core/model/vec.hpp"
 
 namespace ff::model {
 
 // The vdW law acts out to zmax = Req / 4 (Section 2.2).
-inline double vdw_range(double req) { return 0.25 * req; }
+FF_INLINE double vdw_range(double req) { return 0.25 * req; }
 
 // Eq. 8 with the linear ramp below z0 (Figure 3): attractive magnitude at surface gap z;
 // zero in overlap (z <= 0) and beyond zmax.
-inline double vdw_force(double hamaker, double req, double z0, double gap) {
+FF_INLINE double vdw_force(double hamaker, double req, double z0, double gap) {
   if (gap <= 0.0 || gap > vdw_range(req)) return 0.0;
   if (gap <= z0) return hamaker * req / (6.0 * z0 * z0) * (gap / z0);
   return hamaker * req / (6.0 * gap * gap);
 }
 
 // Eq. 11, 21: depth of the well, E = A Req/(12 z0) + A Req/6 (1/z0 - 1/zmax).
-inline double vdw_well_depth(double hamaker, double req, double z0) {
+FF_INLINE double vdw_well_depth(double hamaker, double req, double z0) {
   return hamaker * req / (12.0 * z0) + hamaker * req / 6.0 * (1.0 / z0 - 1.0 / vdw_range(req));
 }
 
 // Potential of the attraction, zero beyond zmax, -E_well at and below z = 0 (F = -dU/dz).
-inline double vdw_potential(double hamaker, double req, double z0, double gap) {
+FF_INLINE double vdw_potential(double hamaker, double req, double z0, double gap) {
   const double zmax = vdw_range(req);
   if (gap >= zmax) return 0.0;
   if (gap <= 0.0) return -vdw_well_depth(hamaker, req, z0);
@@ -31,7 +32,7 @@ inline double vdw_potential(double hamaker, double req, double z0, double gap) {
 }
 
 // Stiffness the timestep bound must cover: |dF/dz| just above z0 (twice the ramp's).
-inline double vdw_stiffness(double hamaker, double req, double z0) {
+FF_INLINE double vdw_stiffness(double hamaker, double req, double z0) {
   return hamaker * req / (3.0 * z0 * z0 * z0);
 }
 

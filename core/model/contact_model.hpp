@@ -80,7 +80,7 @@ ContactCoefficients wall_coefficients(const MixedMaterial& m, double r, double m
 
 // One contact: the composition of the slots. Pure apart from the history it updates.
 template <bool kNormal, bool kTangential, bool kRolling, bool kAdhesion>
-inline ContactForces evaluate_contact(const ContactCoefficients& c, const ContactGeometry& g,
+FF_INLINE ContactForces evaluate_contact(const ContactCoefficients& c, const ContactGeometry& g,
                                       ContactHistory& h, double dt) {
   ContactForces out;
   if (g.overlap > 0.0) {

@@ -1,4 +1,5 @@
 #pragma once
+#include "core/model/vec.hpp"
 
 namespace ff::model {
 
@@ -8,12 +9,12 @@ struct NormalForce {
 };
 
 // Eq. 1: kn = 2 Ec (Ra + Rb); a wall is a particle of the same radius, kn = 4 Ec R.
-inline double normal_stiffness(double modulus, double radius_a, double radius_b) {
+FF_INLINE double normal_stiffness(double modulus, double radius_a, double radius_b) {
   return 2.0 * modulus * (radius_a + radius_b);
 }
 
 // Eq. 2: Fn = kn delta_n + eta_n d(delta_n)/dt, compression positive.
-inline NormalForce linear_normal_force(double kn, double eta_n, double overlap,
+FF_INLINE NormalForce linear_normal_force(double kn, double eta_n, double overlap,
                                        double overlap_rate) {
   const double elastic = kn * overlap;
   return {elastic, elastic + eta_n * overlap_rate};

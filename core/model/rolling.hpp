@@ -11,11 +11,11 @@ struct RollingResult {
 };
 
 // Eq. 6 with PFC rrlinear: kr = ks Req^2.
-inline double rolling_stiffness(double ks, double req) { return ks * req * req; }
+FF_INLINE double rolling_stiffness(double ks, double req) { return ks * req * req; }
 
 // Eq. 6, 7: dMr = -kr w_r dt with w_r the tangential part of (wa - wb); |Mr| <= mu_r Req Fn_e.
 // `moment` is the contact's history, updated in place.
-inline RollingResult rolling_spring_slider(Vec3& moment, const Vec3& n, const Vec3& w_relative,
+FF_INLINE RollingResult rolling_spring_slider(Vec3& moment, const Vec3& n, const Vec3& w_relative,
                                            double kr, double mu_r, double req,
                                            double normal_elastic, double dt) {
   const Vec3 w_r = w_relative - n * n.dot(w_relative);

@@ -11,7 +11,7 @@ struct TangentialResult {
 
 // Keeps an incremental spring or moment in the current tangent plane with its magnitude:
 // a rotation of the contact rotates the stored state instead of shrinking it.
-inline Vec3 rotate_into_tangent_plane(const Vec3& stored, const Vec3& n) {
+FF_INLINE Vec3 rotate_into_tangent_plane(const Vec3& stored, const Vec3& n) {
   const double before = stored.squaredNorm();
   if (before == 0.0) return stored;
   Vec3 projected = stored - n * n.dot(stored);
@@ -23,7 +23,7 @@ inline Vec3 rotate_into_tangent_plane(const Vec3& stored, const Vec3& n) {
 // Eq. 2, 3: incremental shear spring dFs = -ks v_t dt with the Coulomb cap |Fs| <= mu Fn_e;
 // the shear dashpot -eta_s v_t acts only while sticking (PFC convention).
 // `spring` is the contact's history, updated in place.
-inline TangentialResult incremental_coulomb(Vec3& spring, const Vec3& n, const Vec3& v_t,
+FF_INLINE TangentialResult incremental_coulomb(Vec3& spring, const Vec3& n, const Vec3& v_t,
                                             double ks, double eta_s, double mu,
                                             double normal_elastic, double dt) {
   spring = rotate_into_tangent_plane(spring, n) - ks * dt * v_t;
