@@ -6,6 +6,7 @@
 
 #include <CLI/CLI.hpp>
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -60,8 +61,18 @@ World bed_world(std::size_t count, std::uint64_t seed) {
   return w;
 }
 
-double run_timed(const World& world, const model::Slots& slots, double dt, int threads, int steps,
-                 std::size_t* pairs) {
+struct Rate {
+  double wall, cpu;  // particle-steps per second of wall time and of process CPU time per thread
+};
+
+double cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
+
+Rate run_timed(const World& world, const model::Slots& slots, double dt, int threads, int steps,
+               std::size_t* pairs) {
   omp_set_num_threads(threads);
   EngineOptions o;
   o.dt = dt;
@@ -70,10 +81,13 @@ double run_timed(const World& world, const model::Slots& slots, double dt, int t
   Engine e(world, slots, o);
   e.run(std::min(200, steps / 5));
   const auto t0 = std::chrono::steady_clock::now();
+  const double c0 = cpu_seconds();
   e.run(steps);
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double c = (cpu_seconds() - c0) / threads;
   if (pairs) *pairs = e.neighbours().pair_count();
-  return double(steps) * double(world.particles.size()) / s;
+  const double work = double(steps) * double(world.particles.size());
+  return {work / s, work / c};
 }
 
 }  // namespace
@@ -112,9 +126,9 @@ int main(int argc, char** argv) {
     world.box = PeriodicBox{Vec3(0, 0, 0), Vec3(kLength, kLength, world.box.hi.z()), {false, true, false}};
     std::printf("bed: %s (%zu particles)\n", bed_file.c_str(), count);
   } else {
-    std::printf("bed: generating and settling %zu particles (dt = %.3g s); cached in %s\n", count, dt, bed_file.c_str());
+    std::printf("bed: generating and settling %zu particles (dt = %.3g s); cached in %s\n", count, 2.5 * dt, bed_file.c_str());
     EngineOptions o;
-    o.dt = dt;
+    o.dt = 2.5 * dt;  // 0.5 x bound: stable; the settling path need not be accurate, only the bed
     o.track_energy = false;
     Engine e(world, paper, o);
     double mgd = 0.0;
@@ -136,9 +150,9 @@ int main(int argc, char** argv) {
   model::Slots no_vdw = paper;
   no_vdw.adhesion = false;
   std::size_t pairs = 0;
-  const double core1 = run_timed(world, paper, dt, 1, steps, &pairs);
-  const double core2 = run_timed(world, paper, dt, 2, steps, nullptr);
-  const double core1_novdw = run_timed(world, no_vdw, dt, 1, steps, nullptr);
+  const Rate core1 = run_timed(world, paper, dt, 1, steps, &pairs);
+  const Rate core2 = run_timed(world, paper, dt, 2, steps, nullptr);
+  const Rate core1_novdw = run_timed(world, no_vdw, dt, 1, steps, nullptr);
 
   double yade = 0.0;
   std::string yade_line;
@@ -158,13 +172,14 @@ int main(int argc, char** argv) {
   const io::json prov = io::provenance();
   std::printf("\nbed throughput, %zu particles, %zu list pairs, dt = %.3g s, code %s (%s)\n", count, pairs, dt,
               prov["code_version"].get<std::string>().c_str(), prov["build_type"].get<std::string>().c_str());
-  std::printf("  %-44s %12s\n", "run", "p-steps/s");
-  std::printf("  %-44s %12.3e\n", "core, paper model with vdW, 1 thread", core1);
-  std::printf("  %-44s %12.3e  (x%.2f of 1 thread)\n", "core, paper model with vdW, 2 threads", core2, core2 / core1);
-  std::printf("  %-44s %12.3e\n", "core, paper model without vdW, 1 thread", core1_novdw);
+  std::printf("  %-44s %12s %14s\n", "run", "p-steps/s", "per CPU-second");
+  std::printf("  %-44s %12.3e %14.3e\n", "core, paper model with vdW, 1 thread", core1.wall, core1.cpu);
+  std::printf("  %-44s %12.3e %14.3e  (wall x%.2f of 1 thread)\n", "core, paper model with vdW, 2 threads",
+              core2.wall, core2.cpu, core2.wall / core1.wall);
+  std::printf("  %-44s %12.3e %14.3e\n", "core, paper model without vdW, 1 thread", core1_novdw.wall, core1_novdw.cpu);
   if (yade > 0.0) {
     std::printf("  %-44s %12.3e\n", "YADE ViscEl (no vdW), 1 thread", yade);
-    std::printf("ratio core(paper, vdW, 1 thread) / YADE(ViscEl, 1 thread) = %.2f\n", core1 / yade);
+    std::printf("ratio core(paper, vdW, 1 thread) / YADE(ViscEl, 1 thread) = %.2f (wall time)\n", core1.wall / yade);
     std::printf("YADE run: %s", yade_line.c_str());
   }
   return 0;

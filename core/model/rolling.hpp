@@ -21,10 +21,10 @@ FF_INLINE RollingResult rolling_spring_slider(Vec3& moment, const Vec3& n, const
   const Vec3 w_r = w_relative - n * n.dot(w_relative);
   moment = rotate_into_tangent_plane(moment, n) - kr * dt * w_r;
   const double limit = mu_r * req * (normal_elastic > 0.0 ? normal_elastic : 0.0);
-  const double magnitude = moment.norm();
-  if (magnitude > limit) {
+  const double squared = moment.squaredNorm();
+  if (squared > limit * limit) {  // compared squared: the root is only needed when slipping
     const Vec3 trial = moment;
-    moment = magnitude > 0.0 ? Vec3(moment * (limit / magnitude)) : Vec3::Zero();
+    moment *= limit / std::sqrt(squared);
     return {moment, true, (trial - moment).dot(moment) / kr};
   }
   return {moment, false, 0.0};

@@ -1,4 +1,6 @@
 #pragma once
+#include <cmath>
+
 #include "core/model/vec.hpp"
 
 namespace ff::model {
@@ -28,10 +30,10 @@ FF_INLINE TangentialResult incremental_coulomb(Vec3& spring, const Vec3& n, cons
                                             double normal_elastic, double dt) {
   spring = rotate_into_tangent_plane(spring, n) - ks * dt * v_t;
   const double limit = mu * (normal_elastic > 0.0 ? normal_elastic : 0.0);
-  const double magnitude = spring.norm();
-  if (magnitude > limit) {
+  const double squared = spring.squaredNorm();
+  if (squared > limit * limit) {  // compared squared: the root is only needed when sliding
     const Vec3 trial = spring;
-    spring = magnitude > 0.0 ? Vec3(spring * (limit / magnitude)) : Vec3::Zero();
+    spring *= limit / std::sqrt(squared);
     return {spring, true, (trial - spring).dot(spring) / ks};
   }
   return {spring - eta_s * v_t, false, 0.0};
