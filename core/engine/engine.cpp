@@ -207,6 +207,14 @@ void Engine::rebuild() {
     }
   }
 
+  list_.constants.resize(list_.pair_count());
+  for (int i = 0; i < int(p.size()); ++i)
+    for (int q = list_.row_begin[i]; q < list_.row_begin[i + 1]; ++q) {
+      const int j = list_.partner[q];
+      list_.constants[q] = model::pair_constants(pair_mix_[p.species[i] * species_count_ + p.species[j]],
+                                                 p.radius[i], p.radius[j], p.mass[i], p.mass[j]);
+    }
+
   pair_force_.assign(list_.pair_count(), Vec3::Zero());
   pair_torque_a_.assign(list_.pair_count(), Vec3::Zero());
   pair_torque_b_.assign(list_.pair_count(), Vec3::Zero());
@@ -247,8 +255,8 @@ void Engine::compute_forces(double history_dt, double kick) {
           const Vec3 d = p.x[j] + list.shifts[list.image[q]] - xi;
           const double rj = p.radius[j];
           const double sum = ri + rj;
-          const double req = ri * rj / sum;
-          const double reach = kA ? sum + model::vdw_range(req) : sum;
+          const model::PairConstants& constants = list.constants[q];
+          const double reach = kA ? sum + model::vdw_range(constants.req) : sum;
           const double dist2 = d.squaredNorm();
           if (dist2 > reach * reach || (!kA && dist2 >= sum * sum)) {
             history[q] = model::ContactHistory{};
@@ -258,17 +266,17 @@ void Engine::compute_forces(double history_dt, double kick) {
             continue;
           }
           const double dist = std::sqrt(dist2);
-          const Vec3 nrm = d / dist;
+          const Vec3 nrm = d * (1.0 / dist);
           const double overlap = sum - dist;
           const model::MixedMaterial& mix = mix_row[p.species[j]];
           model::ContactCoefficients c;
           double lever_i = ri, lever_j = rj;
           if (overlap > 0.0) {
-            c = model::pair_coefficients(mix, ri, rj, p.mass[i], p.mass[j]);
+            c = model::coefficients(mix, constants);
             lever_i -= 0.5 * overlap;
             lever_j -= 0.5 * overlap;
           } else {
-            c.req = req;
+            c.req = constants.req;
             c.hamaker = mix.hamaker;
             c.z0 = mix.z0;
           }

@@ -6,7 +6,7 @@ namespace ff::model {
 
 MixedMaterial mix(const Material& a, const Material& b) {
   const double e = 0.5 * (a.restitution + b.restitution);
-  return {
+  MixedMaterial m{
       2.0 * a.modulus * b.modulus / (a.modulus + b.modulus),
       damping_ratio(e),
       0.5 * (a.stiffness_ratio + b.stiffness_ratio),
@@ -14,34 +14,31 @@ MixedMaterial mix(const Material& a, const Material& b) {
       0.5 * (a.rolling_friction + b.rolling_friction),
       std::sqrt(a.hamaker * b.hamaker),
       0.5 * (a.z0 + b.z0),
+      0.0,
+      0.0,
   };
+  m.shear_per_normal = 1.0 / m.stiffness_ratio;
+  m.shear_damping = std::sqrt(m.shear_per_normal);
+  return m;
 }
 
-namespace {
-ContactCoefficients coefficients(const MixedMaterial& m, double kn, double req, double mc) {
-  ContactCoefficients c{};
-  c.kn = kn;
-  c.ks = kn / m.stiffness_ratio;
-  c.eta_n = dashpot_coefficient(m.beta, mc, c.kn);
-  c.eta_s = dashpot_coefficient(m.beta, mc, c.ks);  // beta_s = beta_n (Section 2.1)
-  c.kr = rolling_stiffness(c.ks, req);
-  c.friction = m.friction;
-  c.rolling_friction = m.rolling_friction;
-  c.req = req;
-  c.hamaker = m.hamaker;
-  c.z0 = m.z0;
-  return c;
+PairConstants pair_constants(const MixedMaterial& m, double ra, double rb, double ma, double mb) {
+  const double kn = normal_stiffness(m.modulus, ra, rb);
+  return {ra * rb / (ra + rb), kn, dashpot_coefficient(m.beta, ma * mb / (ma + mb), kn)};
 }
-}  // namespace
+
+PairConstants wall_constants(const MixedMaterial& m, double r, double mass) {
+  const double kn = normal_stiffness(m.modulus, r, r);
+  return {r, kn, dashpot_coefficient(m.beta, mass, kn)};
+}
 
 ContactCoefficients pair_coefficients(const MixedMaterial& m, double ra, double rb, double ma,
                                       double mb) {
-  return coefficients(m, normal_stiffness(m.modulus, ra, rb), ra * rb / (ra + rb),
-                      ma * mb / (ma + mb));
+  return coefficients(m, pair_constants(m, ra, rb, ma, mb));
 }
 
 ContactCoefficients wall_coefficients(const MixedMaterial& m, double r, double mass) {
-  return coefficients(m, normal_stiffness(m.modulus, r, r), r, mass);
+  return coefficients(m, wall_constants(m, r, mass));
 }
 
 ContactEnergy contact_energy(const Slots& slots, const ContactCoefficients& c, double overlap,

@@ -36,6 +36,14 @@ struct Slots {
 // Parameters of one (material a, material b) combination after mixing.
 struct MixedMaterial {
   double modulus, beta, stiffness_ratio, friction, rolling_friction, hamaker, z0;
+  double shear_per_normal;  // ks / kn = 1 / stiffness_ratio
+  double shear_damping;     // eta_s / eta_n = sqrt(ks / kn), as beta_s = beta_n
+};
+
+// What a pair's coefficients need beyond its mixed material; the engine keeps these per pair in
+// the neighbour list, computed once per rebuild, since they depend only on the two bodies.
+struct PairConstants {
+  double req, kn, eta_n;
 };
 
 // Coefficients of one contact, from the mixed material and the two bodies.
@@ -70,6 +78,27 @@ struct ContactGeometry {
 // Pair mixing [choice, documented in docs/model.md]: moduli in series, restitution, stiffness
 // ratio, friction, rolling friction and z0 as arithmetic means, Hamaker A12 = sqrt(A1 A2).
 MixedMaterial mix(const Material& a, const Material& b);
+
+// Eq. 1, 4: the body-dependent constants of a pair (Req, kn, eta_n) and of a particle on a
+// wall (Req = R, m_c = m, kn = 4 Ec R [choice, MODEL.md]).
+PairConstants pair_constants(const MixedMaterial& m, double ra, double rb, double ma, double mb);
+PairConstants wall_constants(const MixedMaterial& m, double r, double mass);
+
+// Eq. 1-7: every coefficient of a contact from its constants.
+FF_INLINE ContactCoefficients coefficients(const MixedMaterial& m, const PairConstants& k) {
+  ContactCoefficients c;
+  c.kn = k.kn;
+  c.ks = k.kn * m.shear_per_normal;
+  c.eta_n = k.eta_n;
+  c.eta_s = k.eta_n * m.shear_damping;
+  c.kr = rolling_stiffness(c.ks, k.req);
+  c.friction = m.friction;
+  c.rolling_friction = m.rolling_friction;
+  c.req = k.req;
+  c.hamaker = m.hamaker;
+  c.z0 = m.z0;
+  return c;
+}
 
 // Eq. 1-7: coefficients of a particle pair.
 ContactCoefficients pair_coefficients(const MixedMaterial& m, double ra, double rb, double ma,

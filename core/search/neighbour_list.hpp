@@ -46,6 +46,7 @@ class NeighbourList {
   std::vector<int> partner;
   std::vector<std::uint8_t> image;  // image code of the partner's shift
   std::vector<model::ContactHistory> history;
+  std::vector<model::PairConstants> constants;  // per pair; filled by the engine after build
   std::vector<int> column_begin;  // transpose: pairs where particle j is the partner
   std::vector<int> column_pair;
   std::vector<int> wall_begin;  // wall candidates of particle i: [wall_begin[i], wall_begin[i+1])
