@@ -78,21 +78,23 @@ double Progress::elapsed() const {
 }
 
 void Progress::update(std::int64_t step, double sim_time) {
-  if (first_step_ < 0) first_step_ = step;
-  const auto now = std::chrono::steady_clock::now();
-  if (std::chrono::duration<double>(now - last_).count() < interval_) return;
-  last_ = now;
+  if (first_step_ < 0) last_step_ = first_step_ = step;
+  if (std::chrono::duration<double>(std::chrono::steady_clock::now() - last_).count() < interval_) return;
   print(step, sim_time, false);
 }
 
 void Progress::finish(std::int64_t step, double sim_time) { print(step, sim_time, true); }
 
 void Progress::print(std::int64_t step, double sim_time, bool final) {
-  if (!stream_) return;
-  if (first_step_ < 0) first_step_ = 0;
+  const auto now = std::chrono::steady_clock::now();
+  if (first_step_ < 0) last_step_ = first_step_ = 0;
+  const double since_last = std::chrono::duration<double>(now - last_).count();
   const double seconds = elapsed();
-  const double done = step - first_step_;
-  const double rate = seconds > 0.0 ? done / seconds : 0.0;
+  const double rate = final ? (seconds > 0.0 ? double(step - first_step_) / seconds : 0.0)
+                            : (since_last > 0.0 ? double(step - last_step_) / since_last : 0.0);
+  last_ = now;
+  last_step_ = step;
+  if (!stream_) return;
   const double percent = total_ > 0 ? 100.0 * double(step) / double(total_) : 100.0;
   const double eta = rate > 0.0 && total_ > step ? double(total_ - step) / rate : 0.0;
   std::fprintf(stream_, "[%s] step %lld/%lld (%.1f%%) t=%.4g s  %s %.0f s  %.3g particle-steps/s\n",

@@ -30,7 +30,8 @@ class RunRecord {
   std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
 };
 
-// Progress lines for long phases: step, simulated time, % done, ETA, throughput.
+// Progress lines for long phases: step, simulated time, % done, ETA, throughput (over the
+// interval since the previous line, so the ETA follows a run that slows down as it compacts).
 class Progress {
  public:
   Progress(std::string phase, std::int64_t total_steps, std::size_t particles, double interval_seconds,
@@ -49,6 +50,7 @@ class Progress {
   std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
   std::chrono::steady_clock::time_point last_ = start_;
   std::int64_t first_step_ = -1;
+  std::int64_t last_step_ = 0;  // step at the previous line: the rate shown is the recent one
 };
 
 }  // namespace ff::io
