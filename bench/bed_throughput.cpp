@@ -33,10 +33,11 @@ World bed_world(std::size_t count, std::uint64_t seed) {
   w.species = {steel};
   w.wall_materials = {steel};
   std::mt19937_64 rng(seed);
-  const auto diameters = cases::sample_lognormal_diameters(89e-6, 0.30, 45e-6, 150e-6, count, rng);
+  const cases::PsdSampler baseline(cases::load_psd(std::string(FINEFLOW_SOURCE_DIR) + "/data/psd/baseline.csv"));
   std::vector<double> radii;
   double volume = 0.0;
-  for (double d : diameters) {
+  for (std::size_t i = 0; i < count; ++i) {
+    const double d = baseline.draw(rng);
     radii.push_back(0.5 * d);
     volume += M_PI / 6.0 * d * d * d;
   }
@@ -105,7 +106,7 @@ int main(int argc, char** argv) {
   app.add_option("--yade-script", yade_script, "YADE side of the benchmark");
   app.add_flag("--no-yade", no_yade, "skip YADE");
   CLI11_PARSE(app, argc, argv);
-  if (bed_file.empty()) bed_file = "bench_bed_" + std::to_string(count) + ".csv";
+  if (bed_file.empty()) bed_file = "bench_bed_baseline_" + std::to_string(count) + ".csv";
 
   model::Slots paper;  // all slots on: the paper model with vdW
   World world = bed_world(count, 2019);
