@@ -158,8 +158,10 @@ int main(int argc, char** argv) {
   double yade = 0.0;
   std::string yade_line;
   if (!no_yade) {
+    char dt_text[32];
+    std::snprintf(dt_text, sizeof dt_text, "%.17g", dt);
     const std::string cmd = "yade -j 1 -n -x " + yade_script + " " + bed_file + " " + std::to_string(yade_steps) +
-                            " " + std::to_string(dt) + " 2>/dev/null";
+                            " " + dt_text + " 2>/dev/null";
     std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(cmd.c_str(), "r"), pclose);
     char buffer[4096];
     while (pipe && std::fgets(buffer, sizeof buffer, pipe.get())) {
