@@ -1,0 +1,122 @@
+// Determinism across thread counts (DESIGN.md, "Performance design"): a polydisperse assembly
+// with every slot on (vdW included) falling onto a floor in a y-periodic box, run from identical
+// inputs with one and with two OpenMP threads, must give bit-identical states.
+#include <gtest/gtest.h>
+#include <omp.h>
+
+#include <cmath>
+#include <random>
+#include <string>
+
+#include "core/engine/engine.hpp"
+
+namespace ff {
+namespace {
+
+// ~600 particles, radii 10-40 um, on a jittered lattice with no initial overlap (each sphere
+// stays inside its own lattice cell), thrown downwards with random velocities and spins so that
+// many collisions, sliding contacts, vdW contacts and floor impacts happen within the run.
+World falling_assembly() {
+  World w;
+  model::Material mat;
+  w.species = {mat};
+  w.wall_materials = {mat};
+  const double r_min = 10e-6, r_max = 40e-6;
+  const double a = 2.0 * r_max + 3e-6;  // lattice spacing
+  const int nx = 10, ny = 6, nz = 10;
+  w.box.lo = Vec3(0.0, 0.0, 0.0);
+  w.box.hi = Vec3(nx * a, ny * a, nz * a);
+  w.box.periodic = {false, true, false};
+  Wall floor;
+  floor.name = "floor";
+  w.walls.push_back(floor);
+  std::mt19937_64 rng(424242);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0), radius(r_min, r_max);
+  std::int64_t id = 0;
+  for (int k = 0; k < nz; ++k)
+    for (int j = 0; j < ny; ++j)
+      for (int i = 0; i < nx; ++i) {
+        const double r = radius(rng);
+        const double room = 0.5 * a - r - 0.5e-6;  // jitter that keeps the sphere in its cell
+        const Vec3 centre((i + 0.5) * a, (j + 0.5) * a, (k + 0.5) * a);
+        const Vec3 x = centre + room * Vec3(unit(rng), unit(rng), unit(rng));
+        const Vec3 v = Vec3(unit(rng), unit(rng), unit(rng) - 1.5);
+        const Vec3 spin = 2e4 * Vec3(unit(rng), unit(rng), unit(rng));
+        w.particles.add(id, 0, r, mat.density, x, v, spin);
+        id += 3;  // ids are not indices
+      }
+  return w;
+}
+
+struct RunResult {
+  std::vector<std::int64_t> id;
+  std::vector<Vec3> x, v, w;
+  EnergyLedger energy;
+  std::int64_t rebuilds;
+  int loaded_contacts;  // pairs and wall contacts holding a shear spring at the end
+};
+
+RunResult run(const World& world, int threads, int steps) {
+  omp_set_num_threads(threads);
+  EXPECT_EQ(omp_get_max_threads(), threads);
+  model::Slots slots;  // all on, vdW included
+  EngineOptions opt;
+  opt.dt = 0.2 * timestep_bound(world, slots).dt_critical;
+  Engine e(world, slots, opt);
+  e.run(steps);
+  RunResult r;
+  const Particles& p = e.world().particles;
+  for (std::int64_t id : world.particles.id) {
+    const int i = e.index_of(id);
+    r.id.push_back(id);
+    r.x.push_back(p.x[i]);
+    r.v.push_back(p.v[i]);
+    r.w.push_back(p.w[i]);
+  }
+  r.energy = e.energy();
+  r.rebuilds = e.rebuilds();
+  r.loaded_contacts = 0;
+  for (const auto& h : e.neighbours().history) r.loaded_contacts += h.shear.squaredNorm() > 0.0;
+  for (const auto& h : e.neighbours().wall_history) r.loaded_contacts += h.shear.squaredNorm() > 0.0;
+  return r;
+}
+
+TEST(Determinism, OneAndTwoThreadsGiveBitIdenticalStates) {
+  const World world = falling_assembly();
+  ASSERT_EQ(world.particles.size(), 600u);
+  const int steps = 3000;
+  const int before = omp_get_max_threads();
+  const RunResult one = run(world, 1, steps);
+  const RunResult two = run(world, 2, steps);
+  omp_set_num_threads(before);
+
+  // The run must have done something worth comparing: many list rebuilds (so re-sorting and
+  // history carry-over are exercised), loaded contacts, and real dissipation.
+  EXPECT_GT(one.rebuilds, 50);
+  EXPECT_GT(one.loaded_contacts, 10);
+  EXPECT_GT(one.energy.dissipated_normal_dashpot, 0.0);
+  EXPECT_GT(one.energy.dissipated_sliding, 0.0);
+  EXPECT_GT(one.energy.dissipated_rolling, 0.0);
+  EXPECT_GT(one.energy.dissipated(), 0.2 * one.energy.kinetic_translational);
+
+  int mismatched = 0;
+  for (std::size_t k = 0; k < one.id.size(); ++k) {
+    const bool same = one.x[k] == two.x[k] && one.v[k] == two.v[k] && one.w[k] == two.w[k];
+    if (!same && mismatched++ < 5)
+      ADD_FAILURE() << "particle " << one.id[k] << " differs: x " << one.x[k].transpose() << " vs "
+                    << two.x[k].transpose() << "; v " << one.v[k].transpose() << " vs "
+                    << two.v[k].transpose();
+  }
+  EXPECT_EQ(mismatched, 0) << "particles with a different state at 2 threads";
+  EXPECT_EQ(one.rebuilds, two.rebuilds);
+  EXPECT_EQ(one.loaded_contacts, two.loaded_contacts);
+  // the ledger is summed in a fixed order too
+  EXPECT_EQ(one.energy.dissipated_normal_dashpot, two.energy.dissipated_normal_dashpot);
+  EXPECT_EQ(one.energy.dissipated_shear_dashpot, two.energy.dissipated_shear_dashpot);
+  EXPECT_EQ(one.energy.dissipated_sliding, two.energy.dissipated_sliding);
+  EXPECT_EQ(one.energy.dissipated_rolling, two.energy.dissipated_rolling);
+  EXPECT_EQ(one.energy.stored(), two.energy.stored());
+}
+
+}  // namespace
+}  // namespace ff
