@@ -16,7 +16,12 @@ struct TangentialResult {
 FF_INLINE Vec3 rotate_into_tangent_plane(const Vec3& stored, const Vec3& n) {
   const double before = stored.squaredNorm();
   if (before == 0.0) return stored;
-  Vec3 projected = stored - n * n.dot(stored);
+  const double normal_part = n.dot(stored);
+  const Vec3 projected = stored - n * normal_part;
+  const double x = normal_part * normal_part;  // before - after
+  // The normal turns little per step: then sqrt(before/after) = 1 + x/(2 before) + O(x^2/before^2)
+  // to below rounding, without the root.
+  if (x < 1e-8 * before) return projected * (1.0 + 0.5 * x / before);
   const double after = projected.squaredNorm();
   if (after == 0.0) return Vec3::Zero();
   return projected * std::sqrt(before / after);
