@@ -269,17 +269,17 @@ void Engine::compute_forces(double history_dt, double kick) {
           const Vec3 nrm = d * (1.0 / dist);
           const double overlap = sum - dist;
           const model::MixedMaterial& mix = mix_row[p.species[j]];
-          model::ContactCoefficients c;
-          double lever_i = ri, lever_j = rj;
-          if (overlap > 0.0) {
-            c = model::coefficients(mix, constants);
-            lever_i -= 0.5 * overlap;
-            lever_j -= 0.5 * overlap;
-          } else {
-            c.req = constants.req;
-            c.hamaker = mix.hamaker;
-            c.z0 = mix.z0;
+          if (overlap <= 0.0) {
+            // within the vdW range only (kA): a central force, no springs, no torques
+            model::ContactHistory& h = history[q];
+            if (h.shear.squaredNorm() + h.rolling.squaredNorm() != 0.0) h = model::ContactHistory{};
+            pair_force_[q] = -model::vdw_force(mix.hamaker, constants.req, mix.z0, -overlap) * nrm;
+            pair_torque_a_[q].setZero();
+            pair_torque_b_[q].setZero();
+            continue;
           }
+          const model::ContactCoefficients c = model::coefficients(mix, constants);
+          const double lever_i = ri - 0.5 * overlap, lever_j = rj - 0.5 * overlap;
           model::ContactGeometry g;
           g.n = nrm;
           g.overlap = overlap;
