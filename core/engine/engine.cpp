@@ -283,7 +283,8 @@ void Engine::compute_forces(double history_dt, double kick) {
           model::ContactGeometry g;
           g.n = nrm;
           g.overlap = overlap;
-          g.v_contact = (p.v[j] - lever_j * p.w[j].cross(nrm)) - (p.v[i] + lever_i * p.w[i].cross(nrm));
+          // (vj + wj x (-lever_j n)) - (vi + wi x (lever_i n)), with one cross product
+          g.v_contact = p.v[j] - p.v[i] - (lever_j * p.w[j] + lever_i * p.w[i]).cross(nrm);
           g.w_relative = p.w[i] - p.w[j];
           const model::ContactForces out =
               model::evaluate_contact<kN, kT, kR, kA>(c, g, history[q], history_dt);
