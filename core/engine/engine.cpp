@@ -436,8 +436,8 @@ EnergyLedger Engine::energy() const {
       const int j = list_.partner[q];
       const double dist = (p.x[j] + list_.shift(q) - p.x[i]).norm();
       const double overlap = p.radius[i] + p.radius[j] - dist;
-      const auto c = model::pair_coefficients(pair_mix_[p.species[i] * species_count_ + p.species[j]],
-                                              p.radius[i], p.radius[j], p.mass[i], p.mass[j]);
+      const auto c = model::coefficients(pair_mix_[p.species[i] * species_count_ + p.species[j]],
+                                         list_.constants[q]);
       if (overlap > 0.0 || slots_.adhesion) add(model::contact_energy(slots_, c, overlap, list_.history[q]));
     }
     for (int s = list_.wall_begin[i]; s < list_.wall_begin[i + 1]; ++s) {
