@@ -53,7 +53,8 @@ target_include_directories(fineflow_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(fineflow_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
 target_compile_definitions(fineflow_core PUBLIC
   FINEFLOW_BUILD_TYPE="${CMAKE_BUILD_TYPE}"
-  FINEFLOW_COMPILER="${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}")
+  FINEFLOW_COMPILER="${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}"
+  FINEFLOW_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/core/app/main.cpp)
   add_executable(fineflow core/app/main.cpp)

@@ -3,6 +3,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <map>
+#include <numbers>
+#include <random>
 
 namespace ff::io {
 
@@ -254,6 +256,273 @@ SceneCase read_scene(ObjectReader& root) {
   return s;
 }
 
+
+// --- the powder case types (spreading, repose, adhesion) -------------------------------------
+
+// A sub-object read with its own reader; absent means all defaults.
+struct SubObject {
+  const json empty = json::object();
+  const json* object;
+  ObjectReader reader;
+  SubObject(ObjectReader& parent, const std::string& key)
+      : object(parent.object(key, false)),
+        reader(object ? *object : empty, parent.path_of(key), parent.canonical_slot(key)) {}
+};
+
+cases::Psd read_psd(ObjectReader& parent, const std::string& key, const std::string& fallback) {
+  json& canon = parent.canonical_slot(key);
+  const std::string path = parent.path_of(key);
+  cases::Psd psd;
+  const json* object = parent.has_object(key) ? parent.object(key, false) : nullptr;
+  if (object) {
+    // an inline table, as the canonical form writes it: bins [d_min, d_max, mass_fraction] in SI
+    json entry;
+    ObjectReader r(*object, path, entry);
+    psd.name = r.text("name", "inline");
+    const json* bins = r.array("bins", true);
+    double total = 0.0;
+    for (std::size_t i = 0; i < bins->size(); ++i) {
+      const json& b = (*bins)[i];
+      const std::string bp = path + ".bins[" + std::to_string(i) + "]";
+      if (!b.is_array() || b.size() != 3 || !b[0].is_number() || !b[1].is_number() || !b[2].is_number())
+        throw CaseError(bp, "must be [d_min, d_max, mass_fraction] numbers in SI units");
+      const double a = b[0], c = b[1], w = b[2];
+      if (!(a > 0.0 && c >= a && w >= 0.0)) throw CaseError(bp, "need 0 < d_min <= d_max and mass_fraction >= 0");
+      if (w > 0.0) psd.bins.push_back({a, c, w});
+      total += w;
+    }
+    if (psd.bins.empty()) throw CaseError(path + ".bins", "must hold at least one bin with mass");
+    if (std::abs(total - 1.0) > 5e-3) throw CaseError(path + ".bins", "mass fractions sum to " + std::to_string(total) + ", allowed 1 within 0.005");
+    for (auto& b : psd.bins) b.mass_fraction /= total;
+    r.finish();
+  } else {
+    const std::string name = parent.text(key, fallback);
+    const bool is_path = name.find('/') != std::string::npos || name.ends_with(".csv");
+    const std::string file = is_path ? name : data_dir() + "/psd/" + name + ".csv";
+    try {
+      psd = cases::load_psd(file);
+    } catch (const std::exception& e) {
+      throw CaseError(path, std::string(e.what()) + " (give a shipped table: baseline, fines, pda, pdb, pdc; a .csv path; or {name, bins})");
+    }
+    psd.name = is_path ? file : name;
+  }
+  canon = json::object();
+  canon["name"] = psd.name;
+  canon["bins"] = json::array();
+  for (const auto& b : psd.bins) canon["bins"].push_back({b.d_min, b.d_max, b.mass_fraction});
+  return psd;
+}
+
+double sphere_volume(double d) { return std::numbers::pi / 6.0 * d * d * d; }
+
+PowderSpec read_powder(ObjectReader& root, const std::string& default_coarse, bool fines_allowed) {
+  PowderSpec p;
+  const auto materials = read_materials(root);
+  SubObject powders(root, "powders");
+  std::string coarse_material, fine_material;
+  {
+    SubObject c(powders.reader, "coarse");
+    p.coarse = read_psd(c.reader, "psd", default_coarse);
+    coarse_material = c.reader.text("material", materials.begin()->first);
+    find_material(materials, coarse_material, c.reader.path_of("material"));
+    c.reader.finish();
+  }
+  {
+    SubObject f(powders.reader, "fine");
+    p.fine = read_psd(f.reader, "psd", "fines");
+    fine_material = f.reader.text("material", materials.begin()->first);
+    find_material(materials, fine_material, f.reader.path_of("material"));
+    f.reader.finish();
+  }
+  powders.reader.finish();
+  p.fine_fraction = root.number("fine_fraction", Dimension::Dimensionless, 0.0, {0.0, 1.0, false, true});
+  if (!fines_allowed && p.fine_fraction > 0.0)
+    throw CaseError(root.path_of("fine_fraction"), "must be 0 for this case type");
+  for (const auto& [name, material] : {std::pair{"coarse", coarse_material}, std::pair{"fine", fine_material}}) {
+    model::Material m = find_material(materials, material, root.path_of("powders"));
+    m.name = name;
+    p.species.push_back(m);
+  }
+  for (const auto& [name, m] : materials) p.wall_materials.push_back(m);
+  const std::string wall = root.text("wall_material", materials.begin()->first);
+  find_material(materials, wall, root.path_of("wall_material"));
+  p.wall_material = int(std::distance(materials.begin(), materials.find(wall)));
+  p.gravity = root.vector("gravity", Dimension::Acceleration, Vec3(0.0, 0.0, -9.81));
+  p.d50 = p.coarse.d50();
+  for (const auto* t : {&p.coarse, &p.fine})
+    for (const auto& b : t->bins) p.d_max = std::max(p.d_max, b.d_max);
+  return p;
+}
+
+DepositionSpec read_deposition(ObjectReader& root) {
+  DepositionSpec d;
+  SubObject o(root, "deposition");
+  ObjectReader& r = o.reader;
+  d.insertion_fraction = r.number("insertion_fraction", Dimension::Dimensionless, 0.2, {0.0, 0.3, true, false});
+  d.ke_threshold = r.number("ke_threshold", Dimension::Energy, 1e-14, positive());
+  d.min_time = r.number("min_time", Dimension::Time, 2e-3, non_negative());
+  d.max_time = r.number("max_time", Dimension::Time, 0.3, positive());
+  if (d.max_time <= d.min_time) throw CaseError(r.path_of("max_time"), "must exceed deposition.min_time");
+  r.finish();
+  return d;
+}
+
+std::string read_scale(ObjectReader& root) {
+  return root.text("scale", "quick", {"smoke", "quick", "paper"});
+}
+
+// STUDY.md: a smaller scale shrinks the domain, never the physics. Paper: L = W = 1400 um.
+double scale_factor(const std::string& scale) {
+  return scale == "paper" ? 1.0 : scale == "quick" ? 0.5 : 0.25;
+}
+
+SpreadingCase read_spreading(ObjectReader& root) {
+  SpreadingCase s;
+  s.common = read_common(root, "spreading");
+  s.scale = read_scale(root);
+  s.powder = read_powder(root, "baseline", true);
+  s.deposition = read_deposition(root);
+  const double f = scale_factor(s.scale);
+  {
+    SubObject o(root, "geometry");
+    ObjectReader& r = o.reader;
+    s.pile_length = r.number("pile_length", Dimension::Length, 1400e-6 * f, positive());
+    s.width = r.number("width", Dimension::Length, 1400e-6 * f, positive());
+    s.pile_volume_factor = r.number("pile_volume_factor", Dimension::Dimensionless, 0.40, {0.0, 0.6, true, false});
+    if (s.width < 2.0 * s.powder.d_max)
+      throw CaseError(r.path_of("width"), "must be at least twice the largest diameter (" + std::to_string(s.powder.d_max) + " m)");
+    // the settled pile fits in the container only below random close packing
+    s.insertion_height = s.pile_volume_factor * s.pile_length * s.pile_length * s.pile_length /
+                         (s.deposition.insertion_fraction * s.pile_length * s.width);
+    r.finish();
+  }
+  const double pile_volume = s.pile_volume_factor * std::pow(s.pile_length, 3);
+  {
+    SubObject o(root, "blade");
+    ObjectReader& r = o.reader;
+    s.blade_thickness = r.number("thickness", Dimension::Length, 100e-6, positive());
+    s.blade_gap = r.number("gap", Dimension::Length, 3.0 * s.powder.d50, positive());
+    s.blade_speed = r.number("speed", Dimension::Velocity, 0.025, positive());
+    // tall enough never to be overtopped: above the insertion region
+    s.blade_height = r.number("height", Dimension::Length, s.insertion_height + 2.0 * s.powder.d_max, positive());
+    if (s.blade_height <= s.insertion_height)
+      throw CaseError(r.path_of("height"), "must exceed the insertion height " + std::to_string(s.insertion_height) + " m, or the pile overtops the blade");
+    r.finish();
+  }
+  // travel that lays the whole pile as a layer of solid fraction 0.5 under the gap
+  const double expected_travel = pile_volume / (0.5 * s.blade_gap * s.width);
+  {
+    SubObject o(root, "spreading");
+    ObjectReader& r = o.reader;
+    s.stages = int(r.integer("stages", 6, {1.0, 99.0}));
+    s.stage_spacing = r.number("stage_spacing", Dimension::Length, expected_travel / (s.stages + 1), positive());
+    s.max_travel = r.number("max_travel", Dimension::Length, 2.0 * expected_travel + s.pile_length, positive());
+    if (s.max_travel < s.stages * s.stage_spacing)
+      throw CaseError(r.path_of("max_travel"), "must reach the last stage (stages x stage_spacing = " +
+                                                   std::to_string(s.stages * s.stage_spacing) + " m)");
+    s.stop_after_deposition = r.boolean("stop_after_deposition", false);
+    s.comoving_threshold = r.number("comoving_threshold", Dimension::Dimensionless, 0.9, {0.0, 1.0, true, true});
+    r.finish();
+  }
+  s.bed_length = s.pile_length + s.max_travel + 2.0 * s.powder.d_max;
+  {
+    SubObject o(root, "sampling");
+    ObjectReader& r = o.reader;
+    s.sampling_trailing_margin = r.number("trailing_margin", Dimension::Length, s.pile_length, non_negative());
+    s.sampling_height = r.number("height", Dimension::Length, 2.0 * s.powder.d50, positive());
+    r.finish();
+  }
+  return s;
+}
+
+ReposeCase read_repose(ObjectReader& root) {
+  ReposeCase c;
+  c.common = read_common(root, "repose");
+  c.scale = read_scale(root);
+  c.powder = read_powder(root, "baseline", true);
+  c.deposition = read_deposition(root);
+  const double f = scale_factor(c.scale);
+  SubObject o(root, "cylinder");
+  ObjectReader& r = o.reader;
+  c.cylinder_radius = r.number("radius", Dimension::Length, 800e-6 * f, positive());
+  // 9716 particles at the paper's radius (its Figure 5); the count scales with the volume
+  const double ratio = c.cylinder_radius / 800e-6;
+  c.particle_count = r.integer("particle_count", std::max<std::int64_t>(10, std::llround(9716.0 * ratio * ratio * ratio)), {1.0, 1e8});
+  c.lift_speed = r.number("lift_speed", Dimension::Velocity, 0.01, positive());
+  if (c.cylinder_radius < 2.0 * c.powder.d_max)
+    throw CaseError(r.path_of("radius"), "must be at least twice the largest diameter");
+  // expected solid volume from the tables' mean particle volume
+  double solid = 0.0;
+  {
+    cases::PsdSampler sampler(c.powder.coarse);
+    std::mt19937_64 rng(12345);
+    for (int i = 0; i < 4000; ++i) solid += sphere_volume(sampler.draw(rng));
+    solid *= double(c.particle_count) / 4000.0 / (1.0 - c.powder.fine_fraction);
+  }
+  const double area = std::numbers::pi * c.cylinder_radius * c.cylinder_radius;
+  c.insertion_height = 1.2 * solid / (c.deposition.insertion_fraction * area);  // margin for sampling noise
+  c.cylinder_height = r.number("height", Dimension::Length, c.insertion_height + 2.0 * c.powder.d_max, positive());
+  if (c.cylinder_height <= c.insertion_height)
+    throw CaseError(r.path_of("height"), "must exceed the insertion height " + std::to_string(c.insertion_height) + " m");
+  r.finish();
+  {
+    SubObject a(root, "angle");
+    ObjectReader& q = a.reader;
+    c.bin_width = q.number("bin_width", Dimension::Length, c.powder.d50, positive());
+    c.fit_low = q.number("fit_low", Dimension::Dimensionless, 0.1, {0.0, 1.0});
+    c.fit_high = q.number("fit_high", Dimension::Dimensionless, 0.9, {0.0, 1.0});
+    if (c.fit_high <= c.fit_low) throw CaseError(q.path_of("fit_high"), "must exceed angle.fit_low");
+    q.finish();
+  }
+  c.domain_half_width = 6.0 * c.cylinder_radius;
+  return c;
+}
+
+AdhesionCase read_adhesion(ObjectReader& root) {
+  AdhesionCase c;
+  c.common = read_common(root, "adhesion");
+  c.scale = read_scale(root);
+  c.mode = root.text("mode", "escape", {"escape", "tapoff"});
+  c.powder = read_powder(root, c.mode == "escape" ? "fines" : "pda", false);
+  c.deposition = read_deposition(root);
+  {
+    SubObject o(root, "escape");
+    ObjectReader& r = o.reader;
+    json& canon = r.canonical_slot("radii");
+    canon = json::array();
+    if (const json* list = r.array("radii", false)) {
+      for (std::size_t i = 0; i < list->size(); ++i) {
+        json one;
+        const json wrapped = {{"r", (*list)[i]}};
+        ObjectReader item(wrapped, r.path_of("radii[" + std::to_string(i) + "]"), one);
+        c.escape_radii.push_back(item.number("r", Dimension::Length, {}, positive()));
+        canon.push_back(c.escape_radii.back());
+      }
+      if (c.escape_radii.size() < 2) throw CaseError(r.path_of("radii"), "must list at least 2 radii");
+    } else {
+      for (int i = 0; i < 12; ++i) {
+        c.escape_radii.push_back(4e-6 * std::pow(10.0, i / 11.0));  // 4-40 um, log-spaced
+        canon.push_back(c.escape_radii.back());
+      }
+    }
+    c.refine_rounds = int(r.integer("refine_rounds", 2, {0.0, 10.0}));
+    c.radii_per_round = int(r.integer("radii_per_round", 12, {2.0, 1000.0}));
+    c.reference_gravity = r.number("reference_gravity", Dimension::Acceleration, 9.81, positive());
+    c.escape_time = r.number("time", Dimension::Time, 3e-3, positive());
+    r.finish();
+  }
+  {
+    SubObject o(root, "tapoff");
+    ObjectReader& r = o.reader;
+    const std::int64_t count = c.scale == "paper" ? 5000 : c.scale == "quick" ? 1000 : 100;
+    c.particle_count = r.integer("particle_count", count, {1.0, 1e8});
+    c.coverage = r.number("coverage", Dimension::Dimensionless, 0.15, {0.0, 0.5, true, false});
+    c.tap_speed = r.number("tap_speed", Dimension::Velocity, 7e-3, positive());
+    c.tap_time = r.number("tap_time", Dimension::Time, 2e-3, positive());
+    r.finish();
+  }
+  return c;
+}
 }  // namespace
 
 namespace {
@@ -289,14 +558,29 @@ CaseFile parse_case(const json& document) {
   CaseFile out;
   out.canonical = json::object();
   ObjectReader root(document, "$", out.canonical);
-  out.case_type = root.text("case_type", {}, {"scene"});
+  out.case_type = root.text("case_type", {}, {"scene", "spreading", "repose", "adhesion"});
   if (out.case_type == "scene") out.scene = read_scene(root);
+  else if (out.case_type == "spreading") out.spreading = read_spreading(root);
+  else if (out.case_type == "repose") out.repose = read_repose(root);
+  else out.adhesion = read_adhesion(root);
   root.finish();
   out.case_id = hash_canonical(out.canonical);
   return out;
 }
 
 CaseFile load_case(const std::string& file) { return parse_case(load_json_file(file)); }
+
+const CommonSpec& CaseFile::common() const {
+  if (scene) return scene->common;
+  if (spreading) return spreading->common;
+  if (repose) return repose->common;
+  return adhesion->common;
+}
+
+std::string data_dir() {
+  if (const char* env = std::getenv("FINEFLOW_DATA")) return env;
+  return FINEFLOW_DATA_DIR;
+}
 
 EngineOptions engine_options(const CommonSpec& common, const model::TimestepBound& bound) {
   EngineOptions o;

@@ -41,6 +41,7 @@ class ObjectReader {
   ObjectReader(const ObjectReader&) = delete;
 
   bool has(const std::string& key) const { return object_.contains(key); }
+  bool has_object(const std::string& key) const { return has(key) && object_.at(key).is_object(); }
   const std::string& path() const { return path_; }
   std::string path_of(const std::string& key) const { return path_ + "." + key; }
 
