@@ -98,6 +98,10 @@ int main(int argc, char** argv) {
   auto* timestep = app.add_subcommand("timestep", "print the timestep bound per mode and the dt a case uses");
   timestep->add_option("case", case_path, "case file (JSON)")->required();
 
+  // The pipeline asks this for case ids instead of re-implementing the canonical hash.
+  auto* case_info = app.add_subcommand("case", "print a case file's case_id and canonical form as JSON");
+  case_info->add_option("case", case_path, "case file (JSON)")->required();
+
   std::string radius = "10 um", z0 = "0.7 nm", hamaker = "1.6e-19 J", density = "5500", gravity = "9.81";
   auto* calibrate = app.add_subcommand("calibrate", "Eq. 12: cut-off z0 from the adhering radius, and back");
   calibrate->require_subcommand(1);
@@ -115,6 +119,11 @@ int main(int argc, char** argv) {
   try {
     if (*run) return run_command(case_path, out_dir, threads);
     if (*timestep) return timestep_command(case_path);
+    if (*case_info) {
+      const io::CaseFile c = io::load_case(case_path);
+      std::cout << nlohmann::json{{"case_id", c.case_id}, {"canonical", c.canonical}}.dump() << '\n';
+      return 0;
+    }
     const double a = quantity(hamaker, io::Dimension::Energy, "--hamaker");
     const double rho = quantity(density, io::Dimension::Density, "--density");
     const double g = quantity(gravity, io::Dimension::Acceleration, "--gravity");
