@@ -1,0 +1,205 @@
+"""python3 -m pipeline {study, report, drift, compare, cases}: docs/pipeline.md."""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from pathlib import Path
+
+from . import compare as compare_mod
+from . import drift as drift_mod
+from . import report as report_mod
+from .runner import Job, Options, Runner, read_json
+from .solvers import CommandError, Fineflow, source_code_version
+from .sweeps import STUDIES, SWEEPS
+
+
+def _only(values: list[str] | None) -> list[str] | None:
+    if not values:
+        return None
+    out = []
+    for v in values:
+        out += [s for s in v.split(",") if s]
+    return out
+
+
+def write_case_files(specs, case_dir: Path) -> dict[str, Path]:
+    """One JSON per case; rewritten only when its content changed."""
+    case_dir.mkdir(parents=True, exist_ok=True)
+    files = {}
+    for spec in specs:
+        path = case_dir / f"{spec.label}.json"
+        text = json.dumps(spec.document, indent=2, sort_keys=True) + "\n"
+        if not path.exists() or path.read_text() != text:
+            path.write_text(text)
+        files[spec.label] = path
+    return files
+
+
+def plan(args, ff: Fineflow, out=sys.stderr) -> tuple[list[Job], str]:
+    specs = STUDIES[args.study](args.scale, args.seeds, _only(args.only))
+    runs = Path(args.runs)
+    files = write_case_files(specs, runs / "cases")
+    solvers = ["core", "yade"] if args.solver == "both" else [args.solver]
+    jobs, invalid = [], []
+    for spec in specs:
+        try:
+            case_id, _ = ff.case_info(files[spec.label])
+        except CommandError as e:
+            invalid.append((spec, str(e)))
+            case_id = None
+        for solver in solvers:
+            run_dir = runs / (case_id or f"invalid-{spec.label}") / solver
+            job = Job(spec, solver, files[spec.label], case_id or "", run_dir, run_dir.with_name(solver + ".log"))
+            if case_id is None:
+                job.status, job.error = "failed", f"invalid case file: {dict(invalid)[spec]}"
+            jobs.append(job)
+    for spec, error in invalid:
+        print(f"pipeline: {spec.label}: {error}", file=out)
+    return jobs, f"{args.study}-{args.scale}"
+
+
+def cmd_study(args) -> int:
+    ff = Fineflow(args.fineflow)
+    try:
+        jobs, study = plan(args, ff)
+    except ValueError as e:
+        print(f"pipeline: error: {e}", file=sys.stderr)
+        return 2
+    code_version = args.code_version or source_code_version()
+    if args.dry_run:
+        for j in jobs:
+            print(f"{j.case_id or '-':16}  {j.solver:4}  {j.spec.label}  {j.case_file}")
+        return 0
+    threads = args.threads or max(1, (os.cpu_count() or 1) // args.workers)
+    options = Options(runs=Path(args.runs), db=Path(args.db), study=study, workers=args.workers, threads=threads,
+                      code_version=code_version, retry_failed=not args.skip_failed,
+                      progress_seconds=args.progress_seconds, yade=args.yade)
+    print(f"pipeline: study {study}: {len(jobs)} runs ({args.solver}), {args.workers} worker(s) x {threads} thread(s), "
+          f"code version {code_version}, database {args.db}, run folders under {args.runs}", file=sys.stderr)
+    runner = Runner(ff, options)
+    runner.run([j for j in jobs])
+    if runner.stopping:
+        print("pipeline: interrupted; run the same command again to resume", file=sys.stderr)
+        return 130
+    failed = [j for j in jobs if j.status == "failed"]
+    done = sum(j.status == "done" for j in jobs)
+    reused = sum(j.status == "reused" for j in jobs)
+    print(f"pipeline: study {study} finished: {done} ran, {reused} already complete, {len(failed)} failed", file=sys.stderr)
+    for j in failed:
+        print(f"  FAILED {j.key} ({j.case_id or 'no case id'}): {j.error}", file=sys.stderr)
+    if not args.no_report:
+        if not Path(args.db).exists():
+            print(f"pipeline: no database at {args.db} (nothing was ingested): no report", file=sys.stderr)
+        else:
+            failures = [{"label": j.spec.label, "case_id": j.case_id, "solver": j.solver, "error": j.error} for j in failed]
+            solver = "yade" if args.solver == "yade" else "core"
+            index = report_mod.build(Path(args.db), Path(args.report), study=study, solver=solver,
+                                     code_version=code_version, pipeline_failures=failures)
+            print(f"pipeline: report {index} (and {Path(args.report) / 'report.md'})", file=sys.stderr)
+            if args.solver == "both":
+                rows, speed = compare_mod.compare(Path(args.db), code_version=code_version)
+                print(f"pipeline: core vs YADE: {compare_mod.write_outputs(rows, speed, Path(args.report))}", file=sys.stderr)
+    return 1 if failed else 0
+
+
+def cmd_report(args) -> int:
+    state = read_json(Path(args.runs) / "studies" / f"{args.study}.json") if args.study else None
+    failures = [j for j in (state or {}).get("jobs", []) if j.get("status") == "failed"]
+    index = report_mod.build(Path(args.db), Path(args.out), study=args.study, solver=args.solver,
+                             code_version=args.code_version, pipeline_failures=failures)
+    print(index)
+    return 0
+
+
+def cmd_drift(args) -> int:
+    try:
+        config = drift_mod.load_tolerances(args.tolerances)
+        base = drift_mod.resolve_version(Path(args.db), args.base)
+        head = drift_mod.resolve_version(Path(args.db), args.head)
+    except (drift_mod.DriftError, FileNotFoundError) as e:
+        print(f"pipeline drift: error: {e}", file=sys.stderr)
+        return 2
+    rows = drift_mod.drift_rows(Path(args.db), base, head, config)
+    paths = drift_mod.write_outputs(rows, Path(args.db), base, head, Path(args.out))
+    flagged = [r for r in rows if r.flagged]
+    print(f"drift {base} -> {head}: {len({r.case_id for r in rows})} cases under both, {len(rows)} metric values, "
+          f"{len(flagged)} flagged")
+    width = max([len(r.point) for r in flagged] + [5])
+    for r in flagged:
+        print(f"  FLAGGED {r.point:{width}} seed {r.seed} {r.metric}@{r.stage}: {r.base} -> {r.head} "
+              f"({r.reason})")
+    print("outputs: " + ", ".join(map(str, paths)))
+    if not rows:
+        print("no case was run under both versions", file=sys.stderr)
+    return 1 if flagged else 0
+
+
+def cmd_compare(args) -> int:
+    try:
+        rows, speed = compare_mod.compare(Path(args.db), code_version=args.code_version, tolerances=args.tolerances)
+    except (drift_mod.DriftError, FileNotFoundError) as e:
+        print(f"pipeline compare: error: {e}", file=sys.stderr)
+        return 2
+    path = compare_mod.write_outputs(rows, speed, Path(args.out))
+    print(path.read_text())
+    return 0
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="python3 -m pipeline", description=__doc__)
+    sub = p.add_subparsers(dest="command", required=True)
+
+    s = sub.add_parser("study", help="expand a study's sweeps, run them, ingest, draw and report")
+    s.add_argument("study", choices=sorted(STUDIES))
+    s.add_argument("--scale", default="quick", choices=["smoke", "quick", "paper"])
+    s.add_argument("--seeds", type=int, default=3, help="seeds per point (default 3)")
+    s.add_argument("--workers", type=int, default=1, help="cases run at once (default 1)")
+    s.add_argument("--threads", type=int, default=0, help="threads per case (default: cores / workers)")
+    s.add_argument("--db", default="fineflow.db", help="results database (default fineflow.db)")
+    s.add_argument("--runs", default="runs", help="run folders and case files (default runs/)")
+    s.add_argument("--report", default="report", help="report directory (default report/)")
+    s.add_argument("--only", action="append", metavar="SWEEP", help=f"only these sweeps ({', '.join(SWEEPS)}); repeat or comma-separate")
+    s.add_argument("--solver", default="core", choices=["core", "yade", "both"])
+    s.add_argument("--fineflow", default=None, help="the fineflow binary (default build/release/fineflow)")
+    s.add_argument("--yade", default="yade", help="the yade command (default yade)")
+    s.add_argument("--code-version", default=None, help=argparse.SUPPRESS)  # tests: pin the expected version
+    s.add_argument("--skip-failed", action="store_true", help="do not retry cases that failed in an earlier invocation")
+    s.add_argument("--progress-seconds", type=float, default=10.0)
+    s.add_argument("--no-report", action="store_true")
+    s.add_argument("--dry-run", action="store_true", help="write the case files, print their ids, run nothing")
+    s.set_defaults(func=cmd_study)
+
+    r = sub.add_parser("report", help="(re)write the report from the database")
+    r.add_argument("--db", default="fineflow.db")
+    r.add_argument("--study", default=None, help="study name, e.g. paper-quick (default: every run)")
+    r.add_argument("--runs", default="runs")
+    r.add_argument("--out", default="report")
+    r.add_argument("--solver", default="core", choices=["core", "yade"])
+    r.add_argument("--code-version", default=None, help="only runs of this code version (default: newest per case)")
+    r.set_defaults(func=cmd_report)
+
+    d = sub.add_parser("drift", help="metric changes between two code versions; exit 1 when any is flagged")
+    d.add_argument("--db", required=True)
+    d.add_argument("--base", required=True, help="code version, commit prefix or git revision")
+    d.add_argument("--head", required=True)
+    d.add_argument("--tolerances", default=None, help="default pipeline/drift_tolerances.json")
+    d.add_argument("--out", default="report/drift")
+    d.set_defaults(func=cmd_drift)
+
+    c = sub.add_parser("compare", help="core against YADE on every case both ran")
+    c.add_argument("--db", required=True)
+    c.add_argument("--code-version", default=None)
+    c.add_argument("--tolerances", default=None)
+    c.add_argument("--out", default="report/compare")
+    c.set_defaults(func=cmd_compare)
+
+    args = p.parse_args(argv)
+    if getattr(args, "workers", 1) < 1:
+        p.error("--workers: must be >= 1")
+    return args.func(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,93 @@
+"""Core against YADE: for every case run by both solvers, each metric side by side (point =
+the case's seeds pooled), the difference with its 95% uncertainty, agree or not, and both
+solvers' throughput on the same cases (issue 5, section 3)."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from . import db as results
+from .drift import load_tolerances
+from .points import point_key, point_label
+from .stats import Estimate, difference, estimate
+
+
+@dataclass
+class Row:
+    point: str
+    metric: str
+    stage: str
+    unit: str
+    core: Estimate | None
+    yade: Estimate | None
+    diff: float | None
+    uncertainty: float | None
+    agree: bool | None
+    basis: str
+
+
+@dataclass
+class Throughput:
+    point: str
+    core: Estimate | None
+    yade: Estimate | None
+
+
+def compare(db_path: Path, code_version: str | None = None, tolerances: Path | None = None):
+    rel_tol = load_tolerances(tolerances).get("compare_rel_tolerance", 0.01)
+    runs = [r for r in results.load_runs(db_path, status="completed")
+            if code_version is None or r.code_version == code_version]
+    newest: dict[tuple, object] = {}
+    for r in runs:
+        newest[(r.case_id, r.solver)] = r
+    both = sorted({cid for cid, s in newest if s == "core"} & {cid for cid, s in newest if s == "yade"})
+    groups: dict[str, list[str]] = {}
+    for cid in both:
+        groups.setdefault(point_key(newest[(cid, "core")]), []).append(cid)
+    rows, speed = [], []
+    for key, cids in sorted(groups.items(), key=lambda g: point_label(newest[(g[1][0], "core")])):
+        label = point_label(newest[(cids[0], "core")])
+        core_runs = [newest[(c, "core")] for c in cids]
+        yade_runs = [newest[(c, "yade")] for c in cids]
+        speed.append(Throughput(label, estimate([r.particle_steps_per_second for r in core_runs]),
+                                estimate([r.particle_steps_per_second for r in yade_runs])))
+        names = sorted(set().union(*[set(r.metrics) for r in core_runs + yade_runs]))
+        for name, stage in names:
+            unit = next(r.metrics[(name, stage)][1] for r in core_runs + yade_runs if (name, stage) in r.metrics)
+            c = estimate([r.value(name, stage) for r in core_runs])
+            y = estimate([r.value(name, stage) for r in yade_runs])
+            if c is None or y is None:
+                rows.append(Row(label, name, stage, unit, c, y, None, None, None, "undefined in one solver"))
+                continue
+            d, hw = difference(c, y)
+            if hw is not None:
+                agree, basis = abs(d) <= hw, "difference within its 95% CI (seeds)"
+            else:
+                agree, basis = abs(d) <= rel_tol * max(abs(c.mean), abs(y.mean)), f"one seed: within {rel_tol:.0%}"
+            rows.append(Row(label, name, stage, unit, c, y, d, hw, agree, basis))
+    return rows, speed
+
+
+def _e(e: Estimate | None) -> str:
+    return "" if e is None else e.text("{:.5g}")
+
+
+def write_outputs(rows, speed, out_dir: Path) -> Path:
+    out_dir.mkdir(parents=True, exist_ok=True)
+    md = ["# Core against YADE", "",
+          f"{len({r.point for r in rows})} points run by both solvers; {sum(1 for r in rows if r.agree is False)} "
+          f"of {len(rows)} metric values disagree.", "",
+          "| point | metric | stage | unit | core | yade | yade - core | ± (95%) | agree | basis |",
+          "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        md.append(f"| {r.point} | {r.metric} | {r.stage} | {r.unit} | {_e(r.core)} | {_e(r.yade)} | "
+                  f"{'' if r.diff is None else f'{r.diff:.4g}'} | {'' if r.uncertainty is None else f'{r.uncertainty:.3g}'} | "
+                  f"{ {True: 'yes', False: '**no**', None: 'n/a'}[r.agree] } | {r.basis} |")
+    md += ["", "## Throughput on the same cases (particle-steps/s; the machine is shared)", "",
+           "| point | core | yade | core / yade |", "|---|---|---|---|"]
+    for s in speed:
+        ratio = s.core.mean / s.yade.mean if s.core and s.yade and s.yade.mean else None
+        md.append(f"| {s.point} | {_e(s.core)} | {_e(s.yade)} | {'' if ratio is None else f'{ratio:.3g}'} |")
+    path = out_dir / "compare.md"
+    path.write_text("\n".join(md) + "\n")
+    return path

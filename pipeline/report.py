@@ -1,0 +1,154 @@
+"""The study report: report/index.html and report/report.md (provenance, the comparison with
+the paper, the figures, the failed cases, the cost of each case)."""
+from __future__ import annotations
+
+import html
+import os
+import time
+from pathlib import Path
+
+from . import db as results
+from . import paper_values as paper
+from .analysis import comparison_table, select_runs, sweep_x
+from .figures import draw_all
+
+
+def _yes_no(v) -> str:
+    return {True: "yes", False: "no", None: "n/a"}[v]
+
+
+def _seconds(s) -> str:
+    return "" if s is None else f"{s:.1f}"
+
+
+def _rate(r) -> str:
+    return "" if r is None else f"{r:.3g}"
+
+
+def build(db_path: Path, out_dir: Path, study: str | None = None, solver: str = "core",
+          code_version: str | None = None, pipeline_failures: list[dict] | None = None) -> Path:
+    """Write the report from the database; returns the index.html path."""
+    out_dir = Path(out_dir)
+    all_runs = results.load_runs(db_path, study=study)
+    chosen = select_runs(all_runs, solver=solver, code_version=code_version)
+    figure_dir = out_dir / "figures"
+    figures, figure_errors = draw_all(chosen, db_path, figure_dir)
+    rows = comparison_table(chosen)
+
+    versions = sorted({(r.code_version, r.commit, r.dirty, r.build_type, r.compiler) for r in chosen})
+    hosts = sorted({r.host for r in chosen})
+    solvers = sorted({(r.solver, r.solver_version) for r in chosen})
+    failed = [r for r in all_runs if r.status == "failed" and (code_version is None or r.code_version == code_version)]
+    failed_ids = {(r.case_id, r.solver) for r in failed}
+    extra_failures = [f for f in (pipeline_failures or []) if (f.get("case_id"), f.get("solver")) not in failed_ids]
+    cost = sorted(chosen, key=lambda r: (r.sweep or "", str(sweep_x(r)), r.seed or 0))
+
+    md = [f"# fineflow study report{': ' + study if study else ''}", "",
+          f"Generated {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())} from `{db_path}` by "
+          f"`python3 -m pipeline`. Solver shown: **{solver}**.", "", "## Provenance", ""]
+    md += [f"- cases: {len({r.case_id for r in chosen})} completed runs shown, {len(failed)} failed runs recorded"]
+    for v in versions:
+        md.append(f"- code version `{v[0]}` (commit `{v[1]}`, dirty {v[2]}, {v[3]}, {v[4]})")
+    for s in solvers:
+        md.append(f"- solver {s[0]} `{s[1]}`")
+    md.append(f"- hosts: {', '.join(hosts) or 'none'}")
+    scales = sorted({r.scale for r in chosen if r.scale})
+    md.append(f"- scales: {', '.join(scales) or 'none'}; seeds per point: "
+              f"{max([r.seed or 1 for r in chosen], default=0)}")
+    md += ["", "## Comparison with the paper", "",
+           f"Paper values: {paper.SOURCE}. Ours: mean of the seeds ± the 95% t-interval. "
+           "'Within seed noise': the paper's value lies inside our interval (for trends and optima: "
+           "whether our effect stands out of the noise, as noted).", "",
+           "| quantity | ours | paper | agree | within seed noise | note |", "|---|---|---|---|---|---|"]
+    for c in rows:
+        md.append(f"| {c.quantity} | {c.ours} | {c.paper} | {_yes_no(c.agree)} | {_yes_no(c.within_noise)} | {c.note} |")
+    md += ["", "## Figures", ""]
+    for name, paths in figures.items():
+        png = os.path.relpath(paths[0], out_dir)
+        svg = os.path.relpath(paths[1], out_dir)
+        md.append(f"![{name}]({png}) ([SVG]({svg}))")
+        md.append("")
+    for name, err in figure_errors.items():
+        md.append(f"- {name} could not be drawn: {err}")
+    md += ["", "## Failed cases", ""]
+    if not failed and not extra_failures:
+        md.append("None.")
+    else:
+        md += ["| case | case_id | solver | code version | error |", "|---|---|---|---|---|"]
+        for r in failed:
+            md.append(f"| {r.case_name} seed {r.seed} | `{r.case_id}` | {r.solver} | `{r.code_version}` | "
+                      f"{(r.error or '').replace('|', '/')} |")
+        for f in extra_failures:
+            md.append(f"| {f.get('label')} | `{f.get('case_id')}` | {f.get('solver')} | (not ingested) | "
+                      f"{(f.get('error') or '').replace('|', '/')} |")
+    md += ["", "## Cost of each case", "",
+           "Wall time and throughput as recorded in run.json (the machine is shared: timings are indicative).", "",
+           "| case | seed | case_id | solver | threads | particles | steps | wall (s) | particle-steps/s |",
+           "|---|---|---|---|---|---|---|---|---|"]
+    for r in cost:
+        md.append(f"| {r.case_name} | {r.seed} | `{r.case_id}` | {r.solver} | {r.threads or ''} | {r.particles or ''} | "
+                  f"{r.steps or ''} | {_seconds(r.wall_seconds)} | {_rate(r.particle_steps_per_second)} |")
+    total = sum(r.wall_seconds or 0.0 for r in cost)
+    md += ["", f"Total wall time of the runs shown: {total:.0f} s.", ""]
+
+    out_dir.mkdir(parents=True, exist_ok=True)
+    (out_dir / "report.md").write_text("\n".join(md))
+    index = out_dir / "index.html"
+    index.write_text(_markdown_to_html("\n".join(md), f"fineflow report {study or ''}"))
+    return index
+
+
+def _inline(text: str) -> str:
+    """The little inline markdown the report uses: `code`, **bold**, links and images."""
+    import re
+    out = html.escape(text, quote=False)
+    out = re.sub(r"!\[([^\]]*)\]\(([^)]+)\)", r'<img alt="\1" src="\2" style="max-width:100%">', out)
+    out = re.sub(r"\[([^\]]+)\]\(([^)]+)\)", r'<a href="\2">\1</a>', out)
+    out = re.sub(r"`([^`]+)`", r"<code>\1</code>", out)
+    return re.sub(r"\*\*([^*]+)\*\*", r"<b>\1</b>", out)
+
+
+def _markdown_to_html(md: str, title: str) -> str:
+    body, in_list, table = [], False, []
+
+    def flush_table():
+        if not table:
+            return
+        body.append("<table>")
+        for i, line in enumerate(table):
+            if i == 1:
+                continue  # the |---| rule
+            cells = [c.strip() for c in line.strip().strip("|").split("|")]
+            tag = "th" if i == 0 else "td"
+            body.append("<tr>" + "".join(f"<{tag}>{_inline(c)}</{tag}>" for c in cells) + "</tr>")
+        body.append("</table>")
+        table.clear()
+
+    for line in md.splitlines():
+        if line.startswith("|"):
+            table.append(line)
+            continue
+        flush_table()
+        if line.startswith("- "):
+            if not in_list:
+                body.append("<ul>")
+                in_list = True
+            body.append(f"<li>{_inline(line[2:])}</li>")
+            continue
+        if in_list:
+            body.append("</ul>")
+            in_list = False
+        if line.startswith("## "):
+            body.append(f"<h2>{_inline(line[3:])}</h2>")
+        elif line.startswith("# "):
+            body.append(f"<h1>{_inline(line[2:])}</h1>")
+        elif line.strip():
+            body.append(f"<p>{_inline(line)}</p>")
+    flush_table()
+    if in_list:
+        body.append("</ul>")
+    style = ("body{font-family:sans-serif;max-width:1200px;margin:2em auto;padding:0 1em}"
+             "table{border-collapse:collapse;font-size:90%}td,th{border:1px solid #ccc;padding:3px 6px}"
+             "th{background:#eee}code{font-size:90%}")
+    return (f"<!DOCTYPE html>\n<html><head><meta charset='utf-8'><title>{html.escape(title)}</title>"
+            f"<style>{style}</style></head><body>\n" + "\n".join(body) + "\n</body></html>\n")

@@ -1,0 +1,330 @@
+"""The local executor: runs a study's cases on a pool of workers, resumable.
+
+A job is one case run by one solver. Its run folder is RUNS/<case_id>/<solver>/ (contracts.md)
+and the child's console output goes beside it, RUNS/<case_id>/<solver>.log. The study's own
+record (what was planned, what happened) is RUNS/studies/<study>.json."""
+from __future__ import annotations
+
+import json
+import os
+import re
+import shutil
+import signal
+import sys
+import threading
+import time
+from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from . import db as results
+from .solvers import CommandError, Fineflow, spawn, yade_run_argv
+from .sweeps import CaseSpec
+
+
+def read_json(path: Path) -> dict | None:
+    try:
+        with open(path) as f:
+            return json.load(f)
+    except (OSError, ValueError):
+        return None
+
+
+def write_json_atomic(path: Path, data) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    partial = path.with_name(path.name + ".partial")
+    with open(partial, "w") as f:
+        json.dump(data, f, indent=2, sort_keys=True)
+        f.write("\n")
+    os.replace(partial, path)
+
+
+@dataclass
+class Job:
+    spec: CaseSpec
+    solver: str
+    case_file: Path
+    case_id: str
+    run_dir: Path
+    log: Path
+    status: str = "pending"  # pending | running | done | reused | failed
+    error: str | None = None
+    wall_seconds: float | None = None
+    started: float | None = None
+    progress: str = ""
+
+    @property
+    def key(self) -> str:
+        return f"{self.spec.label}/{self.solver}"
+
+
+@dataclass
+class Options:
+    runs: Path
+    db: Path
+    study: str
+    workers: int = 1
+    threads: int = 1
+    code_version: str = "unknown"
+    retry_failed: bool = True
+    progress_seconds: float = 10.0
+    yade: str = "yade"
+    stream: object = field(default=sys.stderr)
+
+
+PROGRESS_LINE = re.compile(r"^\[(?P<phase>[^\]]+)\] step (?P<step>\d+)/(?P<total>\d+) \((?P<pct>[0-9.]+)%\)")
+
+
+def last_progress(log: Path) -> str:
+    """The child's latest progress line (core/io/provenance.cpp Progress), shortened."""
+    try:
+        with open(log, "rb") as f:
+            f.seek(0, os.SEEK_END)
+            f.seek(max(0, f.tell() - 4096))
+            lines = f.read().decode(errors="replace").splitlines()
+    except OSError:
+        return ""
+    for line in reversed(lines):
+        m = PROGRESS_LINE.match(line.strip())
+        if m:
+            return f"{m['phase']} {float(m['pct']):.0f}%"
+    return ""
+
+
+def _log_tail(log: Path, n: int = 3) -> str:
+    try:
+        lines = [l for l in log.read_text(errors="replace").splitlines() if l.strip()]
+    except OSError:
+        return ""
+    return " | ".join(lines[-n:])
+
+
+def _format_seconds(s: float | None) -> str:
+    if s is None:
+        return "?"
+    s = int(round(s))
+    if s >= 3600:
+        return f"{s // 3600}h{(s % 3600) // 60:02d}m"
+    if s >= 60:
+        return f"{s // 60}m{s % 60:02d}s"
+    return f"{s}s"
+
+
+class Runner:
+    def __init__(self, fineflow: Fineflow, options: Options):
+        self.ff = fineflow
+        self.o = options
+        self.lock = threading.Lock()
+        self.children: dict[str, object] = {}
+        self.stopping = False
+        self.stale_binary_warned = False
+        self.state_file = options.runs / "studies" / f"{options.study}.json"
+
+    # -- what is already done -----------------------------------------------------------------
+    def completed_here(self, job: Job) -> bool:
+        run = read_json(job.run_dir / "run.json")
+        return bool(run and run.get("status") == "completed" and run.get("code_version") == self.o.code_version)
+
+    def completed_in_db(self, job: Job) -> bool:
+        return results.has_completed_run(self.o.db, job.case_id, job.solver, self.o.code_version)
+
+    def needs_metrics(self, job: Job) -> bool:
+        m = read_json(job.run_dir / "metrics.json")
+        return not m or m.get("code_version") != self.o.code_version
+
+    # -- one job -------------------------------------------------------------------------------
+    def execute(self, job: Job) -> None:
+        job.started = time.monotonic()
+        try:
+            if self.completed_here(job):
+                if self.needs_metrics(job):
+                    self.ff.metrics(job.run_dir)
+                self.ff.ingest(job.run_dir, self.o.db, self.o.study)
+                job.status = "reused"
+                return
+            if not job.run_dir.exists() and self.completed_in_db(job):
+                job.status = "reused"  # ran elsewhere (e.g. a cluster) and was ingested from there
+                return
+            self._replace_old_folder(job)
+            self._run_solver(job)
+            if self.stopping:
+                return
+            run = read_json(job.run_dir / "run.json") or {}
+            self._note_binary_version(run)
+            if run.get("status") != "completed":
+                job.status = "failed"
+                job.error = run.get("error") or job.error or f"run.json status {run.get('status')!r}"
+                if (job.run_dir / "run.json").exists():
+                    self._ingest_quietly(job)  # the failure and its error go into the database too
+                return
+            self.ff.metrics(job.run_dir)
+            self.ff.ingest(job.run_dir, self.o.db, self.o.study)
+            job.status = "done"
+        except CommandError as e:
+            job.status = "failed"
+            job.error = str(e)
+        except OSError as e:
+            job.status = "failed"
+            job.error = f"{type(e).__name__}: {e}"
+        finally:
+            job.wall_seconds = time.monotonic() - job.started
+
+    def _replace_old_folder(self, job: Job) -> None:
+        """A folder from another code version, or an interrupted or failed run, is replaced.
+        A completed or failed one is ingested first, so the database keeps it (drift needs it)."""
+        if not job.run_dir.exists():
+            return
+        run = read_json(job.run_dir / "run.json")
+        if run and run.get("status") in ("completed", "failed"):
+            self._ingest_quietly(job)
+        shutil.rmtree(job.run_dir)
+
+    def _ingest_quietly(self, job: Job) -> None:
+        try:
+            self.ff.ingest(job.run_dir, self.o.db, self.o.study)
+        except CommandError as e:
+            job.error = (job.error + "; " if job.error else "") + f"ingest: {e}"
+
+    def _run_solver(self, job: Job) -> None:
+        if job.solver == "core":
+            argv = self.ff.run_argv(job.case_file, job.run_dir, self.o.threads)
+            env = None
+        else:
+            argv = yade_run_argv(job.case_file, job.run_dir, self.o.yade)
+            env = dict(os.environ, OMP_NUM_THREADS=str(self.o.threads))
+        job.log.unlink(missing_ok=True)
+        with self.lock:
+            if self.stopping:
+                return
+            try:
+                child = spawn(argv, job.log, env)
+            except OSError as e:
+                raise CommandError(f"{argv[0]}: cannot start ({e})") from None
+            self.children[job.key] = child
+        rc = child.wait()
+        with self.lock:
+            self.children.pop(job.key, None)
+        if rc != 0:
+            job.error = f"{Path(argv[0]).name} exited {rc}: {_log_tail(job.log)}"
+
+    def _note_binary_version(self, run: dict) -> None:
+        version = run.get("code_version")
+        if version and version != self.o.code_version and not self.stale_binary_warned:
+            self.stale_binary_warned = True
+            print(f"pipeline: warning: the solver wrote code_version {version!r} but the source tree is "
+                  f"{self.o.code_version!r}: rebuild (cmake --build build/release), or resume will run "
+                  f"these cases again", file=self.o.stream)
+
+    # -- the study -----------------------------------------------------------------------------
+    def save_state(self, jobs: list[Job]) -> None:
+        write_json_atomic(self.state_file, {
+            "study": self.o.study, "code_version": self.o.code_version, "db": str(self.o.db),
+            "updated": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+            "jobs": [{"label": j.spec.label, "sweep": j.spec.sweep, "solver": j.solver, "case_id": j.case_id,
+                      "case_file": str(j.case_file), "run_dir": str(j.run_dir), "status": j.status,
+                      "error": j.error, "wall_seconds": j.wall_seconds} for j in jobs]})
+
+    def previous_failures(self) -> set[str]:
+        old = read_json(self.state_file) or {}
+        return {f"{j['label']}/{j['solver']}" for j in old.get("jobs", [])
+                if j.get("status") == "failed" and j.get("code_version", old.get("code_version")) == self.o.code_version}
+
+    def stop(self, *_):
+        with self.lock:
+            self.stopping = True
+            for child in list(self.children.values()):
+                try:
+                    os.killpg(child.pid, signal.SIGTERM)
+                except ProcessLookupError:
+                    pass
+
+    def run(self, jobs: list[Job]) -> list[Job]:
+        skip = set() if self.o.retry_failed else self.previous_failures()
+        todo = []
+        for j in jobs:
+            if j.key in skip:
+                j.status, j.error = "failed", "failed in an earlier invocation (not retried: --skip-failed)"
+            else:
+                todo.append(j)
+        self.save_state(jobs)
+        old_handlers = {s: signal.signal(s, self._on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+        started = time.monotonic()
+        last_print = 0.0
+        try:
+            with ThreadPoolExecutor(max_workers=self.o.workers) as pool:
+                pending = {}
+                queue = list(todo)
+                while queue or pending:
+                    while queue and len(pending) < self.o.workers and not self.stopping:
+                        job = queue.pop(0)
+                        job.status = "running"
+                        pending[pool.submit(self.execute, job)] = job
+                    if self.stopping and not pending:
+                        break
+                    done, _ = wait(pending, timeout=1.0, return_when=FIRST_COMPLETED)
+                    for f in done:
+                        job = pending.pop(f)
+                        f.result()
+                        if self.stopping and job.status == "running":
+                            job.status, job.error = "pending", None  # interrupted: run again next time
+                        self._report_finished(job)
+                    if done:
+                        self.save_state(jobs)
+                    now = time.monotonic()
+                    if now - last_print >= self.o.progress_seconds:
+                        last_print = now
+                        self.print_progress(jobs, now - started)
+                    if self.stopping and queue:
+                        queue.clear()
+        finally:
+            for s, h in old_handlers.items():
+                signal.signal(s, h)
+            self.save_state(jobs)
+        return jobs
+
+    def _on_signal(self, signum, _frame):
+        print(f"pipeline: {signal.Signals(signum).name}: stopping the running cases; run the same command "
+              f"again to resume", file=self.o.stream)
+        self.stop()
+
+    def _report_finished(self, job: Job) -> None:
+        if job.status == "pending":
+            return
+        text = f"pipeline: {job.key} {job.status} ({_format_seconds(job.wall_seconds)})"
+        if job.error:
+            text += f": {job.error}"
+        print(text, file=self.o.stream)
+
+    def eta(self, jobs: list[Job]) -> float | None:
+        """Remaining wall time: each left or running case costs the mean wall time of the cases of
+        its sweep that ran in this invocation (or of all that ran), spread over the workers."""
+        ran = [j for j in jobs if j.status in ("done", "failed") and j.wall_seconds]
+        if not ran:
+            return None
+        overall = sum(j.wall_seconds for j in ran) / len(ran)
+        by_sweep: dict[str, list[float]] = {}
+        for j in ran:
+            by_sweep.setdefault(j.spec.sweep, []).append(j.wall_seconds)
+        total = 0.0
+        now = time.monotonic()
+        for j in jobs:
+            if j.status not in ("pending", "running"):
+                continue
+            times = by_sweep.get(j.spec.sweep)
+            cost = sum(times) / len(times) if times else overall
+            if j.status == "running" and j.started is not None:
+                cost = max(0.0, cost - (now - j.started))
+            total += cost
+        return total / self.o.workers
+
+    def print_progress(self, jobs: list[Job], elapsed: float) -> None:
+        counts = {s: sum(1 for j in jobs if j.status == s) for s in ("done", "reused", "failed", "running", "pending")}
+        finished = counts["done"] + counts["reused"] + counts["failed"]
+        line = (f"pipeline: {finished}/{len(jobs)} done ({counts['reused']} reused, {counts['failed']} failed), "
+                f"{counts['running']} running, {counts['pending']} left; elapsed {_format_seconds(elapsed)}, "
+                f"ETA {_format_seconds(self.eta(jobs))}")
+        running = [j for j in jobs if j.status == "running"]
+        for j in running:
+            j.progress = last_progress(j.log)
+            line += f"\n  {j.key}: {j.progress or 'starting'} ({_format_seconds(time.monotonic() - (j.started or time.monotonic()))})"
+        print(line, file=self.o.stream, flush=True)

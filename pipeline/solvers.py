@@ -1,0 +1,91 @@
+"""How the pipeline calls the solvers and the fineflow command (contracts.md, DESIGN.md).
+
+The pipeline never computes what the C++ side owns: case ids and canonical forms come from
+`fineflow case`, metrics from `fineflow metrics`, database writes from `fineflow db ingest`."""
+from __future__ import annotations
+
+import ctypes
+import json
+import os
+import signal
+import subprocess
+from pathlib import Path
+
+REPO_ROOT = Path(__file__).resolve().parent.parent
+DEFAULT_FINEFLOW = REPO_ROOT / "build" / "release" / "fineflow"
+YADE_RUN_CASE = REPO_ROOT / "yade_cases" / "run_case.py"
+SOLVERS = ("core", "yade")
+
+
+class CommandError(RuntimeError):
+    """A fineflow/yade command failed; the message holds the command and its error output."""
+
+
+def _die_with_parent() -> None:
+    # A child must not outlive a killed pipeline: an orphaned solver would keep writing a run
+    # folder that the next (resumed) study is about to replace.
+    try:
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+    except OSError:
+        pass
+
+
+def spawn(argv: list[str], log_path: Path, env: dict | None = None) -> subprocess.Popen:
+    """Start a long child in its own process group, its stdout and stderr into log_path."""
+    log_path.parent.mkdir(parents=True, exist_ok=True)
+    log = open(log_path, "ab")
+    try:
+        return subprocess.Popen(argv, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                start_new_session=True, preexec_fn=_die_with_parent, env=env)
+    finally:
+        log.close()
+
+
+def _check(argv: list[str], timeout: float | None = None) -> str:
+    try:
+        done = subprocess.run(argv, capture_output=True, text=True, timeout=timeout)
+    except FileNotFoundError as e:
+        raise CommandError(f"{argv[0]}: not found ({e})") from None
+    except subprocess.TimeoutExpired:
+        raise CommandError(f"{' '.join(map(str, argv))}: no answer within {timeout} s") from None
+    if done.returncode != 0:
+        detail = (done.stderr or done.stdout).strip().splitlines()
+        raise CommandError(f"{' '.join(map(str, argv))} exited {done.returncode}: "
+                           + (detail[-1] if detail else "(no output)"))
+    return done.stdout
+
+
+class Fineflow:
+    def __init__(self, path: str | os.PathLike | None = None):
+        self.path = str(path or DEFAULT_FINEFLOW)
+
+    def case_info(self, case_file: Path) -> tuple[str, dict]:
+        """(case_id, canonical form) of a case file, from `fineflow case FILE`."""
+        out = _check([self.path, "case", str(case_file)], timeout=120)
+        try:
+            answer = json.loads(out)
+            return answer["case_id"], answer["canonical"]
+        except (ValueError, KeyError) as e:
+            raise CommandError(f"{self.path} case {case_file}: unexpected output ({e}): {out[:200]!r}") from None
+
+    def run_argv(self, case_file: Path, out_dir: Path, threads: int) -> list[str]:
+        return [self.path, "run", str(case_file), "--out", str(out_dir), "--threads", str(threads)]
+
+    def metrics(self, run_dir: Path) -> None:
+        _check([self.path, "metrics", str(run_dir)])
+
+    def ingest(self, run_dir: Path, db: Path, study: str) -> None:
+        _check([self.path, "db", "ingest", str(run_dir), "--db", str(db), "--study", study])
+
+
+def yade_run_argv(case_file: Path, out_dir: Path, yade: str = "yade") -> list[str]:
+    return [yade, "-n", "-x", str(YADE_RUN_CASE), str(case_file), str(out_dir)]
+
+
+def source_code_version(root: Path = REPO_ROOT) -> str:
+    """The code version of the source tree, by the same command as cmake/version.cmake, so it
+    equals the code_version a freshly built binary writes into run.json."""
+    try:
+        return _check(["git", "-C", str(root), "describe", "--always", "--tags", "--dirty", "--abbrev=12"]).strip()
+    except CommandError:
+        return "unknown"

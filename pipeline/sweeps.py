@@ -1,0 +1,133 @@
+"""The paper study's sweeps (STUDY.md, "The sweeps") expanded into case-file documents.
+
+Only the parameters a sweep varies are written; everything else is the case type's default
+(docs/case_files.md), so the canonical form and the case id come from the solver, never from
+here (`fineflow case FILE`)."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+SCALES = ("smoke", "quick", "paper")
+
+# STUDY.md "The sweeps", Psi in percent
+SPREADING_PSI = (0.0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 3.8, 4.0)
+FORCE_RATIO_PSI = tuple(float(p) for p in range(0, 21, 2))
+REPOSE_Z0_NM = (0.5, 0.7, 1.0)
+TAPOFF_POWDERS = ("pda", "pdb", "pdc")
+TAPOFF_Z0_NM = 0.7
+
+SWEEPS = ("spreading", "force_ratios", "repose", "escape", "tapoff")
+
+
+@dataclass(frozen=True)
+class CaseSpec:
+    """One case of a sweep: its file name (unique in a study), the sweep it belongs to, the
+    value of the swept parameter, the seed, and the case-file document."""
+
+    label: str
+    sweep: str
+    parameter: str
+    value: float | str
+    seed: int
+    document: dict = field(compare=False)
+
+
+def _psi_label(psi_percent: float) -> str:
+    return f"{psi_percent:g}".replace(".", "p")
+
+
+def _z0_material(z0_nm: float) -> dict:
+    return {"steel": {"z0": f"{z0_nm:g} nm"}}
+
+
+def spreading_cases(scale: str, seeds: int, stop_after_deposition: bool) -> list[CaseSpec]:
+    sweep = "force_ratios" if stop_after_deposition else "spreading"
+    values = FORCE_RATIO_PSI if stop_after_deposition else SPREADING_PSI
+    out = []
+    for psi in values:
+        for seed in range(1, seeds + 1):
+            doc = {
+                "case_type": "spreading",
+                "name": f"{sweep} Psi={psi:g}%",
+                "scale": scale,
+                "seed": seed,
+                # the percent value divided by 100 then rounded, so 3.8% is 0.038, not 0.0379999...
+                "fine_fraction": round(psi / 100.0, 12),
+            }
+            if stop_after_deposition:
+                doc["spreading"] = {"stop_after_deposition": True}
+            out.append(CaseSpec(f"{sweep}-psi{_psi_label(psi)}-{scale}-s{seed}", sweep, "fine_fraction_percent",
+                                psi, seed, doc))
+    return out
+
+
+def repose_cases(scale: str, seeds: int) -> list[CaseSpec]:
+    out = []
+    for z0 in REPOSE_Z0_NM:
+        for seed in range(1, seeds + 1):
+            doc = {"case_type": "repose", "name": f"repose z0={z0:g} nm", "scale": scale, "seed": seed,
+                   "materials": _z0_material(z0)}
+            out.append(CaseSpec(f"repose-z0-{_psi_label(z0)}nm-{scale}-s{seed}", "repose", "z0_nm", z0, seed, doc))
+    return out
+
+
+def escape_cases(scale: str) -> list[CaseSpec]:
+    # The escape test has no random input (one particle per radius, launched deterministically),
+    # so one seed says all; more seeds would repeat it.
+    doc = {"case_type": "adhesion", "name": "escape test", "mode": "escape", "scale": scale, "seed": 1,
+           "materials": _z0_material(TAPOFF_Z0_NM)}
+    return [CaseSpec(f"escape-{scale}", "escape", "z0_nm", TAPOFF_Z0_NM, 1, doc)]
+
+
+def tapoff_cases(scale: str, seeds: int) -> list[CaseSpec]:
+    out = []
+    for powder in TAPOFF_POWDERS:
+        for seed in range(1, seeds + 1):
+            doc = {"case_type": "adhesion", "name": f"tap-off {powder}", "mode": "tapoff", "scale": scale,
+                   "seed": seed, "materials": _z0_material(TAPOFF_Z0_NM),
+                   "powders": {"coarse": {"psd": powder}}}
+            out.append(CaseSpec(f"tapoff-{powder}-{scale}-s{seed}", "tapoff", "powder", powder, seed, doc))
+    return out
+
+
+def paper_study(scale: str = "quick", seeds: int = 3, only: list[str] | None = None) -> list[CaseSpec]:
+    """Every case of the paper study at one scale, seeds 1..seeds per point, in a stable order."""
+    if scale not in SCALES:
+        raise ValueError(f"--scale: is {scale!r}, allowed {', '.join(SCALES)}")
+    if seeds < 1:
+        raise ValueError(f"--seeds: is {seeds}, allowed >= 1")
+    chosen = list(only) if only else list(SWEEPS)
+    for name in chosen:
+        if name not in SWEEPS:
+            raise ValueError(f"--only: is {name!r}, allowed {', '.join(SWEEPS)}")
+    cases: list[CaseSpec] = []
+    for name in SWEEPS:  # the study's order, whatever order --only lists them in
+        if name not in chosen:
+            continue
+        if name == "spreading":
+            cases += spreading_cases(scale, seeds, False)
+        elif name == "force_ratios":
+            cases += spreading_cases(scale, seeds, True)
+        elif name == "repose":
+            cases += repose_cases(scale, seeds)
+        elif name == "escape":
+            cases += escape_cases(scale)
+        else:
+            cases += tapoff_cases(scale, seeds)
+    return cases
+
+
+STUDIES = {"paper": paper_study}
+
+
+def sweep_of_canonical(canonical: dict) -> str | None:
+    """The sweep a canonical case belongs to, from its parameters alone (the database keeps the
+    canonical form, not our labels)."""
+    kind = canonical.get("case_type")
+    if kind == "spreading":
+        return "force_ratios" if canonical.get("spreading", {}).get("stop_after_deposition") else "spreading"
+    if kind == "repose":
+        return "repose"
+    if kind == "adhesion":
+        return "escape" if canonical.get("mode") == "escape" else "tapoff"
+    return None
