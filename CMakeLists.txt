@@ -55,9 +55,11 @@ target_compile_definitions(fineflow_core PUBLIC
   FINEFLOW_BUILD_TYPE="${CMAKE_BUILD_TYPE}"
   FINEFLOW_COMPILER="${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}")
 
+add_subdirectory(results_db)
+
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/core/app/main.cpp)
-  add_executable(fineflow core/app/main.cpp)
-  target_link_libraries(fineflow PRIVATE fineflow_core CLI11::CLI11)
+  add_executable(fineflow core/app/main.cpp core/app/db_command.cpp)
+  target_link_libraries(fineflow PRIVATE fineflow_core fineflow_results_db CLI11::CLI11)
 endif()
 
 if(FINEFLOW_BUILD_TESTS)

@@ -1,4 +1,4 @@
-// The `fineflow` command: run a case, print its timestep bound, calibrate z0 (Eq. 12).
+// The `fineflow` command: run a case, print its timestep bound, calibrate z0 (Eq. 12), the results database.
 #include <omp.h>
 
 #include <CLI/CLI.hpp>
@@ -7,6 +7,7 @@
 #include <fstream>
 #include <iostream>
 
+#include "core/app/db_command.hpp"
 #include "core/cases/scene.hpp"
 #include "core/io/case_file.hpp"
 #include "core/io/provenance.hpp"
@@ -111,7 +112,10 @@ int main(int argc, char** argv) {
     sub->add_option("--gravity", gravity, "gravity (default 9.81 m/s^2)");
   }
 
+  const ff::app::DbCommand db(app);
+
   CLI11_PARSE(app, argc, argv);
+  if (db.chosen()) return db.run();
   try {
     if (*run) return run_command(case_path, out_dir, threads);
     if (*timestep) return timestep_command(case_path);
