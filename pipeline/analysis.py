@@ -88,13 +88,13 @@ def _in_ci(e: Estimate, value: float) -> bool | None:
 
 def _point_row(name: str, points: list[Point], x: float, value: float, unit_scale: float, unit: str) -> Comparison:
     p = _at(points, x)
-    paper_text = f"{_fmt(value * unit_scale)} {unit} at Psi = {x:g}%"
+    paper_text = f"{_fmt(value * unit_scale)} {unit}".rstrip() + f" at Psi = {x:g}%"
     if p is None:
         return Comparison(name, "no data", paper_text, None, None)
     e = p.estimate
     agree = abs(e.mean - value) <= paper.POINT_TOLERANCE * abs(value)
     ours = Estimate(e.mean * unit_scale, None if e.half_width is None else e.half_width * unit_scale, e.n, None)
-    return Comparison(name, ours.text() + f" {unit}", paper_text, agree, _in_ci(e, value),
+    return Comparison(name, (ours.text() + f" {unit}").rstrip(), paper_text, agree, _in_ci(e, value),
                       f"agree = within {paper.POINT_TOLERANCE:.0%} of the paper's value")
 
 
@@ -145,7 +145,7 @@ def _optimum_row(name: str, points: list[Point], target: float, maximum: bool) -
     note = {None: "", True: "optimum stands out of the seed noise vs Psi = 0",
             False: "optimum is within the seed noise vs Psi = 0"}[stands_out]
     return Comparison(name, f"{'maximum' if maximum else 'minimum'} at Psi = {best.x:g}%", paper_text,
-                      abs(best.x - target) <= paper.OPTIMUM_TOLERANCE_PERCENT, stands_out, note)
+                      abs(best.x - target) <= paper.OPTIMUM_TOLERANCE_PERCENT, None, note)
 
 
 def _slope_row(name: str, points: list[Point], sign: int, paper_text: str,
@@ -230,9 +230,10 @@ def _repose_row(runs: list[Run]) -> Comparison:
     a, b = pts[0.5].estimate, pts[1.0].estimate
     from .stats import difference
     d, hw = difference(b, a)
+    significance = "" if hw is None else ("; the difference stands out of the seed noise (95%)" if abs(d) > hw
+                                          else "; the difference is within the seed noise (95%)")
     return Comparison("repose angle, z0 0.5 vs 1.0 nm (Fig. 5)", f"{a.mean:.3g} vs {b.mean:.3g} deg", paper_text,
-                      d > 0, None if hw is None else d > hw,
-                      "agree = steeper heap at 0.5 nm; 'within noise' column: the difference exceeds its 95% CI")
+                      d > 0, None, "agree = steeper heap at 0.5 nm" + significance)
 
 
 def _critical_radius_row(runs: list[Run]) -> Comparison:

@@ -57,13 +57,14 @@ def compare(db_path: Path, code_version: str | None = None, tolerances: Path | N
             c = estimate([r.value(name, stage) for r in core_runs])
             y = estimate([r.value(name, stage) for r in yade_runs])
             if c is None or y is None:
-                rows.append(Row(label, name, stage, unit, c, y, None, None, None, "undefined in one solver"))
+                where = "both solvers" if c is None and y is None else ("core" if c is None else "yade")
+                rows.append(Row(label, name, stage, unit, c, y, None, None, None, f"undefined in {where}"))
                 continue
             d, hw = difference(c, y)
             if hw is not None:
-                agree, basis = abs(d) <= hw, "difference within its 95% CI (seeds)"
+                agree, basis = abs(d) <= hw, "agree = |difference| within its 95% CI (Welch, seeds)"
             else:
-                agree, basis = abs(d) <= rel_tol * max(abs(c.mean), abs(y.mean)), f"one seed: within {rel_tol:.0%}"
+                agree, basis = abs(d) <= rel_tol * max(abs(c.mean), abs(y.mean)), f"one seed: agree = within {rel_tol:.0%}"
             rows.append(Row(label, name, stage, unit, c, y, d, hw, agree, basis))
     return rows, speed
 

@@ -32,6 +32,11 @@ def _save(fig, out_dir: Path, name: str) -> list[Path]:
     return paths
 
 
+def _legend(ax):
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=7)
+
+
 def _no_data(ax, what: str):
     ax.text(0.5, 0.5, f"no data\n({what})", ha="center", va="center", transform=ax.transAxes, color="grey")
 
@@ -136,7 +141,7 @@ def fig08(runs, db_path: Path, out: Path) -> list[Path]:
     ax.set_xlabel("diameter (um)")
     ax.set_ylabel("adhering particles")
     ax.set_title("Figure 8: size distribution of the adhering particles (tap-off, z0 = 0.7 nm)", fontsize=10)
-    ax.legend(fontsize=8)
+    _legend(ax)
     return _save(fig, out, "fig08_adhered_sizes")
 
 
@@ -173,7 +178,7 @@ def fig13(runs, out: Path) -> list[Path]:
             _no_data(ax, f"metric {quantity[0]} at {quantity[1]}")
         ax.set_xlabel("Psi (%)")
         ax.set_ylabel(label)
-        ax.legend(fontsize=7)
+        _legend(ax)
     fig.suptitle("Figure 13: bed quality against the fine fraction", fontsize=10)
     return _save(fig, out, "fig13_bed_quality")
 
@@ -190,7 +195,7 @@ def fig14e(runs, out: Path) -> list[Path]:
     ax.set_xlabel("Psi (%)")
     ax.set_ylabel("lambda = coarse / fine count")
     ax.set_title("Figure 14e: lambda", fontsize=10)
-    ax.legend(fontsize=7)
+    _legend(ax)
     return _save(fig, out, "fig14e_lambda")
 
 
@@ -203,7 +208,7 @@ def fig15(runs, out: Path) -> list[Path]:
     ax.set_xlabel("Psi (%)")
     ax.set_ylabel("projection index PI")
     ax.set_title("Figure 15: projection index of the fines (paper: rises almost linearly)", fontsize=10)
-    ax.legend(fontsize=7)
+    _legend(ax)
     return _save(fig, out, "fig15_projection_index")
 
 
@@ -218,7 +223,7 @@ def fig16(runs, out: Path) -> list[Path]:
             _no_data(ax, f"metric {quantity[0]} at {quantity[1]}")
         ax.set_xlabel("Psi (%)")
         ax.set_ylabel(label)
-        ax.legend(fontsize=7)
+        _legend(ax)
     fig.suptitle("Figure 16: force and energy ratios at the start of spreading (paper: linear in Psi)", fontsize=10)
     return _save(fig, out, "fig16_force_energy_ratios")
 
@@ -249,7 +254,7 @@ def fig17(runs, out: Path) -> list[Path]:
             _no_data(ax, f"metric {name} at stages {q.TRAVEL_STAGES[0]}..{q.TRAVEL_STAGES[-1]}")
         ax.set_xlabel("blade travel (um)")
         ax.set_ylabel(name)
-        ax.legend(fontsize=7)
+        _legend(ax)
     fig.suptitle("Figure 17: ratios of the pile ahead of the blade along its travel "
                  "(paper: gamma_f ~ constant, gamma_e rises)", fontsize=10)
     return _save(fig, out, "fig17_ratios_along_travel")
@@ -276,7 +281,7 @@ def fig18(runs, db_path: Path, out: Path) -> list[Path]:
     ax.set_xlabel("Req (um)")
     ax.set_ylabel("fraction of interactions")
     ax.set_title("(a) Req distribution at the start of spreading", fontsize=9)
-    ax.legend(fontsize=7)
+    _legend(ax)
     ax = axes[1]
     (x0, y0), (x1, y1) = paper.RBAR_EQ_LINE
     ax.plot([x0, x1], [y0 * 1e6, y1 * 1e6], color="tab:red", linestyle="--", label="paper: ~18.5 to ~14.5 um")
@@ -285,7 +290,7 @@ def fig18(runs, db_path: Path, out: Path) -> list[Path]:
     ax.set_xlabel("Psi (%)")
     ax.set_ylabel("Rbar_eq (um)")
     ax.set_title("(b) mean equivalent radius (log-normal fit, Eq. 23-24)", fontsize=9)
-    ax.legend(fontsize=7)
+    _legend(ax)
     fig.suptitle("Figure 18: equivalent radius of the interactions", fontsize=10)
     return _save(fig, out, "fig18_req")
 

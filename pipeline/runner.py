@@ -242,6 +242,8 @@ class Runner:
         skip = set() if self.o.retry_failed else self.previous_failures()
         todo = []
         for j in jobs:
+            if j.status == "failed":
+                continue  # refused before running (an invalid case file)
             if j.key in skip:
                 j.status, j.error = "failed", "failed in an earlier invocation (not retried: --skip-failed)"
             else:
@@ -261,7 +263,11 @@ class Runner:
                         pending[pool.submit(self.execute, job)] = job
                     if self.stopping and not pending:
                         break
-                    done, _ = wait(pending, timeout=1.0, return_when=FIRST_COMPLETED)
+                    now = time.monotonic()
+                    if now - last_print >= self.o.progress_seconds:
+                        last_print = now
+                        self.print_progress(jobs, now - started)
+                    done, _ = wait(pending, timeout=min(1.0, self.o.progress_seconds), return_when=FIRST_COMPLETED)
                     for f in done:
                         job = pending.pop(f)
                         f.result()
@@ -270,10 +276,6 @@ class Runner:
                         self._report_finished(job)
                     if done:
                         self.save_state(jobs)
-                    now = time.monotonic()
-                    if now - last_print >= self.o.progress_seconds:
-                        last_print = now
-                        self.print_progress(jobs, now - started)
                     if self.stopping and queue:
                         queue.clear()
         finally:

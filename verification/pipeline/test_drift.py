@@ -1,0 +1,71 @@
+"""Drift: an injected change is flagged, a change of realisation only (seed noise) is not.
+
+The database is filled through the fake solver (fake_fineflow.py; the real `fineflow db
+ingest`): three powders x 4 seeds per code version. The fake's psi has seed noise
+sigma = 0.003; the injected change is +0.05 (17 sigma)."""
+import json
+
+import pytest
+
+from conftest import REPO, fake_study, pipeline
+
+SEEDS = 4
+
+
+@pytest.fixture(scope="module")
+def drift_db(fineflow, tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("drift")
+    assert fake_study(fineflow, tmp, "tapoff", SEEDS, "fake-v1").returncode == 0
+    # v2: the same code effect, but every seed's realisation reshuffled (as a refactoring that
+    # changes the floating-point order would do to a chaotic granular flow)
+    assert fake_study(fineflow, tmp, "tapoff", SEEDS, "fake-v2", FAKE_NOISE_SALT="reshuffled").returncode == 0
+    # v3: the v1 realisations, psi shifted by +0.05: a real change
+    assert fake_study(fineflow, tmp, "tapoff", SEEDS, "fake-v3", FAKE_SHIFT="0.05").returncode == 0
+    return tmp
+
+
+def drift(tmp, base, head, *extra):
+    return pipeline(["drift", "--db", tmp / "study.db", "--base", base, "--head", head, "--out", tmp / f"drift-{head}", *extra],
+                    cwd=REPO)
+
+
+def test_injected_change_is_flagged(drift_db):
+    done = drift(drift_db, "fake-v1", "fake-v3")
+    assert done.returncode == 1, done.stdout + done.stderr
+    flagged = [l for l in done.stdout.splitlines() if l.strip().startswith("FLAGGED")]
+    assert len(flagged) == 3 * SEEDS, "every seed of every point, for psi only"
+    assert all("psi@final" in l for l in flagged)
+    rows = (drift_db / "drift-fake-v3" / "drift.csv").read_text().splitlines()
+    psi = [r for r in rows if ",psi,final," in r]
+    assert len(psi) == 3 * SEEDS
+    for r in psi:
+        change = float(r.split(",")[9])
+        assert change == pytest.approx(0.05, abs=1e-12)
+    for suffix in ("png", "svg"):
+        assert (drift_db / "drift-fake-v3" / f"drift_versions.{suffix}").stat().st_size > 1000
+
+
+def test_seed_noise_is_not_flagged(drift_db):
+    done = drift(drift_db, "fake-v1", "fake-v2")
+    assert done.returncode == 0, done.stdout
+    assert "0 flagged" in done.stdout
+    md = (drift_db / "drift-fake-v2" / "drift.md").read_text()
+    assert "within seed noise" in md, "the values did change; they must be recognised as noise"
+
+
+def test_identical_versions_flag_nothing_and_tolerances_apply(drift_db, tmp_path):
+    assert drift(drift_db, "fake-v1", "fake-v1").returncode == 0
+    loose = json.loads((REPO / "pipeline" / "drift_tolerances.json").read_text())
+    loose["metrics"]["psi"] = {"abs": 0.1, "rel": 0.0}
+    path = tmp_path / "loose.json"
+    path.write_text(json.dumps(loose))
+    assert drift(drift_db, "fake-v1", "fake-v3", "--tolerances", path).returncode == 0, "0.05 is within abs 0.1"
+
+
+def test_unknown_revision_and_bad_tolerances_are_refused(drift_db, tmp_path):
+    done = drift(drift_db, "fake-v1", "no-such-version")
+    assert done.returncode == 2 and "no code version" in done.stderr and "fake-v2" in done.stderr
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps({"default": {"abs": -1, "rel": 0}, "noise_confidence": 0.99}))
+    done = drift(drift_db, "fake-v1", "fake-v3", "--tolerances", bad)
+    assert done.returncode == 2 and "default.abs" in done.stderr

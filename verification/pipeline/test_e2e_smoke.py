@@ -1,0 +1,46 @@
+"""The real smoke-scale study end to end: the real `fineflow run`, `fineflow metrics` and
+`fineflow db ingest`, every sweep with one seed, then the report.
+
+It needs the case runners of the cases-and-metrics issue. Until the merged tree's `fineflow
+run` solves a spreading case (writes its snapshots) and has `fineflow metrics`, it is skipped
+and says why."""
+import json
+import subprocess
+
+import pytest
+
+from conftest import REPO, pipeline
+
+
+def _capability(fineflow, tmp_path) -> str | None:
+    """None when the binary can run the study; otherwise the reason it cannot."""
+    if subprocess.run([str(fineflow), "metrics", "--help"], capture_output=True).returncode != 0:
+        return "`fineflow metrics` does not exist in this tree yet (issue 3)"
+    case = tmp_path / "probe.json"
+    case.write_text(json.dumps({"case_type": "spreading", "scale": "smoke", "seed": 1,
+                                "spreading": {"stop_after_deposition": True}}))
+    out = tmp_path / "probe"
+    done = subprocess.run([str(fineflow), "run", str(case), "--out", str(out), "--threads", "2"], capture_output=True,
+                          text=True, timeout=600)
+    if done.returncode != 0:
+        return f"`fineflow run` cannot run a smoke spreading case: {done.stderr.strip()[-300:]}"
+    if not (out / "snapshots" / "deposited.csv").exists():
+        return "`fineflow run` completes a spreading case without solving it (no deposited snapshot): the case runners are not in this tree yet (issue 3)"
+    return None
+
+
+def test_smoke_study_end_to_end(fineflow, tmp_path):
+    reason = _capability(fineflow, tmp_path)
+    if reason:
+        pytest.skip(reason)
+    done = pipeline(["study", "paper", "--scale", "smoke", "--seeds", "1", "--workers", "1", "--threads", "2",
+                     "--fineflow", fineflow, "--db", tmp_path / "smoke.db", "--runs", tmp_path / "runs",
+                     "--report", tmp_path / "report", "--progress-seconds", "30"], cwd=REPO, timeout=1800)
+    state = json.loads((tmp_path / "runs" / "studies" / "paper-smoke.json").read_text())
+    failed = [(j["label"], j["error"]) for j in state["jobs"] if j["status"] == "failed"]
+    assert not failed, failed
+    assert done.returncode == 0, done.stderr[-2000:]
+    md = (tmp_path / "report" / "report.md").read_text()
+    rows = [l for l in md.split("## Comparison with the paper")[1].split("## Figures")[0].splitlines() if l.startswith("| ")]
+    with_data = [r for r in rows[2:] if "no data" not in r]
+    assert len(with_data) >= len(rows[2:]) // 2, "most comparison rows must have our values"

@@ -1,0 +1,104 @@
+"""Report generation from a small database (filled through the fake solver, fake_fineflow.py),
+and the seed statistics and comparison logic it rests on."""
+import math
+import re
+
+import pytest
+
+from conftest import FAKE_YADE, REPO, fake_study, pipeline
+from pipeline import analysis, stats
+from pipeline.db import Run, load_runs
+
+FIGURES = ["fig05_repose", "fig08_adhered_sizes", "fig12_bed_views", "fig13_bed_quality", "fig14e_lambda",
+           "fig15_projection_index", "fig16_force_energy_ratios", "fig17_ratios_along_travel", "fig18_req"]
+
+
+def test_t_interval_matches_the_closed_form():
+    e = stats.estimate([1.0, 2.0, 3.0])
+    assert e.mean == 2.0 and e.std == 1.0
+    assert e.half_width == pytest.approx(4.302652729911275 / math.sqrt(3), rel=1e-9)  # t(0.975, 2) = 4.30265 (tables)
+    single = stats.estimate([5.0, None])
+    assert single.n == 1 and single.half_width is None
+    assert stats.estimate([None]) is None
+
+
+def _run(psi, seed, psi_value):
+    return Run(run_id=seed * 100 + int(psi * 10), case_id=f"{psi}-{seed}", case_type="spreading", case_name="s", seed=seed,
+               scale="smoke", fine_fraction=psi / 100, z0=7e-10, canonical={"case_type": "spreading", "fine_fraction": psi / 100},
+               sweep="spreading", solver="core", solver_version="x", code_version="v", commit="", dirty=False, build_type="",
+               compiler="", host="", threads=1, started="", ended="", wall_seconds=1.0, steps=1, particles=1,
+               particle_steps_per_second=1.0, status="completed", error=None, run_dir="",
+               metrics={("psi", "final"): (psi_value, "1", None)})
+
+
+def test_comparison_finds_the_optimum_and_whether_it_stands_out_of_the_noise():
+    shape = {0.0: 0.500, 1.0: 0.503, 1.5: 0.506, 2.0: 0.502, 3.0: 0.49, 4.0: 0.48}
+    noisy = [_run(p, s, v + d) for p, v in shape.items() for s, d in ((1, -0.001), (2, 0.0), (3, 0.001))]
+    rows = {r.quantity: r for r in analysis.comparison_table(noisy)}
+    opt = rows["psi optimum (Fig. 13a)"]
+    assert opt.agree is True and "1.5%" in opt.ours and "stands out of the seed noise" in opt.note
+    wide = [_run(p, s, v + d) for p, v in shape.items() for s, d in ((1, -0.02), (2, 0.0), (3, 0.02))]
+    assert "within the seed noise" in {r.quantity: r for r in analysis.comparison_table(wide)}["psi optimum (Fig. 13a)"].note
+    change = rows["psi change at Psi = 3.8% (Fig. 13a)"]
+    assert change.ours == "no data", "no run at 3.8%: said, not interpolated"
+    assert rows["psi (Fig. 13a)"].agree is False  # 0.48 is outside the paper's 49-53% axis
+
+
+@pytest.fixture(scope="module")
+def small_db(fineflow, tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("report")
+    done = fake_study(fineflow, tmp, "spreading,force_ratios,repose,tapoff", 2, report=True, FAKE_FAIL="tapoff-pdc-smoke-s2")
+    # repose at smoke scale is refused by the case file today (cylinder too narrow): that failure
+    # is reported too, so the study exits 1 either way
+    assert done.returncode == 1, done.stderr
+    return tmp
+
+
+def test_report_has_provenance_comparison_figures_failures_and_cost(small_db):
+    md = (small_db / "report" / "report.md").read_text()
+    html = (small_db / "report" / "index.html").read_text()
+    assert "code version `fake-v1`" in md and "solver core `fake-1`" in md
+    table = [l for l in md.splitlines() if l.startswith("| ") and " | " in l]
+    rows = {l.split(" | ")[0][2:]: l.split(" | ") for l in table}
+    # the fake's psi is 0.51 + 0.002 Psi%: inside the paper's axis, rising (no optimum at 1.5%)
+    assert rows["psi (Fig. 13a)"][3] == "yes"
+    assert rows["psi optimum (Fig. 13a)"][3] == "no" and "maximum at Psi = 4%" in rows["psi optimum (Fig. 13a)"][1]
+    assert rows["PI trend (Fig. 15)"][3] == "yes", "the fake's PI rises by 0.15 per % against a noise of 0.02"
+    assert rows["Rbar_eq trend (Fig. 18b)"][3] == "yes"
+    assert "tapoff-pdc-smoke-s2" in md or "tap-off pdc" in md
+    assert "fake failure for the test" in md
+    cost = md.split("## Cost of each case")[1]
+    assert len(re.findall(r"^\| spreading Psi=", cost, re.M)) == 20
+    for name in FIGURES:
+        for ext in ("png", "svg"):
+            path = small_db / "report" / "figures" / f"{name}.{ext}"
+            assert path.stat().st_size > 2000, path
+        assert f"figures/{name}.png" in html
+    assert "<table>" in html and "could not be drawn" not in md
+
+
+def test_report_command_rewrites_the_report(small_db, tmp_path):
+    done = pipeline(["report", "--db", small_db / "study.db", "--study", "paper-smoke", "--runs", small_db / "runs",
+                     "--out", tmp_path / "again"], cwd=REPO, check_rc=0)
+    assert (tmp_path / "again" / "index.html").exists()
+    assert "fake failure for the test" in (tmp_path / "again" / "report.md").read_text()
+
+
+def test_compare_sets_the_two_solvers_side_by_side(fineflow, tmp_path):
+    done = fake_study(fineflow, tmp_path, "tapoff", 2, extra_args=("--solver", "both", "--yade", FAKE_YADE), report=True,
+                      FAKE_YADE_SHIFT="0.05")
+    assert done.returncode == 0, done.stderr
+    runs = load_runs(tmp_path / "study.db")
+    assert sorted({r.solver for r in runs}) == ["core", "yade"]
+    out = pipeline(["compare", "--db", tmp_path / "study.db", "--out", tmp_path / "compare"], cwd=REPO, check_rc=0).stdout
+    metrics_table, throughput = out.split("## Throughput")
+    lines = [l for l in metrics_table.splitlines() if l.startswith("| tap-off")]
+    psi = [l for l in lines if "| psi | final |" in l]
+    others = [l for l in lines if "| psi | final |" not in l]
+    assert len(psi) == 3 and all("**no**" in l for l in psi), "YADE's psi is shifted by 0.05: a disagreement"
+    assert len(others) == 3 * 8
+    assert all("| yes |" in l for l in others if "undefined in both solvers" not in l)
+    assert sum("undefined in both solvers" in l for l in others) == 3, "lambda without fines: null in both"
+    speed = [l for l in throughput.splitlines() if l.startswith("| tap-off")]
+    assert len(speed) == 3 and all(l.rstrip(" |").endswith("| 1") for l in speed), "the fake's rates are equal"
+    assert (tmp_path / "report" / "compare.md").exists(), "study --solver both writes the comparison beside the report"
