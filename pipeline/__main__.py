@@ -7,9 +7,7 @@ import os
 import sys
 from pathlib import Path
 
-from . import compare as compare_mod
-from . import drift as drift_mod
-from . import report as report_mod
+# report, drift and compare load scipy and matplotlib: imported where used, so a study starts fast
 from .runner import Job, Options, Runner, read_json
 from .solvers import CommandError, Fineflow, source_code_version
 from .sweeps import STUDIES, SWEEPS
@@ -90,6 +88,8 @@ def cmd_study(args) -> int:
     for j in failed:
         print(f"  FAILED {j.key} ({j.case_id or 'no case id'}): {j.error}", file=sys.stderr)
     if not args.no_report:
+        from . import compare as compare_mod
+        from . import report as report_mod
         if not Path(args.db).exists():
             print(f"pipeline: no database at {args.db} (nothing was ingested): no report", file=sys.stderr)
         else:
@@ -105,6 +105,7 @@ def cmd_study(args) -> int:
 
 
 def cmd_report(args) -> int:
+    from . import report as report_mod
     state = read_json(Path(args.runs) / "studies" / f"{args.study}.json") if args.study else None
     failures = [j for j in (state or {}).get("jobs", []) if j.get("status") == "failed"]
     index = report_mod.build(Path(args.db), Path(args.out), study=args.study, solver=args.solver,
@@ -114,6 +115,7 @@ def cmd_report(args) -> int:
 
 
 def cmd_drift(args) -> int:
+    from . import drift as drift_mod
     try:
         config = drift_mod.load_tolerances(args.tolerances)
         base = drift_mod.resolve_version(Path(args.db), args.base)
@@ -137,6 +139,8 @@ def cmd_drift(args) -> int:
 
 
 def cmd_compare(args) -> int:
+    from . import compare as compare_mod
+    from . import drift as drift_mod
     try:
         rows, speed = compare_mod.compare(Path(args.db), code_version=args.code_version, tolerances=args.tolerances)
     except (drift_mod.DriftError, FileNotFoundError) as e:

@@ -28,3 +28,21 @@ foreach(suite unit_tests physics_tests)
     target_compile_definitions(${suite} PRIVATE FINEFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   endif()
 endforeach()
+
+# pipeline (Python, label pipeline): one ctest per pytest file, so ctest -j2 runs them side by
+# side; the tests call the fineflow binary just built.
+if(TARGET fineflow)
+  file(GLOB pipeline_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/pipeline/test_*.py)
+  foreach(test_file ${pipeline_tests})
+    get_filename_component(test_name ${test_file} NAME_WE)
+    string(REGEX REPLACE "^test_" "pipeline_" test_name ${test_name})
+    add_test(NAME ${test_name}
+             COMMAND /usr/bin/python3 -m pytest -q -rs -p no:cacheprovider ${test_file}
+             WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+    set_tests_properties(${test_name} PROPERTIES LABELS pipeline TIMEOUT 1800
+      # a test that pytest skipped (e.g. the end-to-end study before the case runners exist)
+      # shows as skipped in ctest, not as passed
+      SKIP_REGULAR_EXPRESSION "[0-9]+ skipped"
+      ENVIRONMENT "FINEFLOW_BINARY=$<TARGET_FILE:fineflow>;PYTHONPATH=${PROJECT_SOURCE_DIR};OMP_NUM_THREADS=1;PYTHONDONTWRITEBYTECODE=1")
+  endforeach()
+endif()
