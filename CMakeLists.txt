@@ -46,6 +46,11 @@ add_library(fineflow_core
   core/cases/psd.cpp
   core/cases/packing.cpp
   core/cases/deposition.cpp
+  core/cases/powder_case.cpp
+  core/cases/spreading.cpp
+  core/cases/repose.cpp
+  core/cases/adhesion.cpp
+  core/cases/cases.cpp
 )
 add_dependencies(fineflow_core fineflow_version)
 target_include_directories(fineflow_core PRIVATE ${FINEFLOW_GENERATED})

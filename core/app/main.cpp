@@ -7,7 +7,7 @@
 #include <fstream>
 #include <iostream>
 
-#include "core/cases/scene.hpp"
+#include "core/cases/cases.hpp"
 #include "core/io/case_file.hpp"
 #include "core/io/provenance.hpp"
 #include "core/io/run_folder.hpp"
@@ -32,10 +32,8 @@ int run_command(const std::string& case_path, const std::string& out_dir, int th
     }
     record.write();
     cases::RunSummary summary;
-    if (c.scene) {
-      io::RunFolder folder(out_dir, c.scene->common.output.vtk);
-      summary = cases::run_scene(*c.scene, folder, record);
-    }
+    io::RunFolder folder(out_dir, c.common().output.vtk);
+    summary = cases::run_case(c, folder, record);
     record.data()["steps"] = summary.steps;
     record.data()["simulated_time"] = summary.simulated_time;
     record.data()["compute_seconds"] = summary.wall_seconds;
@@ -57,8 +55,8 @@ int run_command(const std::string& case_path, const std::string& out_dir, int th
 
 int timestep_command(const std::string& case_path) {
   const io::CaseFile c = io::load_case(case_path);
-  const World& world = c.scene->world;
-  const io::CommonSpec& common = c.scene->common;
+  const World world = cases::initial_world(c);
+  const io::CommonSpec& common = c.common();
   const model::TimestepBound b = ff::timestep_bound(world, common.slots);
   std::printf("timestep bound (Eq. 13, dt_c = 2/omega) per mode:\n");
   for (const auto& m : b.modes)

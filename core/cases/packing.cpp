@@ -11,7 +11,8 @@ namespace ff::cases {
 
 std::vector<Vec3> insert_without_overlap(const std::vector<double>& radii, const Vec3& lo,
                                          const Vec3& hi, const PeriodicBox& box,
-                                         std::mt19937_64& rng, int max_attempts) {
+                                         std::mt19937_64& rng, int max_attempts,
+                                         const Placement& place) {
   if (radii.empty()) return {};
   const double r_max = *std::max_element(radii.begin(), radii.end());
   const double cell = 2.0 * r_max;
@@ -41,6 +42,7 @@ std::vector<Vec3> insert_without_overlap(const std::vector<double>& radii, const
         if (b < a) throw std::invalid_argument("insertion region is thinner than a particle along axis " + std::to_string(k));
         p[k] = a + (b - a) * unit(rng);
       }
+      if (place && !place(p, r)) continue;
       const auto c = cell_of(p);
       bool free = true;
       for (int dz = -1; dz <= 1 && free; ++dz)

@@ -315,7 +315,8 @@ cases::Psd read_psd(ObjectReader& parent, const std::string& key, const std::str
 
 double sphere_volume(double d) { return std::numbers::pi / 6.0 * d * d * d; }
 
-PowderSpec read_powder(ObjectReader& root, const std::string& default_coarse, bool fines_allowed) {
+PowderSpec read_powder(ObjectReader& root, const std::string& default_coarse, bool fines_allowed,
+                       const Vec3& default_gravity = Vec3(0.0, 0.0, -9.81)) {
   PowderSpec p;
   const auto materials = read_materials(root);
   SubObject powders(root, "powders");
@@ -347,19 +348,19 @@ PowderSpec read_powder(ObjectReader& root, const std::string& default_coarse, bo
   const std::string wall = root.text("wall_material", materials.begin()->first);
   find_material(materials, wall, root.path_of("wall_material"));
   p.wall_material = int(std::distance(materials.begin(), materials.find(wall)));
-  p.gravity = root.vector("gravity", Dimension::Acceleration, Vec3(0.0, 0.0, -9.81));
+  p.gravity = root.vector("gravity", Dimension::Acceleration, default_gravity);
   p.d50 = p.coarse.d50();
   for (const auto* t : {&p.coarse, &p.fine})
     for (const auto& b : t->bins) p.d_max = std::max(p.d_max, b.d_max);
   return p;
 }
 
-DepositionSpec read_deposition(ObjectReader& root) {
+DepositionSpec read_deposition(ObjectReader& root, double default_threshold) {
   DepositionSpec d;
   SubObject o(root, "deposition");
   ObjectReader& r = o.reader;
   d.insertion_fraction = r.number("insertion_fraction", Dimension::Dimensionless, 0.2, {0.0, 0.3, true, false});
-  d.ke_threshold = r.number("ke_threshold", Dimension::Energy, 1e-14, positive());
+  d.ke_threshold = r.number("ke_threshold", Dimension::Energy, default_threshold, positive());
   d.min_time = r.number("min_time", Dimension::Time, 2e-3, non_negative());
   d.max_time = r.number("max_time", Dimension::Time, 0.3, positive());
   if (d.max_time <= d.min_time) throw CaseError(r.path_of("max_time"), "must exceed deposition.min_time");
@@ -381,7 +382,7 @@ SpreadingCase read_spreading(ObjectReader& root) {
   s.common = read_common(root, "spreading");
   s.scale = read_scale(root);
   s.powder = read_powder(root, "baseline", true);
-  s.deposition = read_deposition(root);
+  s.deposition = read_deposition(root, 1e-15);
   const double f = scale_factor(s.scale);
   {
     SubObject o(root, "geometry");
@@ -422,6 +423,8 @@ SpreadingCase read_spreading(ObjectReader& root) {
                                                    std::to_string(s.stages * s.stage_spacing) + " m)");
     s.stop_after_deposition = r.boolean("stop_after_deposition", false);
     s.comoving_threshold = r.number("comoving_threshold", Dimension::Dimensionless, 0.9, {0.0, 1.0, true, true});
+    // a particle thrown far ahead rolls on by itself; the pile is what the blade pushes
+    s.ahead_window = r.number("ahead_window", Dimension::Length, 2.0 * s.powder.d_max, positive());
     r.finish();
   }
   s.bed_length = s.pile_length + s.max_travel + 2.0 * s.powder.d_max;
@@ -440,14 +443,16 @@ ReposeCase read_repose(ObjectReader& root) {
   c.common = read_common(root, "repose");
   c.scale = read_scale(root);
   c.powder = read_powder(root, "baseline", true);
-  c.deposition = read_deposition(root);
+  c.deposition = read_deposition(root, 1e-15);
   const double f = scale_factor(c.scale);
   SubObject o(root, "cylinder");
   ObjectReader& r = o.reader;
-  c.cylinder_radius = r.number("radius", Dimension::Length, 800e-6 * f, positive());
+  // smoke: the narrowest cylinder that holds a few particles across, a shallow fill
+  const bool smoke = c.scale == "smoke";
+  c.cylinder_radius = r.number("radius", Dimension::Length, smoke ? 320e-6 : 800e-6 * f, positive());
   // 9716 particles at the paper's radius (its Figure 5); the count scales with the volume
   const double ratio = c.cylinder_radius / 800e-6;
-  c.particle_count = r.integer("particle_count", std::max<std::int64_t>(10, std::llround(9716.0 * ratio * ratio * ratio)), {1.0, 1e8});
+  c.particle_count = r.integer("particle_count", smoke ? 150 : std::llround(9716.0 * ratio * ratio * ratio), {1.0, 1e8});
   c.lift_speed = r.number("lift_speed", Dimension::Velocity, 0.01, positive());
   if (c.cylinder_radius < 2.0 * c.powder.d_max)
     throw CaseError(r.path_of("radius"), "must be at least twice the largest diameter");
@@ -483,8 +488,11 @@ AdhesionCase read_adhesion(ObjectReader& root) {
   c.common = read_common(root, "adhesion");
   c.scale = read_scale(root);
   c.mode = root.text("mode", "escape", {"escape", "tapoff"});
-  c.powder = read_powder(root, c.mode == "escape" ? "fines" : "pda", false);
-  c.deposition = read_deposition(root);
+  // the escape test runs without gravity (STUDY.md Case 3a); W_g uses escape.reference_gravity
+  const bool escape = c.mode == "escape";
+  c.powder = read_powder(root, escape ? "fines" : "pda", false, escape ? Vec3::Zero() : Vec3(0.0, 0.0, -9.81));
+  // a sparse layer of particles down to 5 um: a threshold at their scale (1 mm/s at 5 um ~ 2e-19 J)
+  c.deposition = read_deposition(root, 1e-18);
   {
     SubObject o(root, "escape");
     ObjectReader& r = o.reader;
@@ -508,7 +516,7 @@ AdhesionCase read_adhesion(ObjectReader& root) {
     c.refine_rounds = int(r.integer("refine_rounds", 2, {0.0, 10.0}));
     c.radii_per_round = int(r.integer("radii_per_round", 12, {2.0, 1000.0}));
     c.reference_gravity = r.number("reference_gravity", Dimension::Acceleration, 9.81, positive());
-    c.escape_time = r.number("time", Dimension::Time, 3e-3, positive());
+    c.escape_time = r.number("time", Dimension::Time, 0.05, positive());
     r.finish();
   }
   {

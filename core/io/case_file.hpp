@@ -58,7 +58,7 @@ struct PowderSpec {
 // Deposition under gravity until the mean kinetic energy per particle is below a threshold.
 struct DepositionSpec {
   double insertion_fraction = 0.2;  // solid fraction of the random insertion region
-  double ke_threshold = 1e-14;      // J per particle
+  double ke_threshold = 1e-15;      // J per particle
   double min_time = 2e-3, max_time = 0.3;  // s
 };
 
@@ -79,6 +79,7 @@ struct SpreadingCase {
   double sampling_trailing_margin = 0.0;  // sampling ends this far behind the final blade back
   double sampling_height = 0.0;           // hb
   double comoving_threshold = 0.9;        // moving with the blade: vx > threshold * speed
+  double ahead_window = 0.0;  // spreading ends when no particle is within this of the blade's front
   double bed_length = 0.0;  // the domain's x extent ahead of the blade's front face
   double insertion_height = 0.0;
 };
@@ -107,12 +108,12 @@ struct AdhesionCase {
   std::vector<double> escape_radii;
   int refine_rounds = 2, radii_per_round = 12;
   double reference_gravity = 9.81;
-  double escape_time = 3e-3;
+  double escape_time = 0.05;  // s, the longest a round runs
   // tapoff: a sparse layer settles on the plate, which then moves away at tap_speed
   DepositionSpec deposition;
   std::int64_t particle_count = 0;
   double coverage = 0.15;  // projected area fraction of the layer
-  double tap_speed = 7e-3, tap_time = 2e-3;
+  double tap_speed = 7e-3, tap_time = 2e-3;  // the tap runs without gravity (docs/case_files.md)
 };
 
 // A validated case: its canonical form (sorted keys, SI units, defaults filled) and its id.

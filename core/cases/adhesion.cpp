@@ -1,0 +1,190 @@
+#include "core/cases/adhesion.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+#include <optional>
+#include <random>
+
+#include "core/cases/packing.hpp"
+#include "core/cases/powder_case.hpp"
+#include "core/model/adhesion.hpp"
+#include "core/model/calibration.hpp"
+
+namespace ff::cases {
+
+using io::json;
+
+namespace {
+Wall bed_wall(int material) {
+  Wall bed;
+  bed.name = "bed";
+  bed.type = WallType::Plane;
+  bed.normal = Vec3::UnitZ();
+  bed.material = material;
+  bed.adhesion = true;
+  return bed;
+}
+
+json round_json(const EscapeRound& r) {
+  json j = json::array();
+  for (std::size_t i = 0; i < r.radii.size(); ++i)
+    j.push_back({{"radius", r.radii[i]},
+                 {"outcome", r.outcome[i] > 0 ? "escaped" : r.outcome[i] < 0 ? "adhered" : "undecided"}});
+  return j;
+}
+}  // namespace
+
+World escape_world(const io::AdhesionCase& c, const std::vector<double>& radii) {
+  const double r_max = *std::max_element(radii.begin(), radii.end());
+  const double spacing = 4.0 * r_max;  // beyond the pair interaction range (2 r + r/4)
+  PeriodicBox box;
+  box.lo = Vec3(-spacing, -spacing, 0.0);
+  box.hi = Vec3(spacing * double(radii.size()), spacing, 2.0 * spacing);
+  World world = powder_world(c.powder, box);
+  const model::Material& m = world.species[0];
+  for (std::size_t i = 0; i < radii.size(); ++i) {
+    const double r = radii[i];
+    const double mass = 4.0 / 3.0 * std::numbers::pi * r * r * r * m.density;
+    const double v0 = std::sqrt(2.0 * model::gravity_work_over_range(r, m.density, c.reference_gravity) / mass);
+    world.particles.add(std::int64_t(i), 0, r, m.density, Vec3(spacing * double(i), 0.0, r), Vec3(0.0, 0.0, v0),
+                        Vec3::Zero());
+  }
+  world.walls.push_back(bed_wall(c.powder.wall_material));
+  return world;
+}
+
+EscapeRound run_escape_round(Engine& engine, const io::AdhesionCase& c, const std::vector<double>& radii) {
+  EscapeRound round{radii, std::vector<int>(radii.size(), 0)};
+  const std::int64_t limit = std::int64_t(std::ceil(c.escape_time / engine.dt()));
+  std::size_t decided = 0;
+  for (std::int64_t s = 0; s < limit && decided < radii.size(); ++s) {
+    engine.step();
+    const Particles& p = engine.world().particles;
+    for (std::size_t k = 0; k < p.size(); ++k) {
+      const std::size_t id = std::size_t(p.id[k]);
+      if (round.outcome[id] != 0) continue;
+      const double gap = p.x[k].z() - p.radius[k];
+      // escaped: beyond the range (nothing acts there) and moving away; adhered: turned back
+      if (gap > model::vdw_range(p.radius[k]) && p.v[k].z() > 0.0) round.outcome[id] = 1, ++decided;
+      else if (p.v[k].z() < 0.0) round.outcome[id] = -1, ++decided;
+    }
+  }
+  return round;
+}
+
+namespace {
+
+RunSummary run_escape(const io::AdhesionCase& c, io::RunFolder& folder, io::RunRecord& record) {
+  const auto start = Clock::now();
+  StageLog log(folder, record);
+  std::vector<double> radii = c.escape_radii;
+  std::sort(radii.begin(), radii.end());
+  json rounds = json::array();
+  std::int64_t steps = 0;
+  double particle_steps = 0.0;
+  std::optional<Engine> engine;
+  double lo = 0.0, hi = 0.0;  // bracket: largest adhered, smallest escaped
+  for (int k = 0; k <= c.refine_rounds; ++k) {
+    engine.emplace(make_engine(escape_world(c, radii), c.common));
+    const EscapeRound round = run_escape_round(*engine, c, radii);
+    steps += engine->steps();
+    particle_steps += double(engine->steps()) * double(radii.size());
+    rounds.push_back(round_json(round));
+    log.write(*engine, "round_" + std::to_string(k));
+    for (std::size_t i = 0; i < radii.size(); ++i) {
+      if (round.outcome[i] < 0) lo = std::max(lo, radii[i]);
+      if (round.outcome[i] > 0) hi = hi == 0.0 ? radii[i] : std::min(hi, radii[i]);
+    }
+    record.data()["escape"] = {{"rounds", rounds}, {"bracket", {lo, hi}}};
+    record.write();
+    if (!(lo > 0.0 && hi > lo)) {
+      std::fprintf(stderr, "escape test: no bracket after round %d (all radii %s); refinement stops\n", k,
+                   lo > 0.0 ? "adhered" : "escaped");
+      break;
+    }
+    if (k == c.refine_rounds) break;
+    radii.clear();
+    for (int i = 1; i <= c.radii_per_round; ++i) radii.push_back(lo + (hi - lo) * i / (c.radii_per_round + 1));
+  }
+  const model::Material& m = c.powder.species[0];
+  record.data()["escape"]["critical_radius_eq12"] =
+      model::critical_radius_from_cutoff(m.z0, m.hamaker, m.density, c.reference_gravity);
+  log.write(*engine, "final");
+  RunSummary s;
+  s.steps = steps;
+  s.simulated_time = engine->time();
+  s.wall_seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  s.particle_steps_per_second = s.wall_seconds > 0 ? particle_steps / s.wall_seconds : 0.0;
+  s.stages = log.stages();
+  return s;
+}
+
+}  // namespace
+
+World tapoff_world(const io::AdhesionCase& c) {
+  std::mt19937_64 rng(std::uint64_t(c.common.seed));
+  const PsdSampler sampler(c.powder.coarse);
+  std::vector<double> diameters;
+  double area = 0.0;
+  for (std::int64_t i = 0; i < c.particle_count; ++i) {
+    diameters.push_back(sampler.draw(rng));
+    area += std::numbers::pi / 4.0 * diameters.back() * diameters.back();
+  }
+  const double side = std::max(std::sqrt(area / c.coverage), 2.5 * c.powder.d_max);
+  PeriodicBox box;
+  box.lo = Vec3(0.0, 0.0, -c.tap_speed * c.tap_time - c.powder.d_max);
+  box.hi = Vec3(side, side, 4.0 * c.powder.d_max);
+  box.periodic = {true, true, false};
+  World world = powder_world(c.powder, box);
+  std::vector<double> radii(diameters.size());
+  for (std::size_t i = 0; i < radii.size(); ++i) radii[i] = 0.5 * diameters[i];
+  // one layer at zero gap on the plate: overlap-free in the plane
+  const Placement on_plate = [](Vec3& x, double r) { x.z() = r; return true; };
+  const auto x = insert_without_overlap(radii, Vec3(0.0, 0.0, 0.0), Vec3(side, side, c.powder.d_max), box, rng,
+                                        20000, on_plate);
+  add_particles(world, diameters, std::vector<int>(diameters.size(), 0), x);
+  world.walls.push_back(bed_wall(c.powder.wall_material));
+  return world;
+}
+
+namespace {
+
+RunSummary run_tapoff(const io::AdhesionCase& c, io::RunFolder& folder, io::RunRecord& record) {
+  const auto start = Clock::now();
+  Engine engine = make_engine(tapoff_world(c), c.common);
+  const std::size_t n = engine.world().particles.size();
+  record.data()["dt"] = engine.dt();
+  record.data()["dt_critical"] = engine.bound().dt_critical;
+  record.data()["particles"] = n;
+  record.write();
+  StageLog log(folder, record);
+  settle_phase(engine, c.deposition, "layer", c.common.output.progress_seconds, record);
+  log.write(engine, "settled");
+  // the tap tests the energy statement (STUDY.md Case 3): gravity off, the plate leaves at V_tap
+  World& world = engine.world();
+  world.gravity = Vec3::Zero();
+  Wall& plate = world.walls[wall_index(world, "bed")];
+  plate.motion.velocity = Vec3(0.0, 0.0, -c.tap_speed);
+  plate.motion.start = engine.time();
+  plate.motion.end = engine.time() + c.tap_time;
+  engine.walls_changed();
+  const std::int64_t steps = std::int64_t(std::ceil(c.tap_time / engine.dt()));
+  io::Progress progress("tap", steps, n, c.common.output.progress_seconds);
+  for (std::int64_t s = 1; s <= steps; ++s) {
+    engine.step();
+    progress.update(s, engine.time());
+  }
+  progress.finish(steps, engine.time());
+  log.write(engine, "final");
+  return summarise(engine, start, log);
+}
+
+}  // namespace
+
+RunSummary run_adhesion(const io::AdhesionCase& c, io::RunFolder& folder, io::RunRecord& record) {
+  return c.mode == "escape" ? run_escape(c, folder, record) : run_tapoff(c, folder, record);
+}
+
+}  // namespace ff::cases

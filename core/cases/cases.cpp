@@ -1,0 +1,24 @@
+#include "core/cases/cases.hpp"
+
+#include "core/cases/adhesion.hpp"
+#include "core/cases/repose.hpp"
+#include "core/cases/spreading.hpp"
+
+namespace ff::cases {
+
+RunSummary run_case(const io::CaseFile& c, io::RunFolder& folder, io::RunRecord& record) {
+  if (c.scene) return run_scene(*c.scene, folder, record);
+  if (c.spreading) return run_spreading(*c.spreading, folder, record);
+  if (c.repose) return run_repose(*c.repose, folder, record);
+  return run_adhesion(*c.adhesion, folder, record);
+}
+
+World initial_world(const io::CaseFile& c) {
+  if (c.scene) return c.scene->world;
+  if (c.spreading) return spreading_world(*c.spreading);
+  if (c.repose) return repose_world(*c.repose);
+  if (c.adhesion->mode == "escape") return escape_world(*c.adhesion, c.adhesion->escape_radii);
+  return tapoff_world(*c.adhesion);
+}
+
+}  // namespace ff::cases

@@ -1,0 +1,104 @@
+#include "core/cases/repose.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+#include <random>
+
+#include "core/cases/packing.hpp"
+#include "core/cases/powder_case.hpp"
+
+namespace ff::cases {
+
+World repose_world(const io::ReposeCase& c) {
+  const double R = c.cylinder_radius, half = c.domain_half_width;
+  PeriodicBox box;
+  box.lo = Vec3(-half, -half, 0.0);
+  box.hi = Vec3(half, half, c.cylinder_height + 2.0 * c.powder.d_max);
+  World world = powder_world(c.powder, box);
+
+  // the particle count is the case's; coarse and fine drawn to the fine fraction
+  std::mt19937_64 rng(std::uint64_t(c.common.seed));
+  const PsdSampler coarse(c.powder.coarse), fine(c.powder.fine);
+  std::vector<double> diameters;
+  std::vector<int> species;
+  double coarse_volume = 0.0, fine_volume = 0.0;
+  for (std::int64_t i = 0; i < c.particle_count; ++i) {
+    // a fine is drawn whenever the mixture's fine volume is below its share
+    const bool as_fine = c.powder.fine_fraction > 0.0 &&
+                         fine_volume < c.powder.fine_fraction * (coarse_volume + fine_volume);
+    const double d = as_fine ? fine.draw(rng) : coarse.draw(rng);
+    (as_fine ? fine_volume : coarse_volume) += std::numbers::pi / 6.0 * d * d * d;
+    diameters.push_back(d);
+    species.push_back(as_fine ? 1 : 0);
+  }
+  std::vector<double> radii(diameters.size());
+  for (std::size_t i = 0; i < radii.size(); ++i) radii[i] = 0.5 * diameters[i];
+  const Placement inside_cylinder = [R](Vec3& x, double r) { return std::hypot(x.x(), x.y()) <= R - r; };
+  const auto x = insert_without_overlap(radii, Vec3(-R, -R, 0.0), Vec3(R, R, c.insertion_height), box, rng,
+                                        20000, inside_cylinder);
+  add_particles(world, diameters, species, x);
+
+  Wall bed;
+  bed.name = "bed";
+  bed.type = WallType::Plane;
+  bed.normal = Vec3::UnitZ();
+  bed.material = c.powder.wall_material;
+  bed.adhesion = true;
+  world.walls.push_back(bed);
+  Wall cylinder;
+  cylinder.name = "cylinder";
+  cylinder.type = WallType::Cylinder;
+  cylinder.center = Vec3::Zero();
+  cylinder.radius = R;
+  cylinder.height = c.cylinder_height;
+  cylinder.material = c.powder.wall_material;
+  cylinder.adhesion = false;  // MODEL.md: no vdW with container walls
+  world.walls.push_back(cylinder);
+  return world;
+}
+
+RunSummary run_repose(const io::ReposeCase& c, io::RunFolder& folder, io::RunRecord& record) {
+  const auto start = Clock::now();
+  Engine engine = make_engine(repose_world(c), c.common);
+  const std::size_t n = engine.world().particles.size();
+  record.data()["dt"] = engine.dt();
+  record.data()["dt_critical"] = engine.bound().dt_critical;
+  record.data()["particles"] = n;
+  record.write();
+  std::fprintf(stderr, "repose: %zu particles, cylinder radius %.4g m, dt = %.3g s\n", n, c.cylinder_radius, engine.dt());
+
+  StageLog log(folder, record);
+  log.write(engine, "inserted");
+  settle_phase(engine, c.deposition, "fill", c.common.output.progress_seconds, record);
+  log.write(engine, "filled");
+
+  // lift until the bottom edge is one largest diameter above the top of the column
+  double top = 0.0;
+  const Particles& p = engine.world().particles;
+  for (std::size_t i = 0; i < p.size(); ++i) top = std::max(top, p.x[i].z() + p.radius[i]);
+  const double lift = top + c.powder.d_max;
+  Wall& cylinder = engine.world().walls[wall_index(engine.world(), "cylinder")];
+  const double t_lift = engine.time();
+  cylinder.motion.velocity = Vec3(0.0, 0.0, c.lift_speed);
+  cylinder.motion.start = t_lift;
+  cylinder.motion.end = t_lift + lift / c.lift_speed;
+  engine.walls_changed();
+  const std::int64_t steps = std::int64_t(std::ceil(lift / c.lift_speed / engine.dt()));
+  io::Progress progress("lift", steps, n, c.common.output.progress_seconds);
+  for (std::int64_t s = 1; s <= steps; ++s) {
+    engine.step();
+    progress.update(s, engine.time());
+  }
+  progress.finish(steps, engine.time());
+  record.data()["lift_distance"] = lift;
+  log.write(engine, "lifted");
+  // the cylinder is clear of the heap: remove it so it cannot touch a bouncing particle
+  engine.world().walls[wall_index(engine.world(), "cylinder")].active = false;
+  engine.walls_changed();
+  settle_phase(engine, c.deposition, "heap", c.common.output.progress_seconds, record);
+  log.write(engine, "final");
+  return summarise(engine, start, log);
+}
+
+}  // namespace ff::cases
