@@ -23,7 +23,20 @@ if(TARGET unit_tests AND TARGET fineflow)
   target_compile_definitions(unit_tests PRIVATE FINEFLOW_BINARY="$<TARGET_FILE:fineflow>")
   add_dependencies(unit_tests fineflow)
 endif()
-foreach(suite unit_tests physics_tests)
+# results_db: the library in process, and `fineflow db` as separate (parallel) processes.
+file(GLOB db_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/db/*.cpp)
+if(db_sources AND TARGET fineflow)
+  fineflow_suite(db_tests db ${db_sources})
+  target_link_libraries(db_tests PRIVATE fineflow_results_db)
+  target_compile_definitions(db_tests PRIVATE FINEFLOW_BINARY="$<TARGET_FILE:fineflow>")
+  add_dependencies(db_tests fineflow)
+  add_test(NAME results_db_python
+           COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/db/test_fineflow_results.py)
+  set_tests_properties(results_db_python PROPERTIES LABELS db
+    ENVIRONMENT "FINEFLOW_BINARY=$<TARGET_FILE:fineflow>;PYTHONPATH=${PROJECT_SOURCE_DIR}/results_db/python;PYTHONDONTWRITEBYTECODE=1")
+endif()
+
+foreach(suite unit_tests physics_tests db_tests)
   if(TARGET ${suite})
     target_compile_definitions(${suite} PRIVATE FINEFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   endif()

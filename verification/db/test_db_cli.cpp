@@ -1,0 +1,120 @@
+// `fineflow db` as users and parallel workers run it: separate processes, exit codes.
+#include <gtest/gtest.h>
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+
+#include <cstdlib>
+
+#include "results_db/results_db.hpp"
+#include "verification/db/run_fixtures.hpp"
+
+extern char** environ;
+
+namespace {
+
+using namespace ff::test_db;
+
+// Starts `fineflow ARGS...` with its output in `log`; returns the pid.
+pid_t spawn_fineflow(const std::vector<std::string>& args, const fs::path& log) {
+  std::vector<std::string> all = {FINEFLOW_BINARY};
+  all.insert(all.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (auto& a : all) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_adddup2(&actions, 1, 2);
+  pid_t pid = -1;
+  const int rc = posix_spawn(&pid, FINEFLOW_BINARY, &actions, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  return rc == 0 ? pid : -1;
+}
+
+int wait_exit(pid_t pid) {
+  int status = 0;
+  if (waitpid(pid, &status, 0) != pid || !WIFEXITED(status)) return -1;
+  return WEXITSTATUS(status);
+}
+
+int fineflow(const std::vector<std::string>& args, const fs::path& log) { return wait_exit(spawn_fineflow(args, log)); }
+
+std::int64_t rows(const fs::path& file, const std::string& table) {
+  const ff::results_db::Database db(file.string(), ff::results_db::Database::Mode::read_only);
+  return count(db.handle(), table);
+}
+
+// Several processes at once, each with its own runs, into one database that none of them
+// created beforehand (so they also race to create and migrate it): nothing is lost.
+TEST(DbCommand, ConcurrentIngestsLoseNothing) {
+  const fs::path dir = scratch("concurrent");
+  const fs::path db = dir / "results.db";
+  constexpr int kWorkers = 6, kRunsEach = 3, kMetrics = 150;
+  std::vector<pid_t> pids;
+  for (int w = 0; w < kWorkers; ++w) {
+    std::vector<std::string> args = {"db", "ingest", "--db", db.string(), "--study", "parallel"};
+    for (int k = 0; k < kRunsEach; ++k) {
+      const int index = w * kRunsEach + k;
+      args.push_back(write_run(dir / ("run" + std::to_string(index)), {.index = index, .metrics = kMetrics}).string());
+    }
+    pids.push_back(spawn_fineflow(args, dir / ("worker" + std::to_string(w) + ".log")));
+    ASSERT_GT(pids.back(), 0);
+  }
+  for (int w = 0; w < kWorkers; ++w)
+    EXPECT_EQ(wait_exit(pids[w]), 0) << bytes(dir / ("worker" + std::to_string(w) + ".log"));
+  const int runs = kWorkers * kRunsEach;
+  EXPECT_EQ(rows(db, "runs"), runs);
+  EXPECT_EQ(rows(db, "cases"), runs);
+  EXPECT_EQ(rows(db, "study_cases"), runs);
+  EXPECT_EQ(rows(db, "studies"), 1);
+  EXPECT_EQ(rows(db, "code_versions"), 1);
+  EXPECT_EQ(rows(db, "metrics"), runs * (kMetrics + 1));
+  EXPECT_EQ(rows(db, "series_points"), runs * 5);
+}
+
+TEST(DbCommand, ABadFolderFailsAloneAndTheExitSaysSo) {
+  const fs::path dir = scratch("mixed");
+  const fs::path db = dir / "results.db";
+  const fs::path good1 = write_run(dir / "good1", {.index = 1});
+  const fs::path bad = write_run(dir / "bad", {.index = 2});
+  std::ofstream(bad / "metrics.json") << "{\"format\": \"fineflow-metrics\", \"version\": 1, \"metrics\": [";
+  const fs::path good2 = write_run(dir / "good2", {.index = 3}, false);
+  EXPECT_EQ(fineflow({"db", "ingest", good1.string(), bad.string(), good2.string(), "--db", db.string()}, dir / "log"), 1);
+  const std::string log = bytes(dir / "log");
+  EXPECT_NE(log.find((bad / "metrics.json").string() + ": is not valid JSON"), std::string::npos) << log;
+  EXPECT_NE(log.find("1 of 3 run folders failed"), std::string::npos) << log;
+  EXPECT_EQ(rows(db, "runs"), 2);
+  EXPECT_EQ(rows(db, "metrics"), 5);  // good1's; good2 has no metrics.json
+  // Run again: the good ones are unchanged, the bad one still fails.
+  EXPECT_EQ(fineflow({"db", "ingest", good1.string(), bad.string(), good2.string(), "--db", db.string()}, dir / "log"), 1);
+  EXPECT_EQ(bytes(dir / "log").find("added"), std::string::npos);
+  EXPECT_EQ(rows(db, "runs"), 2);
+  EXPECT_EQ(fineflow({"db", "info", "--db", db.string()}, dir / "info"), 0);
+  EXPECT_NE(bytes(dir / "info").find("schema version " + std::to_string(ff::results_db::latest_version())), std::string::npos);
+}
+
+TEST(DbCommand, ARefusedDatabaseStopsTheCommandUntouched) {
+  const fs::path dir = scratch("refused");
+  const fs::path db = dir / "results.db";
+  const fs::path run = write_run(dir / "run", {.index = 1});
+  ASSERT_EQ(fineflow({"db", "ingest", run.string(), "--db", db.string()}, dir / "log"), 0);
+  {
+    sqlite3* raw = nullptr;
+    sqlite3_open(db.c_str(), &raw);
+    ff::results_db::exec(raw, "PRAGMA user_version = 99");
+    sqlite3_close(raw);
+  }
+  const std::string original = bytes(db);
+  const fs::path other = write_run(dir / "other", {.index = 2});
+  for (const std::string command : {"ingest", "info", "migrate"}) {
+    std::vector<std::string> args = {"db", command, "--db", db.string()};
+    if (command == "ingest") args.push_back(other.string());
+    EXPECT_EQ(fineflow(args, dir / "log"), 2) << command;
+    const std::string log = bytes(dir / "log");
+    EXPECT_NE(log.find("schema version 99 is newer than this fineflow knows"), std::string::npos) << log;
+    EXPECT_EQ(bytes(db), original) << command;
+  }
+}
+
+}  // namespace
