@@ -117,4 +117,43 @@ TEST(DbCommand, ARefusedDatabaseStopsTheCommandUntouched) {
   }
 }
 
+// What `fineflow run` writes today is ingested as it is (no metrics.json yet: no metric rows);
+// a run whose case file did not parse has no case id and is refused, naming the field.
+TEST(DbCommand, IngestsTheRunFolderOfFineflowRun) {
+  const fs::path dir = scratch("real_run");
+  const json scene = {
+      {"case_type", "scene"},
+      {"domain", {{"lo", {0, 0, 0}}, {"hi", {"400 um", "400 um", "400 um"}}, {"periodic", {false, true, false}}}},
+      {"duration", "0.02 ms"},
+      {"output", {{"vtk", false}}},
+      {"particles", {{{"radius", "20 um"}, {"position", {"100 um", "100 um", "25 um"}}}}},
+      {"walls", {{{"type", "plane"}, {"point", {0, 0, 0}}, {"normal", {0, 0, 1}}}}}};
+  write(dir / "case.json", scene);
+  ASSERT_EQ(fineflow({"run", (dir / "case.json").string(), "--out", (dir / "good").string()}, dir / "log"), 0)
+      << bytes(dir / "log");
+  json bad = scene;
+  bad["duration"] = "-1 ms";
+  write(dir / "bad_case.json", bad);
+  ASSERT_NE(fineflow({"run", (dir / "bad_case.json").string(), "--out", (dir / "bad").string()}, dir / "log"), 0);
+
+  const fs::path db = dir / "results.db";
+  EXPECT_EQ(fineflow({"db", "ingest", (dir / "good").string(), (dir / "bad").string(), "--db", db.string()}, dir / "log"), 1);
+  const std::string log = bytes(dir / "log");
+  EXPECT_NE(log.find("run.json: $.case_id: is required"), std::string::npos) << log;
+  const json record = json::parse(std::ifstream(dir / "good" / "run.json"));
+  const ff::results_db::Database read(db.string(), ff::results_db::Database::Mode::read_only);
+  ff::results_db::Statement s(read.handle(),
+                              "SELECT r.case_id, r.status, r.steps, v.code_version, v.dirty, c.case_type "
+                              "FROM runs r JOIN code_versions v ON v.id = r.code_version_id JOIN cases c USING (case_id)");
+  ASSERT_TRUE(s.step());
+  EXPECT_EQ(s.text(0), record["case_id"].get<std::string>());
+  EXPECT_EQ(s.text(1), "completed");
+  EXPECT_EQ(s.integer(2), record["steps"].get<std::int64_t>());
+  EXPECT_EQ(s.text(3), record["code_version"].get<std::string>());
+  EXPECT_EQ(s.integer(4), record["dirty"].get<bool>() ? 1 : 0);
+  EXPECT_EQ(s.text(5), "scene");
+  EXPECT_FALSE(s.step());
+  EXPECT_EQ(count(read.handle(), "metrics"), 0);
+}
+
 }  // namespace
