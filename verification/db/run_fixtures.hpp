@@ -1,7 +1,9 @@
 #pragma once
 // Run folders written by hand for the results_db tests (never committed outputs), and helpers
 // to look at a database file.
+#include <gtest/gtest.h>
 #include <sqlite3.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cstdio>
@@ -19,10 +21,22 @@ namespace ff::test_db {
 namespace fs = std::filesystem;
 using io::json;
 
+// A fresh directory per test process (build trees may run these tests at the same time),
+// removed at exit unless a test failed, so a failure leaves its files to look at.
 inline fs::path scratch(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("fineflow_db_" + name);
+  struct Cleanup {
+    std::vector<fs::path> dirs;
+    ~Cleanup() {
+      if (::testing::UnitTest::GetInstance()->Failed()) return;
+      std::error_code ec;
+      for (const auto& d : dirs) fs::remove_all(d, ec);
+    }
+  };
+  static Cleanup cleanup;
+  const fs::path dir = fs::temp_directory_path() / ("fineflow_db_" + name + "_" + std::to_string(getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
+  cleanup.dirs.push_back(dir);
   return dir;
 }
 
