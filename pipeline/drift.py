@@ -51,8 +51,7 @@ def tolerance(config: dict, name: str, base: float) -> float:
 def resolve_version(db_path: Path, rev: str, repo: Path | None = None) -> str:
     """A code version in the database from REV: a code_version string, a commit prefix, or any
     git revision of the repository (resolved to its commit)."""
-    with results.connect(db_path) as con:
-        rows = con.execute("SELECT DISTINCT code_version, commit_sha FROM code_versions").fetchall()
+    rows = results.fr.code_versions(db_path)
     exact = [r["code_version"] for r in rows if r["code_version"] == rev]
     if exact:
         return exact[0]

@@ -117,13 +117,10 @@ def fig05(runs, out: Path) -> list[Path]:
 def fig08(runs, db_path: Path, out: Path) -> list[Path]:
     fig, ax = plt.subplots(figsize=(6.5, 4))
     drawn = False
+    histograms = results.load_series(db_path, *q.ADHERED_HISTOGRAM)
     for powder in ("pda", "pdb", "pdc"):
-        series = []
-        for r in runs:
-            if r.sweep == "tapoff" and r.status == "completed" and sweep_x(r) == powder:
-                s = results.load_series(db_path, r.run_id, *q.ADHERED_HISTOGRAM)
-                if s:
-                    series.append(s)
+        series = [histograms[r.run_id] for r in runs
+                  if r.sweep == "tapoff" and r.status == "completed" and sweep_x(r) == powder and r.run_id in histograms]
         if not series:
             continue
         x = np.array(series[0][0]) * 1e6
@@ -268,8 +265,9 @@ def fig18(runs, db_path: Path, out: Path) -> list[Path]:
     for r in runs:
         if r.sweep == "spreading" and r.status == "completed":
             groups.setdefault(sweep_x(r), []).append(r)
+    histograms = results.load_series(db_path, *q.REQ_HISTOGRAM)
     for psi in (0.0, 2.0, 4.0):
-        series = [s for s in (results.load_series(db_path, r.run_id, *q.REQ_HISTOGRAM) for r in groups.get(psi, [])) if s]
+        series = [histograms[r.run_id] for r in groups.get(psi, []) if r.run_id in histograms]
         if not series:
             continue
         x = np.array(series[0][0]) * 1e6

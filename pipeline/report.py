@@ -35,7 +35,10 @@ def build(db_path: Path, out_dir: Path, study: str | None = None, solver: str = 
     figures, figure_errors = draw_all(chosen, db_path, figure_dir)
     rows = comparison_table(chosen)
 
-    versions = sorted({(r.code_version, r.commit, r.dirty, r.build_type, r.compiler) for r in chosen})
+    compilers = {(v["code_version"], v["commit_sha"], v["dirty"], v["build_type"]): v["compiler"]
+                 for v in results.fr.code_versions(db_path)}
+    versions = sorted({(r.code_version, r.commit, r.dirty, r.build_type,
+                        compilers.get((r.code_version, r.commit, int(r.dirty), r.build_type), "")) for r in chosen})
     hosts = sorted({r.host for r in chosen})
     solvers = sorted({(r.solver, r.solver_version) for r in chosen})
     failed = [r for r in all_runs if r.status == "failed" and (code_version is None or r.code_version == code_version)]

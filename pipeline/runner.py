@@ -118,6 +118,7 @@ class Runner:
         self.children: dict[str, object] = {}
         self.stopping = False
         self.stale_binary_warned = False
+        self._completed_in_db: dict[str, set[str]] = {}
         self.state_file = options.runs / "studies" / f"{options.study}.json"
 
     # -- what is already done -----------------------------------------------------------------
@@ -126,7 +127,9 @@ class Runner:
         return bool(run and run.get("status") == "completed" and run.get("code_version") == self.o.code_version)
 
     def completed_in_db(self, job: Job) -> bool:
-        return results.has_completed_run(self.o.db, job.case_id, job.solver, self.o.code_version)
+        if job.solver not in self._completed_in_db:  # read once: only runs ingested before this study count
+            self._completed_in_db[job.solver] = results.completed_cases(self.o.db, job.solver, self.o.code_version)
+        return job.case_id in self._completed_in_db[job.solver]
 
     def needs_metrics(self, job: Job) -> bool:
         m = read_json(job.run_dir / "metrics.json")
@@ -157,7 +160,14 @@ class Runner:
                 if (job.run_dir / "run.json").exists():
                     self._ingest_quietly(job)  # the failure and its error go into the database too
                 return
-            self.ff.metrics(job.run_dir)
+            try:
+                self.ff.metrics(job.run_dir)
+            except CommandError as e:
+                # the run itself is good: keep it (its cost) in the database; a later invocation
+                # computes the metrics without running the case again
+                job.status, job.error = "failed", f"metrics: {e}"
+                self._ingest_quietly(job)
+                return
             self.ff.ingest(job.run_dir, self.o.db, self.o.study)
             job.status = "done"
         except CommandError as e:

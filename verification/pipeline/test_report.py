@@ -26,7 +26,7 @@ def _run(psi, seed, psi_value):
     return Run(run_id=seed * 100 + int(psi * 10), case_id=f"{psi}-{seed}", case_type="spreading", case_name="s", seed=seed,
                scale="smoke", fine_fraction=psi / 100, z0=7e-10, canonical={"case_type": "spreading", "fine_fraction": psi / 100},
                sweep="spreading", solver="core", solver_version="x", code_version="v", commit="", dirty=False, build_type="",
-               compiler="", host="", threads=1, started="", ended="", wall_seconds=1.0, steps=1, particles=1,
+               host="", threads=1, started="", ended="", wall_seconds=1.0, steps=1, particles=1,
                particle_steps_per_second=1.0, status="completed", error=None, run_dir="",
                metrics={("psi", "final"): (psi_value, "1", None)})
 
