@@ -17,6 +17,7 @@ Environment:
   FAKE_SHIFT           added to every psi value (drift: an injected change), read at `run`
   FAKE_NOISE_SALT      changes every seed's noise (drift: a change of realisation only)
   FAKE_SOLVER          "core" (default) or "yade": the solver named in run.json
+  FAKE_FAIL_METRICS    when set, `metrics` fails
 """
 import hashlib
 import json
@@ -94,6 +95,8 @@ def run(case_file: str, out: str, threads: str):
 
 
 def metrics(run_dir: str):
+    if os.environ.get("FAKE_FAIL_METRICS"):
+        sys.exit("fineflow metrics: error: fake metrics failure for the test")
     run_dir = Path(run_dir)
     case = json.loads((run_dir / "case.json").read_text())
     record = json.loads((run_dir / "run.json").read_text())

@@ -105,3 +105,20 @@ def test_a_stale_binary_is_named(fineflow, tmp_path):
                      "--db", tmp_path / "study.db", "--runs", tmp_path / "runs", "--report", tmp_path / "report",
                      "--code-version", "fake-new", "--threads", "1"], cwd=REPO, env=env)
     assert "rebuild" in done.stderr
+
+
+def test_failed_metrics_keep_the_run_and_resume_computes_them_without_running_again(fineflow, tmp_path):
+    first = fake_study(fineflow, tmp_path, "escape,tapoff", 1, FAKE_FAIL_METRICS="1")
+    assert first.returncode == 1
+    assert all(j["status"] == "failed" and "metrics" in j["error"] for j in state(tmp_path)["jobs"])
+    assert [s for _, _, s, _, _ in db_runs(tmp_path)] == ["completed"] * 4, "the runs are in the database"
+    con = sqlite3.connect(tmp_path / "study.db")
+    assert con.execute("SELECT count(*) FROM metrics").fetchone()[0] == 0
+    con.close()
+    second = fake_study(fineflow, tmp_path, "escape,tapoff", 1)
+    assert second.returncode == 0, second.stderr
+    assert len(runs_logged(tmp_path)) == 4, "no case ran twice"
+    con = sqlite3.connect(tmp_path / "study.db")
+    assert con.execute("SELECT count(DISTINCT run_id) FROM metrics").fetchone()[0] == 4
+    assert con.execute("SELECT count(*) FROM runs").fetchone()[0] == 4
+    con.close()
