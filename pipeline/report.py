@@ -31,6 +31,12 @@ def build(db_path: Path, out_dir: Path, study: str | None = None, solver: str = 
     out_dir = Path(out_dir)
     all_runs = results.load_runs(db_path, study=study)
     chosen = select_runs(all_runs, solver=solver, code_version=code_version)
+    fallback = None
+    if not chosen and code_version is not None:
+        # e.g. a binary older than the source tree: show what there is, and say so
+        chosen = select_runs(all_runs, solver=solver)
+        fallback = (f"No completed {solver} run of code version `{code_version}` in the database: the report shows "
+                    f"the newest run of each case instead (code versions below).")
     figure_dir = out_dir / "figures"
     figures, figure_errors = draw_all(chosen, db_path, figure_dir)
     rows = comparison_table(chosen)
@@ -48,7 +54,8 @@ def build(db_path: Path, out_dir: Path, study: str | None = None, solver: str = 
 
     md = [f"# fineflow study report{': ' + study if study else ''}", "",
           f"Generated {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())} from `{db_path}` by "
-          f"`python3 -m pipeline`. Solver shown: **{solver}**.", "", "## Provenance", ""]
+          f"`python3 -m pipeline`. Solver shown: **{solver}**.", ""] + ([fallback, ""] if fallback else []) + [
+          "## Provenance", ""]
     md += [f"- cases: {len({r.case_id for r in chosen})} completed runs shown, {len(failed)} failed runs recorded"]
     for v in versions:
         md.append(f"- code version `{v[0]}` (commit `{v[1]}`, dirty {v[2]}, {v[3]}, {v[4]})")
