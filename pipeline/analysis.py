@@ -195,6 +195,7 @@ def comparison_table(runs: list[Run]) -> list[Comparison]:
         _comoving_row(spread["comoving"]),
         _repose_row(runs),
         _critical_radius_row(runs),
+        _critical_radius_analytic_row(runs),
         _adhered_row(runs),
     ]
     return rows
@@ -247,6 +248,19 @@ def _critical_radius_row(runs: list[Run]) -> Comparison:
     return Comparison("critical radius, escape test (Eq. 12)", f"{value * 1e6:.4g} um at z0 = {p.x:g} nm", paper_text,
                       abs(value - r) <= paper.POINT_TOLERANCE * r, None,
                       "deterministic (one run); the paper's r is at z0 = 0.71 nm, ours at the swept z0")
+
+
+def _critical_radius_analytic_row(runs: list[Run]) -> Comparison:
+    """Not the paper's number but its equation: the simulated escape radius against Eq. 12's
+    inverse (issue 5 asks for 2%)."""
+    pts = sweep_points(runs, "escape", q.CRITICAL_RADIUS_ERROR)
+    paper_text = f"Eq. 12 (the paper's calibration), inverted at our z0"
+    if not pts or pts[0].estimate is None:
+        return Comparison("escape radius vs Eq. 12", "no data", paper_text, None, None)
+    err = pts[0].estimate.mean
+    return Comparison("escape radius vs Eq. 12", f"{err:+.3%} from the analytic radius", paper_text,
+                      abs(err) <= paper.ESCAPE_TOLERANCE, None,
+                      f"agree = within {paper.ESCAPE_TOLERANCE:.0%} (the bisection brackets the radius)")
 
 
 def _adhered_row(runs: list[Run]) -> Comparison:
