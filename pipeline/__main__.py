@@ -35,15 +35,19 @@ def write_case_files(specs, case_dir: Path) -> dict[str, Path]:
     return files
 
 
-def plan(args, ff: Fineflow, out=sys.stderr) -> tuple[list[Job], str]:
+def plan(args, ff: Fineflow, out=sys.stderr) -> tuple[list[Job], str, str | None]:
+    """The study's jobs, its name, and the binary's code version if `fineflow case` gives it."""
     specs = STUDIES[args.study](args.scale, args.seeds, _only(args.only))
     runs = Path(args.runs)
     files = write_case_files(specs, runs / "cases")
     solvers = ["core", "yade"] if args.solver == "both" else [args.solver]
     jobs, invalid = [], []
+    binary_version = None
     for spec in specs:
         try:
-            case_id, _ = ff.case_info(files[spec.label])
+            answer = ff.case_info(files[spec.label])
+            case_id = answer["case_id"]
+            binary_version = answer.get("code_version", binary_version)
         except CommandError as e:
             invalid.append((spec, str(e)))
             case_id = None
@@ -55,17 +59,21 @@ def plan(args, ff: Fineflow, out=sys.stderr) -> tuple[list[Job], str]:
             jobs.append(job)
     for spec, error in invalid:
         print(f"pipeline: {spec.label}: {error}", file=out)
-    return jobs, f"{args.study}-{args.scale}"
+    return jobs, f"{args.study}-{args.scale}", binary_version
 
 
 def cmd_study(args) -> int:
     ff = Fineflow(args.fineflow)
     try:
-        jobs, study = plan(args, ff)
+        jobs, study, binary_version = plan(args, ff)
     except ValueError as e:
         print(f"pipeline: error: {e}", file=sys.stderr)
         return 2
-    code_version = args.code_version or source_code_version()
+    source_version = source_code_version()
+    code_version = args.code_version or binary_version or source_version
+    if not args.code_version and binary_version and binary_version != source_version:
+        print(f"pipeline: warning: {ff.path} was built from {binary_version}, the source tree is {source_version}: "
+              f"the runs will be of {binary_version} (rebuild to run the current code)", file=sys.stderr)
     if args.dry_run:
         for j in jobs:
             print(f"{j.case_id or '-':16}  {j.solver:4}  {j.spec.label}  {j.case_file}")

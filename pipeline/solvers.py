@@ -49,9 +49,10 @@ def _check(argv: list[str], timeout: float | None = None) -> str:
     except subprocess.TimeoutExpired:
         raise CommandError(f"{' '.join(map(str, argv))}: no answer within {timeout} s") from None
     if done.returncode != 0:
-        detail = (done.stderr or done.stdout).strip().splitlines()
+        detail = [l.strip() for l in (done.stderr or done.stdout).splitlines() if l.strip()]
+        text = " / ".join(detail)
         raise CommandError(f"{' '.join(map(str, argv))} exited {done.returncode}: "
-                           + (detail[-1] if detail else "(no output)"))
+                           + ((text if len(text) <= 400 else "..." + text[-400:]) or "(no output)"))
     return done.stdout
 
 
@@ -59,13 +60,15 @@ class Fineflow:
     def __init__(self, path: str | os.PathLike | None = None):
         self.path = str(path or DEFAULT_FINEFLOW)
 
-    def case_info(self, case_file: Path) -> tuple[str, dict]:
-        """(case_id, canonical form) of a case file, from `fineflow case FILE`."""
+    def case_info(self, case_file: Path) -> dict:
+        """`fineflow case FILE`: at least {"case_id", "canonical"}; a binary that also says its
+        "code_version" lets resume compare against the binary rather than the source tree."""
         out = _check([self.path, "case", str(case_file)], timeout=120)
         try:
             answer = json.loads(out)
-            return answer["case_id"], answer["canonical"]
-        except (ValueError, KeyError) as e:
+            answer["case_id"], answer["canonical"]
+            return answer
+        except (ValueError, KeyError, TypeError) as e:
             raise CommandError(f"{self.path} case {case_file}: unexpected output ({e}): {out[:200]!r}") from None
 
     def run_argv(self, case_file: Path, out_dir: Path, threads: int) -> list[str]:

@@ -50,7 +50,7 @@ def _ids(fineflow, tmp_path, docs):
     for i, doc in enumerate(docs):
         path = tmp_path / f"case{i}.json"
         path.write_text(json.dumps(doc))
-        out.append(ff.case_info(path)[0])
+        out.append(ff.case_info(path)["case_id"])
     return out
 
 
