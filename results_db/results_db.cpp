@@ -1,5 +1,7 @@
 #include "results_db/results_db.hpp"
 
+#include <unistd.h>
+
 #include <chrono>
 #include <filesystem>
 #include <thread>
@@ -19,11 +21,25 @@ struct FileState {
   std::int64_t objects = 0;  // entries of sqlite_master
 };
 
-FileState read_state(sqlite3* db) {
+// In one read transaction: another process creating the schema meanwhile must not be seen
+// half (tables already there, version not yet).
+FileState read_state(sqlite3* db, bool integrity_check) {
   FileState s;
-  s.version = user_version(db);
-  s.application_id = query_integer(db, "PRAGMA application_id");
-  s.objects = query_integer(db, "SELECT count(*) FROM sqlite_master");
+  exec(db, "BEGIN");
+  try {
+    s.version = user_version(db);
+    s.application_id = query_integer(db, "PRAGMA application_id");
+    s.objects = query_integer(db, "SELECT count(*) FROM sqlite_master");
+    // A damaged page deep in the file passes the header reads; the check reads every page.
+    if (integrity_check) {
+      Statement check(db, "PRAGMA quick_check");
+      if (!check.step() || check.text(0) != "ok") throw SqlError(SQLITE_CORRUPT, "integrity check: " + check.text(0));
+    }
+    exec(db, "COMMIT");
+  } catch (...) {
+    sqlite3_exec(db, "ROLLBACK", nullptr, nullptr, nullptr);
+    throw;
+  }
   return s;
 }
 
@@ -79,7 +95,7 @@ void migrate(sqlite3* db, int target) {
         throw SqlError(e.code(), std::string("migration ") + m.name + ": " + e.what());
       }
     }
-    exec(db, "PRAGMA user_version = " + std::to_string(target));
+    if (from < target) exec(db, "PRAGMA user_version = " + std::to_string(target));
     exec(db, "COMMIT");
   } catch (...) {
     sqlite3_exec(db, "ROLLBACK", nullptr, nullptr, nullptr);
@@ -102,7 +118,11 @@ Database::Database(std::string file, Mode mode, int busy_timeout_ms) : file_(std
   const bool exists = fs::exists(file_, ec);
   if (exists && !fs::is_regular_file(file_, ec)) throw RefusedError(file_ + ": not a regular file");
   if (!exists && mode == Mode::read_only) throw RefusedError(file_ + ": no such database");
-  const int flags = mode == Mode::read_only ? SQLITE_OPEN_READONLY : SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE;
+  // Read-only use still opens a writable file read-write, with writes refused by query_only:
+  // only such a connection removes the -wal and -shm files of a WAL database when it closes.
+  const bool writable = exists && access(file_.c_str(), W_OK) == 0;
+  const int flags = mode == Mode::write ? SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE
+                                        : writable ? SQLITE_OPEN_READWRITE : SQLITE_OPEN_READONLY;
   const int rc = sqlite3_open_v2(file_.c_str(), &db_, flags, nullptr);
   if (rc != SQLITE_OK) {
     const std::string message = db_ ? sqlite3_errmsg(db_) : sqlite3_errstr(rc);
@@ -113,15 +133,10 @@ Database::Database(std::string file, Mode mode, int busy_timeout_ms) : file_(std
   try {
     sqlite3_extended_result_codes(db_, 0);
     sqlite3_busy_timeout(db_, busy_timeout_ms);
+    if (mode == Mode::read_only) exec(db_, "PRAGMA query_only = ON");
     FileState state;
     try {
-      state = read_state(db_);
-      // A damaged page deep in the file passes the header reads; the check reads every page.
-      if (exists && fs::file_size(file_, ec) > 0) {
-        Statement check(db_, "PRAGMA quick_check");
-        if (!check.step() || check.text(0) != "ok")
-          throw SqlError(SQLITE_CORRUPT, "integrity check: " + check.text(0));
-      }
+      state = read_state(db_, exists && fs::file_size(file_, ec) > 0);
     } catch (const SqlError& e) {
       throw RefusedError(file_ + ": not a readable SQLite database or corrupt (" + e.what() + ")" + kUntouched);
     }
@@ -132,7 +147,7 @@ Database::Database(std::string file, Mode mode, int busy_timeout_ms) : file_(std
       exec(db_, "PRAGMA foreign_keys = ON");
       if (state.version < latest_version()) {
         migrate(db_, latest_version());
-        check_state(file_, read_state(db_));
+        check_state(file_, read_state(db_, false));
       }
     }
   } catch (...) {

@@ -49,7 +49,7 @@ class Database {
  public:
   enum class Mode {
     write,      // creates the file if missing, sets WAL mode, migrates an older schema
-    read_only,  // never writes; an older schema is reported, not migrated
+    read_only,  // never writes (PRAGMA query_only); an older schema is reported, not migrated
   };
   // Checks the file before anything can write to it: a corrupt file, a database that is not
   // fineflow's, or a schema newer than latest_version() throws RefusedError and the file is

@@ -1,13 +1,15 @@
 """Read helpers for the fineflow results database (docs/formats.md, "Results database").
 
 `fineflow db ingest` is the one writer; this module only reads, with the standard library's
-sqlite3, through a read-only connection. Every query returns a list of dicts (one per row);
-`columns(rows)` turns them into one list per key, ready for numpy.asarray.
+sqlite3, through a connection that refuses writes (PRAGMA query_only). Every query returns a
+list of dicts (one per row); `columns(rows)` turns them into one list per key, ready for
+numpy.asarray.
 
     import fineflow_results as fr
     rows = fr.metrics("results.db", name="psi", case_type="spreading", study="paper")
     psi = fr.columns(rows)          # psi["fine_fraction"], psi["value"], psi["seed"], ...
 """
+import os
 import pathlib
 import sqlite3
 
@@ -24,9 +26,13 @@ def connect(path):
     file = pathlib.Path(path)
     if not file.is_file():
         raise ResultsDbError(f"{path}: no such database")
-    con = sqlite3.connect(file.resolve().as_uri() + "?mode=ro", uri=True)
+    # Writes are refused by query_only; a writable file is opened read-write all the same, since
+    # only such a connection removes a WAL database's -wal and -shm files when it closes.
+    mode = "rw" if os.access(file, os.W_OK) else "ro"
+    con = sqlite3.connect(file.resolve().as_uri() + "?mode=" + mode, uri=True)
     con.row_factory = sqlite3.Row
     try:
+        con.execute("PRAGMA query_only = ON")
         version = con.execute("PRAGMA user_version").fetchone()[0]
         application_id = con.execute("PRAGMA application_id").fetchone()[0]
     except sqlite3.DatabaseError as e:
@@ -79,7 +85,7 @@ def _filters(case_type=None, code_version=None, solver=None, study=None, status=
 _RUN_COLUMNS = """r.id AS run_id, r.case_id, c.case_type, c.name AS case_name, c.seed, c.scale,
     c.fine_fraction, c.z0, r.solver, r.solver_version, v.code_version, v.commit_sha, v.dirty,
     v.build_type, r.host, r.threads, r.started, r.ended, r.wall_seconds, r.steps, r.particles,
-    r.particle_steps_per_second, r.status, r.error"""
+    r.particle_steps_per_second, r.status, r.error, r.run_dir, r.metrics_code_version"""
 _RUN_JOINS = "JOIN cases c ON c.case_id = r.case_id JOIN code_versions v ON v.id = r.code_version_id"
 
 

@@ -51,18 +51,31 @@ TEST(DbCommand, ConcurrentIngestsLoseNothing) {
   const fs::path dir = scratch("concurrent");
   const fs::path db = dir / "results.db";
   constexpr int kWorkers = 6, kRunsEach = 3, kMetrics = 150;
-  std::vector<pid_t> pids;
+  std::vector<std::vector<std::string>> commands;
   for (int w = 0; w < kWorkers; ++w) {
     std::vector<std::string> args = {"db", "ingest", "--db", db.string(), "--study", "parallel"};
     for (int k = 0; k < kRunsEach; ++k) {
       const int index = w * kRunsEach + k;
       args.push_back(write_run(dir / ("run" + std::to_string(index)), {.index = index, .metrics = kMetrics}).string());
     }
-    pids.push_back(spawn_fineflow(args, dir / ("worker" + std::to_string(w) + ".log")));
-    ASSERT_GT(pids.back(), 0);
+    commands.push_back(args);
   }
-  for (int w = 0; w < kWorkers; ++w)
-    EXPECT_EQ(wait_exit(pids[w]), 0) << bytes(dir / ("worker" + std::to_string(w) + ".log"));
+  // Twice: the second wave, into the existing database, must find every run already there.
+  for (const char* wave : {"first", "second"}) {
+    SCOPED_TRACE(std::string(wave) + " wave");
+    std::vector<pid_t> pids;
+    for (int w = 0; w < kWorkers; ++w) {
+      pids.push_back(spawn_fineflow(commands[w], dir / ("worker" + std::to_string(w) + ".log")));
+      ASSERT_GT(pids.back(), 0);
+    }
+    for (int w = 0; w < kWorkers; ++w)
+      EXPECT_EQ(wait_exit(pids[w]), 0) << bytes(dir / ("worker" + std::to_string(w) + ".log"));
+  }
+  for (int w = 0; w < kWorkers; ++w) {
+    const std::string log = bytes(dir / ("worker" + std::to_string(w) + ".log"));
+    EXPECT_EQ(log.find("added"), std::string::npos) << log;
+    EXPECT_NE(log.find("unchanged"), std::string::npos) << log;
+  }
   const int runs = kWorkers * kRunsEach;
   EXPECT_EQ(rows(db, "runs"), runs);
   EXPECT_EQ(rows(db, "cases"), runs);
@@ -92,6 +105,7 @@ TEST(DbCommand, ABadFolderFailsAloneAndTheExitSaysSo) {
   EXPECT_EQ(rows(db, "runs"), 2);
   EXPECT_EQ(fineflow({"db", "info", "--db", db.string()}, dir / "info"), 0);
   EXPECT_NE(bytes(dir / "info").find("schema version " + std::to_string(ff::results_db::latest_version())), std::string::npos);
+  EXPECT_FALSE(fs::exists(db.string() + "-wal"));  // readers and writers leave no -wal behind
 }
 
 TEST(DbCommand, ARefusedDatabaseStopsTheCommandUntouched) {

@@ -119,6 +119,15 @@ def test_an_open_connection_can_be_reused_and_is_read_only(db):
     with pytest.raises(sqlite3.OperationalError):
         con.execute("DELETE FROM runs")
     con.close()
+    assert len(fr.runs(db)) == 7  # nothing was deleted
+    assert not pathlib.Path(str(db) + "-wal").exists()  # and no -wal is left behind
+
+
+def test_run_fields(db):
+    run = fr.runs(db, code_version="v2")[0]
+    assert run["metrics_code_version"] == "v2"
+    assert run["run_dir"].endswith("/v2")
+    assert fr.runs(db, status="failed")[0]["metrics_code_version"] is None
 
 
 def test_refusals(tmp_path, db):
