@@ -215,7 +215,8 @@ void ensure_case(sqlite3* db, const std::string& case_file, const RunFile& run, 
   Statement existing(db, "SELECT canonical FROM cases WHERE case_id = ?1");
   existing.bind(1, run.case_id);
   if (existing.step()) {
-    if (json::parse(existing.text(0)) != c.document)
+    // Compared as the case id compares cases: canonical form, numbers to 15 digits.
+    if (io::hash_canonical(json::parse(existing.text(0))) != io::hash_canonical(c.document))
       throw io::CaseError(case_file, "differs from the case " + run.case_id +
                                          " already in the database: one case id must have one case");
     return;

@@ -131,6 +131,18 @@ TEST(DbCommand, ARefusedDatabaseStopsTheCommandUntouched) {
   }
 }
 
+TEST(DbCommand, InfoReportsAnOlderDatabaseAndMigrateUpgradesIt) {
+  const fs::path dir = scratch("migrate");
+  const fs::path db = dir / "old.db";
+  std::ofstream(db).close();  // version 0: an empty file
+  EXPECT_EQ(fineflow({"db", "info", "--db", db.string()}, dir / "log"), 0);
+  EXPECT_NE(bytes(dir / "log").find("schema version 0"), std::string::npos) << bytes(dir / "log");
+  EXPECT_EQ(fs::file_size(db), 0u);
+  EXPECT_EQ(fineflow({"db", "migrate", "--db", db.string()}, dir / "log"), 0);
+  const ff::results_db::Database read(db.string(), ff::results_db::Database::Mode::read_only);
+  EXPECT_EQ(read.schema_version(), ff::results_db::latest_version());
+}
+
 // What `fineflow run` writes today is ingested as it is (no metrics.json yet: no metric rows);
 // a run whose case file did not parse has no case id and is refused, naming the field.
 TEST(DbCommand, IngestsTheRunFolderOfFineflowRun) {
