@@ -42,6 +42,7 @@ add_library(fineflow_core
   core/io/vtk.cpp
   core/io/provenance.cpp
   core/io/run_folder.cpp
+  core/io/checkpoint.cpp
   core/cases/scene.cpp
   core/cases/psd.cpp
   core/cases/packing.cpp

@@ -28,3 +28,13 @@ foreach(suite unit_tests physics_tests)
     target_compile_definitions(${suite} PRIVATE FINEFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   endif()
 endforeach()
+
+# End-to-end case runs at smoke scale (pytest driving the fineflow binary).
+if(TARGET fineflow)
+  foreach(suite spreading_e2e other_cases_e2e)
+    add_test(NAME cases.${suite}
+             COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/cases/test_${suite}.py)
+    set_tests_properties(cases.${suite} PROPERTIES LABELS "physics;cases" TIMEOUT 900
+                         ENVIRONMENT "FINEFLOW_BINARY=$<TARGET_FILE:fineflow>;FINEFLOW_SOURCE_DIR=${PROJECT_SOURCE_DIR};OMP_WAIT_POLICY=PASSIVE")
+  endforeach()
+endif()

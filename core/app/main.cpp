@@ -6,9 +6,11 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <optional>
 
 #include "core/cases/cases.hpp"
 #include "core/io/case_file.hpp"
+#include "core/io/checkpoint.hpp"
 #include "core/io/provenance.hpp"
 #include "core/io/run_folder.hpp"
 #include "core/model/calibration.hpp"
@@ -17,34 +19,76 @@ namespace {
 
 using namespace ff;
 
-int run_command(const std::string& case_path, const std::string& out_dir, int threads) {
+struct CheckpointOptions {
+  double interval_seconds = 600.0;
+  std::int64_t every_steps = 0;
+};
+
+int run_command(std::string case_path, std::string out_dir, int threads, const std::string& resume_dir,
+                const CheckpointOptions& checkpoints) {
   if (threads > 0) omp_set_num_threads(threads);
+  const bool resuming = !resume_dir.empty();
+  if (resuming) {
+    out_dir = resume_dir;
+    case_path = resume_dir + "/case.json";
+  }
   std::filesystem::create_directories(out_dir);
-  io::RunRecord record(out_dir, {{"case_file", case_path}});
+  const std::string checkpoint_file = out_dir + "/checkpoint.json";
+  std::optional<io::Checkpoint> checkpoint;
+  std::optional<io::CaseFile> loaded;
+  io::json initial = {{"case_file", case_path}};
   try {
-    const io::CaseFile c = io::load_case(case_path);
+    loaded = io::load_case(case_path);
+    if (resuming && cases::supports_checkpoints(*loaded)) {
+      if (!std::filesystem::exists(checkpoint_file))
+        throw io::CaseError(checkpoint_file, "no checkpoint to resume from (run the case again)");
+      checkpoint = io::read_checkpoint(checkpoint_file, loaded->case_id, cases::initial_world(*loaded));
+      initial = checkpoint->record;
+      initial["resumed_from_step"] = checkpoint->engine.steps;
+    } else if (resuming) {
+      std::fprintf(stderr, "fineflow run: %s cases write no checkpoints; running it again from the start\n",
+                   loaded->case_type.c_str());
+    }
+  } catch (const std::exception& e) {
+    // a bad case or checkpoint: refuse before touching what the run folder already holds
+    std::fprintf(stderr, "fineflow run: error: %s\n", e.what());
+    if (!resuming) io::RunRecord(out_dir, initial).fail(e.what());
+    return 2;
+  }
+  io::RunRecord record(out_dir, initial);
+  try {
+    const io::CaseFile& c = *loaded;
     record.data()["case_id"] = c.case_id;
     record.data()["case_type"] = c.case_type;
     record.data()["seed"] = c.canonical.value("seed", 0);
-    {
+    if (!resuming) {
       std::ofstream out(out_dir + "/case.json");
       out << c.canonical.dump(2) << '\n';
     }
     record.write();
-    cases::RunSummary summary;
-    io::RunFolder folder(out_dir, c.common().output.vtk);
-    summary = cases::run_case(c, folder, record);
+    io::Checkpointer checkpointer(cases::supports_checkpoints(c) ? checkpoint_file : "", c.case_id,
+                                  checkpoints.interval_seconds, checkpoints.every_steps);
+    cases::RunControl control{&checkpointer, checkpoint ? &*checkpoint : nullptr};
+    std::optional<io::RunFolder> folder;
+    if (checkpoint) folder.emplace(out_dir, c.common().output.vtk, checkpoint->engine.steps, checkpoint->stages);
+    else folder.emplace(out_dir, c.common().output.vtk);
+    const cases::RunSummary summary = cases::run_case(c, *folder, record, control);
     record.data()["steps"] = summary.steps;
     record.data()["simulated_time"] = summary.simulated_time;
     record.data()["compute_seconds"] = summary.wall_seconds;
     record.data()["particle_steps_per_second"] = summary.particle_steps_per_second;
     record.data()["stages"] = summary.stages;
+    record.data()["checkpoints_written"] = checkpointer.written();
     record.complete();
+    std::filesystem::remove(checkpoint_file);  // the run is complete; its result is the run folder
     std::printf("fineflow run: %s case %s completed: %lld steps, %.4g s simulated, %.3g particle-steps/s\n"
-                "  stages: %zu snapshots in %s/snapshots, run record %s/run.json\n",
+                "  stages (%zu): ",
                 c.case_type.c_str(), c.case_id.c_str(), static_cast<long long>(summary.steps),
-                summary.simulated_time, summary.particle_steps_per_second, summary.stages.size(),
-                out_dir.c_str(), out_dir.c_str());
+                summary.simulated_time, summary.particle_steps_per_second, summary.stages.size());
+    for (const auto& stage : summary.stages) std::printf("%s ", stage.c_str());
+    std::printf("\n  snapshots in %s/snapshots, ParaView %s/vtk/run.pvd, run record %s/run.json\n"
+                "  metrics: fineflow metrics %s\n",
+                out_dir.c_str(), out_dir.c_str(), out_dir.c_str(), out_dir.c_str());
     return 0;
   } catch (const std::exception& e) {
     record.fail(e.what());
@@ -89,8 +133,16 @@ int main(int argc, char** argv) {
   std::string case_path, out_dir;
   int threads = 0;
   auto* run = app.add_subcommand("run", "run a case file into a run folder");
-  run->add_option("case", case_path, "case file (JSON)")->required();
-  run->add_option("--out", out_dir, "run folder to write")->required();
+  std::string resume_dir;
+  CheckpointOptions checkpoints;
+  auto* case_option = run->add_option("case", case_path, "case file (JSON)");
+  auto* out_option = run->add_option("--out", out_dir, "run folder to write");
+  auto* resume_option = run->add_option("--resume", resume_dir, "continue the run in this folder from its checkpoint");
+  resume_option->excludes(case_option)->excludes(out_option);
+  run->add_option("--checkpoint-interval", checkpoints.interval_seconds,
+                  "wall-clock seconds between checkpoints (default 600; 0 = none by time)")->check(CLI::NonNegativeNumber);
+  run->add_option("--checkpoint-every-steps", checkpoints.every_steps,
+                  "also checkpoint every N steps (tests)")->check(CLI::NonNegativeNumber);
   run->add_option("--threads", threads, "OpenMP threads (default: all)")->check(CLI::PositiveNumber);
 
   auto* timestep = app.add_subcommand("timestep", "print the timestep bound per mode and the dt a case uses");
@@ -111,7 +163,11 @@ int main(int argc, char** argv) {
 
   CLI11_PARSE(app, argc, argv);
   try {
-    if (*run) return run_command(case_path, out_dir, threads);
+    if (*run) {
+      if (resume_dir.empty() && (case_path.empty() || out_dir.empty()))
+        throw std::invalid_argument("run: give CASE and --out DIR, or --resume DIR");
+      return run_command(case_path, out_dir, threads, resume_dir, checkpoints);
+    }
     if (*timestep) return timestep_command(case_path);
     const double a = quantity(hamaker, io::Dimension::Energy, "--hamaker");
     const double rho = quantity(density, io::Dimension::Density, "--density");

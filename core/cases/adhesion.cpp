@@ -76,9 +76,13 @@ EscapeRound run_escape_round(Engine& engine, const io::AdhesionCase& c, const st
 
 namespace {
 
-RunSummary run_escape(const io::AdhesionCase& c, io::RunFolder& folder, io::RunRecord& record) {
+// Rounds last milliseconds of simulated time: no checkpoints; a resume runs it again.
+RunSummary run_escape(const io::AdhesionCase& c, io::RunFolder& folder, io::RunRecord& record,
+                      const RunControl& control) {
   const auto start = Clock::now();
-  StageLog log(folder, record);
+  RunControl fresh;
+  (void)control;
+  StageLog log(folder, record, fresh);
   std::vector<double> radii = c.escape_radii;
   std::sort(radii.begin(), radii.end());
   json rounds = json::array();
@@ -151,30 +155,40 @@ World tapoff_world(const io::AdhesionCase& c) {
 
 namespace {
 
-RunSummary run_tapoff(const io::AdhesionCase& c, io::RunFolder& folder, io::RunRecord& record) {
+RunSummary run_tapoff(const io::AdhesionCase& c, io::RunFolder& folder, io::RunRecord& record,
+                      const RunControl& control) {
   const auto start = Clock::now();
-  Engine engine = make_engine(tapoff_world(c), c.common);
+  Engine engine = start_engine(control.resume ? World{} : tapoff_world(c), c.common, control);
   const std::size_t n = engine.world().particles.size();
-  record.data()["dt"] = engine.dt();
-  record.data()["dt_critical"] = engine.bound().dt_critical;
-  record.data()["particles"] = n;
-  record.write();
-  StageLog log(folder, record);
-  settle_phase(engine, c.deposition, "layer", c.common.output.progress_seconds, record);
-  log.write(engine, "settled");
-  // the tap tests the energy statement (STUDY.md Case 3): gravity off, the plate leaves at V_tap
-  World& world = engine.world();
-  world.gravity = Vec3::Zero();
-  Wall& plate = world.walls[wall_index(world, "bed")];
-  plate.motion.velocity = Vec3(0.0, 0.0, -c.tap_speed);
-  plate.motion.start = engine.time();
-  plate.motion.end = engine.time() + c.tap_time;
-  engine.walls_changed();
+  StageLog log(folder, record, control);
+  json state = control.resume ? control.resume->runner
+                              : json{{"phase", "layer"}, {"t0", engine.time()}, {"s0", engine.steps()}};
+  if (!control.resume) {
+    record.data()["dt"] = engine.dt();
+    record.data()["dt_critical"] = engine.bound().dt_critical;
+    record.data()["particles"] = n;
+    record.write();
+  }
+  if (state["phase"] == "layer") {
+    settle_phase(engine, c.deposition, "layer", c.common.output.progress_seconds, record, log, state);
+    log.write(engine, "settled");
+    // the tap tests the energy statement (STUDY.md Case 3): gravity off, the plate leaves at V_tap
+    World& world = engine.world();
+    world.gravity = Vec3::Zero();
+    Wall& plate = world.walls[wall_index(world, "bed")];
+    plate.motion.velocity = Vec3(0.0, 0.0, -c.tap_speed);
+    plate.motion.start = engine.time();
+    plate.motion.end = engine.time() + c.tap_time;
+    engine.walls_changed();
+    state = {{"phase", "tap"}, {"t0", engine.time()}, {"s0", engine.steps()}};
+  }
+  const std::int64_t s0 = state["s0"].get<std::int64_t>();
   const std::int64_t steps = std::int64_t(std::ceil(c.tap_time / engine.dt()));
   io::Progress progress("tap", steps, n, c.common.output.progress_seconds);
-  for (std::int64_t s = 1; s <= steps; ++s) {
+  while (engine.steps() - s0 < steps) {
     engine.step();
-    progress.update(s, engine.time());
+    log.after_step(engine, [&] { return state; });
+    progress.update(engine.steps() - s0, engine.time());
   }
   progress.finish(steps, engine.time());
   log.write(engine, "final");
@@ -183,8 +197,9 @@ RunSummary run_tapoff(const io::AdhesionCase& c, io::RunFolder& folder, io::RunR
 
 }  // namespace
 
-RunSummary run_adhesion(const io::AdhesionCase& c, io::RunFolder& folder, io::RunRecord& record) {
-  return c.mode == "escape" ? run_escape(c, folder, record) : run_tapoff(c, folder, record);
+RunSummary run_adhesion(const io::AdhesionCase& c, io::RunFolder& folder, io::RunRecord& record,
+                        const RunControl& control) {
+  return c.mode == "escape" ? run_escape(c, folder, record, control) : run_tapoff(c, folder, record, control);
 }
 
 }  // namespace ff::cases

@@ -1,12 +1,13 @@
 #pragma once
-#include "core/cases/scene.hpp"
+#include "core/cases/powder_case.hpp"
 
 namespace ff::cases {
 
 // Case type `adhesion` (STUDY.md Case 3). `escape`: rounds of particles launched from the bed
 // with W_g(r), refined around the critical radius (stages round_0.., final). `tapoff`: a sparse
 // layer settles on the plate (`settled`), the plate moves away at the tap speed (`final`).
-RunSummary run_adhesion(const io::AdhesionCase& c, io::RunFolder& folder, io::RunRecord& record);
+RunSummary run_adhesion(const io::AdhesionCase& c, io::RunFolder& folder, io::RunRecord& record,
+                        const RunControl& control);
 
 // Outcome of one escape round: per radius, +1 escaped, -1 adhered, 0 undecided at the time limit.
 struct EscapeRound {

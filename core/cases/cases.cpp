@@ -6,11 +6,15 @@
 
 namespace ff::cases {
 
-RunSummary run_case(const io::CaseFile& c, io::RunFolder& folder, io::RunRecord& record) {
+RunSummary run_case(const io::CaseFile& c, io::RunFolder& folder, io::RunRecord& record, const RunControl& control) {
   if (c.scene) return run_scene(*c.scene, folder, record);
-  if (c.spreading) return run_spreading(*c.spreading, folder, record);
-  if (c.repose) return run_repose(*c.repose, folder, record);
-  return run_adhesion(*c.adhesion, folder, record);
+  if (c.spreading) return run_spreading(*c.spreading, folder, record, control);
+  if (c.repose) return run_repose(*c.repose, folder, record, control);
+  return run_adhesion(*c.adhesion, folder, record, control);
+}
+
+bool supports_checkpoints(const io::CaseFile& c) {
+  return c.spreading || c.repose || (c.adhesion && c.adhesion->mode == "tapoff");
 }
 
 World initial_world(const io::CaseFile& c) {

@@ -14,22 +14,30 @@ double mean_kinetic_energy(const Particles& p) {
 
 SettleResult settle(Engine& engine, double threshold, double min_time, double max_time, int check_every,
                     double progress_seconds) {
-  const double t0 = engine.time();
-  const std::int64_t s0 = engine.steps();
+  return settle_from(engine, threshold, min_time, max_time, check_every, progress_seconds, engine.time(),
+                     engine.steps(), {});
+}
+
+SettleResult settle_from(Engine& engine, double threshold, double min_time, double max_time, int check_every,
+                         double progress_seconds, double start_time, std::int64_t start_step,
+                         const std::function<void()>& after_step) {
   const std::int64_t budget = std::int64_t(std::ceil(max_time / engine.dt()));
   io::Progress progress("deposition", budget, engine.world().particles.size(), progress_seconds);
-  double ke = mean_kinetic_energy(engine.world().particles);
-  while (engine.time() - t0 < max_time) {
-    for (int k = 0; k < check_every; ++k) engine.step();
-    ke = mean_kinetic_energy(engine.world().particles);
-    progress.update(engine.steps() - s0, engine.time());
-    if (ke < threshold && engine.time() - t0 >= min_time) {
-      progress.finish(engine.steps() - s0, engine.time());
-      return {true, ke, engine.steps() - s0};
+  // checks come before each step, so a run resumed at any step boundary checks as the original
+  for (;;) {
+    const std::int64_t k = engine.steps() - start_step;
+    if (k > 0 && k % check_every == 0) {
+      const double ke = mean_kinetic_energy(engine.world().particles);
+      progress.update(k, engine.time());
+      const double elapsed = engine.time() - start_time;
+      if ((ke < threshold && elapsed >= min_time) || elapsed >= max_time) {
+        progress.finish(k, engine.time());
+        return {ke < threshold && elapsed >= min_time, ke, k};
+      }
     }
+    engine.step();
+    if (after_step) after_step();
   }
-  progress.finish(engine.steps() - s0, engine.time());
-  return {false, ke, engine.steps() - s0};
 }
 
 }  // namespace ff::cases

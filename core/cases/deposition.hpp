@@ -1,4 +1,5 @@
 #pragma once
+#include <functional>
 #include <cstdint>
 
 #include "core/engine/engine.hpp"
@@ -18,6 +19,12 @@ struct SettleResult {
 // Shows progress.
 SettleResult settle(Engine& engine, double threshold, double min_time, double max_time,
                     int check_every = 200, double progress_seconds = 2.0);
+
+// The same, resumable: time and the check cadence count from (start_time, start_step), and
+// `after_step` runs after every step (checkpoints).
+SettleResult settle_from(Engine& engine, double threshold, double min_time, double max_time, int check_every,
+                         double progress_seconds, double start_time, std::int64_t start_step,
+                         const std::function<void()>& after_step);
 
 double mean_kinetic_energy(const Particles& p);
 

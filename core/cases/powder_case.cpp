@@ -29,6 +29,21 @@ int wall_index(const World& world, const std::string& name) {
   throw std::logic_error("no wall named " + name);
 }
 
+Engine start_engine(World initial, const io::CommonSpec& common, const RunControl& control) {
+  if (!control.resume) return make_engine(std::move(initial), common);
+  const model::TimestepBound bound = ff::timestep_bound(control.resume->world, common.slots);
+  return Engine(control.resume->world, common.slots, io::engine_options(common, bound), control.resume->engine);
+}
+
+StageLog::StageLog(io::RunFolder& folder, io::RunRecord& record, const RunControl& control)
+    : folder_(folder), record_(record), checkpointer_(control.checkpointer) {
+  if (control.resume) stages_ = control.resume->stages;
+}
+
+void StageLog::after_step(const Engine& engine, const std::function<json()>& state) {
+  if (checkpointer_ && checkpointer_->due(engine)) checkpointer_->write(engine, state(), stages_, record_.data());
+}
+
 void StageLog::write(const Engine& engine, const std::string& stage) {
   folder_.write_stage(engine, stage);
   folder_.append_series(engine);
@@ -38,9 +53,11 @@ void StageLog::write(const Engine& engine, const std::string& stage) {
 }
 
 SettleResult settle_phase(Engine& engine, const io::DepositionSpec& spec, const std::string& phase,
-                          double progress_seconds, io::RunRecord& record) {
-  const double t0 = engine.time();
-  const SettleResult r = settle(engine, spec.ke_threshold, spec.min_time, spec.max_time, 200, progress_seconds);
+                          double progress_seconds, io::RunRecord& record, StageLog& log, const json& state) {
+  const double t0 = state.at("t0").get<double>();
+  const SettleResult r =
+      settle_from(engine, spec.ke_threshold, spec.min_time, spec.max_time, 200, progress_seconds, t0,
+                  state.at("s0").get<std::int64_t>(), [&] { log.after_step(engine, [&] { return state; }); });
   record.data()["deposition"][phase] = {{"settled", r.settled},
                                         {"mean_kinetic_energy", r.mean_kinetic_energy},
                                         {"threshold", spec.ke_threshold},

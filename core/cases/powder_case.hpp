@@ -1,13 +1,17 @@
 #pragma once
 #include <chrono>
+#include <functional>
 #include <string>
 #include <vector>
 
 #include "core/cases/deposition.hpp"
 #include "core/cases/scene.hpp"
 #include "core/io/case_file.hpp"
+#include "core/io/checkpoint.hpp"
 
 namespace ff::cases {
+
+using io::json;
 
 // A world with a powder case's species (0 coarse, 1 fine), wall materials and gravity, and the
 // given domain; no particles or walls yet.
@@ -20,23 +24,38 @@ void add_particles(World& world, const std::vector<double>& diameters, const std
 // The index of the wall named `name` (the case runners name their walls; docs/case_files.md).
 int wall_index(const World& world, const std::string& name);
 
-// Writes the named stages of a run and keeps their list (and a series row each) for run.json.
+// How a run is driven: where checkpoints go, and the checkpoint it resumes from (if any; its
+// world is the case's world with the checkpoint's state laid over it).
+struct RunControl {
+  io::Checkpointer* checkpointer = nullptr;
+  const io::Checkpoint* resume = nullptr;
+};
+
+// The engine a run starts with: fresh from `initial` or, when resuming, the checkpoint's.
+Engine start_engine(World initial, const io::CommonSpec& common, const RunControl& control);
+
+// Writes the named stages of a run and keeps their list (and a series row each) for run.json,
+// and writes checkpoints with the runner's state when they are due.
 class StageLog {
  public:
-  StageLog(io::RunFolder& folder, io::RunRecord& record) : folder_(folder), record_(record) {}
+  StageLog(io::RunFolder& folder, io::RunRecord& record, const RunControl& control);
   void write(const Engine& engine, const std::string& stage);
   const std::vector<std::string>& stages() const { return stages_; }
+  // Call after every step; `state` gives the runner's phase and counters when a checkpoint is due.
+  void after_step(const Engine& engine, const std::function<json()>& state);
 
  private:
   io::RunFolder& folder_;
   io::RunRecord& record_;
+  io::Checkpointer* checkpointer_;
   std::vector<std::string> stages_;
 };
 
 // Settles to the case's kinetic-energy threshold and records the outcome in run.json under
 // `deposition.<phase>`; not settling by max_time is recorded and printed, never hidden.
+// Resumable: settling counts from (start_time, start_step), checkpoints go through `log`.
 SettleResult settle_phase(Engine& engine, const io::DepositionSpec& spec, const std::string& phase,
-                          double progress_seconds, io::RunRecord& record);
+                          double progress_seconds, io::RunRecord& record, StageLog& log, const json& state);
 
 // The summary of a finished run from the engine's counters and the wall time since `start`.
 using Clock = std::chrono::steady_clock;

@@ -58,45 +58,56 @@ World repose_world(const io::ReposeCase& c) {
   return world;
 }
 
-RunSummary run_repose(const io::ReposeCase& c, io::RunFolder& folder, io::RunRecord& record) {
+RunSummary run_repose(const io::ReposeCase& c, io::RunFolder& folder, io::RunRecord& record,
+                      const RunControl& control) {
   const auto start = Clock::now();
-  Engine engine = make_engine(repose_world(c), c.common);
+  Engine engine = start_engine(control.resume ? World{} : repose_world(c), c.common, control);
   const std::size_t n = engine.world().particles.size();
-  record.data()["dt"] = engine.dt();
-  record.data()["dt_critical"] = engine.bound().dt_critical;
-  record.data()["particles"] = n;
-  record.write();
-  std::fprintf(stderr, "repose: %zu particles, cylinder radius %.4g m, dt = %.3g s\n", n, c.cylinder_radius, engine.dt());
-
-  StageLog log(folder, record);
-  log.write(engine, "inserted");
-  settle_phase(engine, c.deposition, "fill", c.common.output.progress_seconds, record);
-  log.write(engine, "filled");
-
-  // lift until the bottom edge is one largest diameter above the top of the column
-  double top = 0.0;
-  const Particles& p = engine.world().particles;
-  for (std::size_t i = 0; i < p.size(); ++i) top = std::max(top, p.x[i].z() + p.radius[i]);
-  const double lift = top + c.powder.d_max;
-  Wall& cylinder = engine.world().walls[wall_index(engine.world(), "cylinder")];
-  const double t_lift = engine.time();
-  cylinder.motion.velocity = Vec3(0.0, 0.0, c.lift_speed);
-  cylinder.motion.start = t_lift;
-  cylinder.motion.end = t_lift + lift / c.lift_speed;
-  engine.walls_changed();
-  const std::int64_t steps = std::int64_t(std::ceil(lift / c.lift_speed / engine.dt()));
-  io::Progress progress("lift", steps, n, c.common.output.progress_seconds);
-  for (std::int64_t s = 1; s <= steps; ++s) {
-    engine.step();
-    progress.update(s, engine.time());
+  StageLog log(folder, record, control);
+  json state = control.resume ? control.resume->runner
+                              : json{{"phase", "fill"}, {"t0", engine.time()}, {"s0", engine.steps()}};
+  if (!control.resume) {
+    record.data()["dt"] = engine.dt();
+    record.data()["dt_critical"] = engine.bound().dt_critical;
+    record.data()["particles"] = n;
+    record.write();
+    std::fprintf(stderr, "repose: %zu particles, cylinder radius %.4g m, dt = %.3g s\n", n, c.cylinder_radius,
+                 engine.dt());
+    log.write(engine, "inserted");
   }
-  progress.finish(steps, engine.time());
-  record.data()["lift_distance"] = lift;
-  log.write(engine, "lifted");
-  // the cylinder is clear of the heap: remove it so it cannot touch a bouncing particle
-  engine.world().walls[wall_index(engine.world(), "cylinder")].active = false;
-  engine.walls_changed();
-  settle_phase(engine, c.deposition, "heap", c.common.output.progress_seconds, record);
+  if (state["phase"] == "fill") {
+    settle_phase(engine, c.deposition, "fill", c.common.output.progress_seconds, record, log, state);
+    log.write(engine, "filled");
+    // lift until the bottom edge is one largest diameter above the top of the column
+    double top = 0.0;
+    const Particles& p = engine.world().particles;
+    for (std::size_t i = 0; i < p.size(); ++i) top = std::max(top, p.x[i].z() + p.radius[i]);
+    const double lift = top + c.powder.d_max;
+    Wall& cylinder = engine.world().walls[wall_index(engine.world(), "cylinder")];
+    cylinder.motion.velocity = Vec3(0.0, 0.0, c.lift_speed);
+    cylinder.motion.start = engine.time();
+    cylinder.motion.end = engine.time() + lift / c.lift_speed;
+    engine.walls_changed();
+    record.data()["lift_distance"] = lift;
+    state = {{"phase", "lift"}, {"t0", engine.time()}, {"s0", engine.steps()}, {"lift", lift}};
+  }
+  if (state["phase"] == "lift") {
+    const std::int64_t s0 = state["s0"].get<std::int64_t>();
+    const std::int64_t steps = std::int64_t(std::ceil(state["lift"].get<double>() / c.lift_speed / engine.dt()));
+    io::Progress progress("lift", steps, n, c.common.output.progress_seconds);
+    while (engine.steps() - s0 < steps) {
+      engine.step();
+      log.after_step(engine, [&] { return state; });
+      progress.update(engine.steps() - s0, engine.time());
+    }
+    progress.finish(steps, engine.time());
+    log.write(engine, "lifted");
+    // the cylinder is clear of the heap: remove it so it cannot touch a bouncing particle
+    engine.world().walls[wall_index(engine.world(), "cylinder")].active = false;
+    engine.walls_changed();
+    state = {{"phase", "heap"}, {"t0", engine.time()}, {"s0", engine.steps()}};
+  }
+  settle_phase(engine, c.deposition, "heap", c.common.output.progress_seconds, record, log, state);
   log.write(engine, "final");
   return summarise(engine, start, log);
 }

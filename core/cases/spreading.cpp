@@ -61,66 +61,81 @@ World spreading_world(const io::SpreadingCase& c) {
   return world;
 }
 
-RunSummary run_spreading(const io::SpreadingCase& c, io::RunFolder& folder, io::RunRecord& record) {
+RunSummary run_spreading(const io::SpreadingCase& c, io::RunFolder& folder, io::RunRecord& record,
+                         const RunControl& control) {
   const auto start = Clock::now();
-  Engine engine = make_engine(spreading_world(c), c.common);
+  Engine engine = start_engine(control.resume ? World{} : spreading_world(c), c.common, control);
   const std::size_t n = engine.world().particles.size();
-  record.data()["dt"] = engine.dt();
-  record.data()["dt_critical"] = engine.bound().dt_critical;
-  record.data()["particles"] = n;
-  std::int64_t fines = 0;
-  for (int s : engine.world().particles.species) fines += s == 1;
-  record.data()["fine_particles"] = fines;
-  record.write();
-  std::fprintf(stderr, "spreading: %zu particles (%lld fine), dt = %.3g s\n", n, static_cast<long long>(fines), engine.dt());
-
-  StageLog log(folder, record);
-  log.write(engine, "inserted");
-  settle_phase(engine, c.deposition, "pile", c.common.output.progress_seconds, record);
-  log.write(engine, "deposited");
-  if (c.stop_after_deposition) {
-    record.data()["end_reason"] = "stop after deposition";
-    return summarise(engine, start, log);
+  StageLog log(folder, record, control);
+  json state = control.resume ? control.resume->runner
+                              : json{{"phase", "deposition"}, {"t0", engine.time()}, {"s0", engine.steps()}};
+  if (!control.resume) {
+    record.data()["dt"] = engine.dt();
+    record.data()["dt_critical"] = engine.bound().dt_critical;
+    record.data()["particles"] = n;
+    std::int64_t fines = 0;
+    for (int sp : engine.world().particles.species) fines += sp == 1;
+    record.data()["fine_particles"] = fines;
+    record.write();
+    std::fprintf(stderr, "spreading: %zu particles (%lld fine), dt = %.3g s\n", n, static_cast<long long>(fines),
+                 engine.dt());
+    log.write(engine, "inserted");
   }
 
-  World& world = engine.world();
-  world.walls[wall_index(world, "front_wall")].active = false;
-  world.walls[wall_index(world, "gap_closure")].active = false;
-  Wall& blade = world.walls[wall_index(world, "blade")];
-  const double t_start = engine.time();
-  blade.motion.velocity = Vec3(c.blade_speed, 0.0, 0.0);
-  blade.motion.start = t_start;
-  blade.motion.end = t_start + c.max_travel / c.blade_speed;
-  engine.walls_changed();
+  if (state["phase"] == "deposition") {
+    settle_phase(engine, c.deposition, "pile", c.common.output.progress_seconds, record, log, state);
+    log.write(engine, "deposited");
+    if (c.stop_after_deposition) {
+      record.data()["end_reason"] = "stop after deposition";
+      return summarise(engine, start, log);
+    }
+    World& world = engine.world();
+    world.walls[wall_index(world, "front_wall")].active = false;
+    world.walls[wall_index(world, "gap_closure")].active = false;
+    Wall& blade = world.walls[wall_index(world, "blade")];
+    blade.motion.velocity = Vec3(c.blade_speed, 0.0, 0.0);
+    blade.motion.start = engine.time();
+    blade.motion.end = engine.time() + c.max_travel / c.blade_speed;
+    engine.walls_changed();
+    state = {{"phase", "spreading"}, {"t0", engine.time()}, {"s0", engine.steps()}, {"next_stage", 1}};
+  }
 
+  const double t_start = state["t0"].get<double>();
+  const std::int64_t s0 = state["s0"].get<std::int64_t>();
   const std::int64_t total = std::int64_t(std::ceil(c.max_travel / c.blade_speed / engine.dt()));
   const int check_every = 100;
   io::Progress progress("spreading", total, n, c.common.output.progress_seconds);
-  int next_stage = 1;
+  int next_stage = state["next_stage"].get<int>();
   std::string end_reason = "maximum travel";
-  std::int64_t s = 1;
-  for (; s <= total; ++s) {
-    engine.step();
-    if (s % check_every != 0 && s != total) continue;
-    const double travel = c.blade_speed * (engine.time() - t_start);
-    while (next_stage <= c.stages && travel >= next_stage * c.stage_spacing)
-      log.write(engine, "blade_" + std::to_string(next_stage++));
-    progress.update(s, engine.time());
-    const Particles& p = engine.world().particles;
-    bool ahead = false;
-    for (std::size_t i = 0; i < p.size() && !ahead; ++i)
-      ahead = p.x[i].x() > travel && p.x[i].x() - p.radius[i] < travel + c.ahead_window;
-    if (!ahead) {
-      end_reason = "no particle ahead of the blade";
-      break;
+  // checks come before each step, so a run resumed at any step boundary checks as the original
+  for (;;) {
+    const std::int64_t s = engine.steps() - s0;
+    if (s > 0 && (s % check_every == 0 || s >= total)) {
+      const double travel = c.blade_speed * (engine.time() - t_start);
+      while (next_stage <= c.stages && travel >= next_stage * c.stage_spacing)
+        log.write(engine, "blade_" + std::to_string(next_stage++));
+      progress.update(s, engine.time());
+      const Particles& p = engine.world().particles;
+      bool ahead = false;
+      for (std::size_t i = 0; i < p.size() && !ahead; ++i)
+        ahead = p.x[i].x() > travel && p.x[i].x() - p.radius[i] < travel + c.ahead_window;
+      if (!ahead) {
+        end_reason = "no particle ahead of the blade";
+        break;
+      }
+      if (s >= total) break;
     }
+    engine.step();
+    log.after_step(engine, [&] {
+      return json{{"phase", "spreading"}, {"t0", t_start}, {"s0", s0}, {"next_stage", next_stage}};
+    });
   }
-  progress.finish(std::min(s, total), engine.time());
+  progress.finish(engine.steps() - s0, engine.time());
+  const double travel = c.blade_speed * (engine.time() - t_start);
   record.data()["end_reason"] = end_reason;
-  record.data()["blade_travel"] = c.blade_speed * (engine.time() - t_start);
+  record.data()["blade_travel"] = travel;
   log.write(engine, "final");
-  std::fprintf(stderr, "spreading: ended (%s) at blade travel %.4g m\n", end_reason.c_str(),
-               c.blade_speed * (engine.time() - t_start));
+  std::fprintf(stderr, "spreading: ended (%s) at blade travel %.4g m\n", end_reason.c_str(), travel);
   return summarise(engine, start, log);
 }
 

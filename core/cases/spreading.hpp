@@ -1,5 +1,5 @@
 #pragma once
-#include "core/cases/scene.hpp"
+#include "core/cases/powder_case.hpp"
 
 namespace ff::cases {
 
@@ -7,7 +7,8 @@ namespace ff::cases {
 // container (stages `inserted`, `deposited`), container walls removed, blade moving at V with
 // gap dg (stages `blade_1`..`blade_N`, `final`) until no particle is ahead of the blade or the
 // maximum travel; run.json records which (`end_reason`).
-RunSummary run_spreading(const io::SpreadingCase& c, io::RunFolder& folder, io::RunRecord& record);
+RunSummary run_spreading(const io::SpreadingCase& c, io::RunFolder& folder, io::RunRecord& record,
+                         const RunControl& control);
 
 // The world at insertion: particles of the mixture placed without overlap in the container,
 // bed, blade, gap closure and front wall.

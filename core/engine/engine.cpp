@@ -34,8 +34,10 @@ std::uint64_t pair_key(std::int64_t a, std::int64_t b) {
   return std::uint64_t(a) << 32 | std::uint64_t(b);
 }
 
+// Componentwise: a squared norm underflows to zero for springs of ~1e-160 N and below, which
+// would drop them at a rebuild (and make a resumed run differ from the uninterrupted one).
 bool has_history(const model::ContactHistory& h) {
-  return h.shear.squaredNorm() > 0.0 || h.rolling.squaredNorm() > 0.0;
+  return (h.shear.array() != 0.0).any() || (h.rolling.array() != 0.0).any();
 }
 
 // A pair's history is oriented: the shear spring is the force on the partner (b), the rolling
@@ -85,6 +87,40 @@ model::TimestepBound timestep_bound(const World& world, const model::Slots& slot
 
 Engine::Engine(World world, model::Slots slots, EngineOptions options)
     : world_(std::move(world)), slots_(slots), options_(options) {
+  setup();
+  rebuild();
+  check_initial_overlaps();
+  forces(0.0, 0.0);
+}
+
+Engine::Engine(World world, model::Slots slots, EngineOptions options, const EngineCheckpoint& resume)
+    : world_(std::move(world)), slots_(slots), options_(options) {
+  setup();
+  HistoryMap pairs(resume.pair_history.begin(), resume.pair_history.end());
+  HistoryMap walls(resume.wall_history.begin(), resume.wall_history.end());
+  rebuild_with(pairs, walls);
+  dissipated_ = resume.dissipated;
+  steps_ = resume.steps;
+  rebuilds_ = resume.rebuilds;
+  last_rebuild_step_ = steps_;
+}
+
+EngineCheckpoint Engine::checkpoint() const {
+  HistoryMap pairs, walls;
+  collect_history(pairs, walls);
+  EngineCheckpoint c;
+  c.pair_history.assign(pairs.begin(), pairs.end());
+  c.wall_history.assign(walls.begin(), walls.end());
+  // a fixed order, so equal states give equal files
+  std::sort(c.pair_history.begin(), c.pair_history.end(), [](auto& a, auto& b) { return a.first < b.first; });
+  std::sort(c.wall_history.begin(), c.wall_history.end(), [](auto& a, auto& b) { return a.first < b.first; });
+  c.dissipated = dissipated_;
+  c.steps = steps_;
+  c.rebuilds = rebuilds_;
+  return c;
+}
+
+void Engine::setup() {
   Particles& p = world_.particles;
   species_count_ = int(world_.species.size());
   if (species_count_ == 0) throw std::invalid_argument("species: at least one species is required");
@@ -120,9 +156,11 @@ Engine::Engine(World world, model::Slots slots, EngineOptions options)
       throw std::invalid_argument(s.str());
     }
   }
-  rebuild();
+}
 
-  // Refuse an input whose particles start deeply overlapped: it would explode on step one.
+// Refuse an input whose particles start deeply overlapped: it would explode on step one.
+void Engine::check_initial_overlaps() const {
+  const Particles& p = world_.particles;
   const double tol = options_.overlap_tolerance;
   for (int i = 0; i < int(p.size()); ++i) {
     for (int q = list_.row_begin[i]; q < list_.row_begin[i + 1]; ++q) {
@@ -149,7 +187,6 @@ Engine::Engine(World world, model::Slots slots, EngineOptions options)
       }
     }
   }
-  forces(0.0, 0.0);
 }
 
 int Engine::index_of(std::int64_t id) const {
@@ -167,9 +204,13 @@ double Engine::max_wall_displacement() const {
 }
 
 void Engine::rebuild() {
-  Particles& p = world_.particles;
-  std::unordered_map<std::uint64_t, model::ContactHistory> pair_history;
-  std::unordered_map<std::uint64_t, model::ContactHistory> wall_history;
+  HistoryMap pair_history, wall_history;
+  collect_history(pair_history, wall_history);
+  rebuild_with(pair_history, wall_history);
+}
+
+void Engine::collect_history(HistoryMap& pair_history, HistoryMap& wall_history) const {
+  const Particles& p = world_.particles;
   for (int i = 0; i < int(list_.row_begin.size()) - 1; ++i) {
     for (int q = list_.row_begin[i]; q < list_.row_begin[i + 1]; ++q)
       if (has_history(list_.history[q]))
@@ -180,7 +221,10 @@ void Engine::rebuild() {
         wall_history[std::uint64_t(p.id[i]) << 16 | std::uint64_t(list_.wall_index[s])] =
             list_.wall_history[s];
   }
+}
 
+void Engine::rebuild_with(const HistoryMap& pair_history, const HistoryMap& wall_history) {
+  Particles& p = world_.particles;
   for (auto& x : p.x) x = world_.box.wrap(x);
   if (options_.sort_particles && p.size() > 1) {
     const CellGrid grid(p, world_.box, max_pair_cutoff(p, slots_, options_.skin));
@@ -224,6 +268,7 @@ void Engine::rebuild() {
   for (const Wall& w : world_.walls) reference_wall_shift_.push_back(w.motion.displacement(world_.time));
   rebuild_pending_ = false;
   ++rebuilds_;
+  last_rebuild_step_ = steps_;
 }
 
 template <bool kN, bool kT, bool kR, bool kA, bool kE>

@@ -1,4 +1,5 @@
 #pragma once
+#include <unordered_map>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -24,12 +25,26 @@ struct EngineOptions {
 std::vector<model::SpeciesRange> species_ranges(const World& world);
 model::TimestepBound timestep_bound(const World& world, const model::Slots& slots);
 
+// What the next step depends on beyond the World (particles incl. forces, walls, time): the
+// contact history keyed by particle ids, the dissipation tallies and the counters. Taken right
+// after a list rebuild, it restores an engine that continues bit-identically (the rebuilt list
+// depends only on the positions and the particle order, which the World carries).
+struct EngineCheckpoint {
+  std::vector<std::pair<std::uint64_t, model::ContactHistory>> pair_history;  // oriented by id
+  std::vector<std::pair<std::uint64_t, model::ContactHistory>> wall_history;  // id << 16 | wall
+  DissipationTally dissipated;
+  std::int64_t steps = 0, rebuilds = 0;
+};
+
 // The step: forces over the Verlet list, velocity Verlet for translation and rotation, the
 // energy ledger. Deterministic at any thread count: each pair's force is computed once into its
 // own slot and every particle sums its slots in a fixed order.
 class Engine {
  public:
   Engine(World world, model::Slots slots, EngineOptions options);
+  // Continues from a checkpoint: the World's forces are taken as they are (no priming) and no
+  // overlap check is made (a settled pile is legitimately overlapped).
+  Engine(World world, model::Slots slots, EngineOptions options, const EngineCheckpoint& resume);
 
   void step();
   void run(std::int64_t steps);
@@ -52,6 +67,9 @@ class Engine {
   std::vector<Vec3> wall_forces() const;
   // Call after changing walls (activation, motion) so the wall candidate lists are rebuilt.
   void walls_changed() { rebuild_pending_ = true; }
+  // True when the last step rebuilt the neighbour list: the moments a checkpoint is exact.
+  bool rebuilt_last_step() const { return last_rebuild_step_ == steps_; }
+  EngineCheckpoint checkpoint() const;
 
  private:
   // Forces at the current positions; springs advance by history_dt (0 when only priming the
@@ -59,7 +77,12 @@ class Engine {
   template <bool kN, bool kT, bool kR, bool kA, bool kE>
   void compute_forces(double history_dt, double kick);
   void forces(double history_dt, double kick);
+  void setup();
+  void check_initial_overlaps() const;
   void rebuild();
+  using HistoryMap = std::unordered_map<std::uint64_t, model::ContactHistory>;
+  void collect_history(HistoryMap& pair_history, HistoryMap& wall_history) const;
+  void rebuild_with(const HistoryMap& pair_history, const HistoryMap& wall_history);
   double max_wall_displacement() const;
 
   World world_;
@@ -75,7 +98,7 @@ class Engine {
   std::vector<Vec3> reference_wall_shift_;
   std::vector<DissipationTally> block_tally_;
   DissipationTally dissipated_;
-  std::int64_t steps_ = 0, rebuilds_ = 0;
+  std::int64_t steps_ = 0, rebuilds_ = 0, last_rebuild_step_ = -1;
   bool rebuild_pending_ = false;
   double max_displacement_ = 0.0;
 };

@@ -1,6 +1,7 @@
 #include "core/io/run_folder.hpp"
 
 #include <filesystem>
+#include <fstream>
 #include <stdexcept>
 
 #include "core/io/snapshot.hpp"
@@ -16,6 +17,34 @@ RunFolder::RunFolder(std::string dir, bool vtk) : dir_(std::move(dir)), vtk_(vtk
                "time,step,kinetic_translational,kinetic_rotational,gravitational,elastic_normal,"
                "elastic_shear,elastic_rolling,vdw_potential,dissipated_normal_dashpot,"
                "dissipated_shear_dashpot,dissipated_sliding,dissipated_rolling,wall_work,balance\n");
+}
+
+RunFolder::RunFolder(std::string dir, bool vtk, std::int64_t resume_step, const std::vector<std::string>& stages)
+    : dir_(std::move(dir)), vtk_(vtk), pvd_(dir_ + "/vtk/run.pvd") {
+  const std::string file = dir_ + "/series.csv";
+  std::vector<std::string> kept;
+  {
+    std::ifstream in(file);
+    if (!in) throw CaseError(file, "cannot read the series of the run being resumed");
+    std::string line;
+    while (std::getline(in, line)) {
+      if (kept.empty()) { kept.push_back(line); continue; }  // the header
+      const auto comma = line.find(',');
+      const auto next = line.find(',', comma + 1);
+      if (comma == std::string::npos || next == std::string::npos) continue;  // a torn last line
+      if (std::stoll(line.substr(comma + 1, next - comma - 1)) <= resume_step) kept.push_back(line);
+    }
+  }
+  series_ = std::fopen(file.c_str(), "w");
+  if (!series_) throw std::runtime_error("cannot write " + file);
+  for (const auto& line : kept) std::fprintf(series_, "%s\n", line.c_str());
+  std::fflush(series_);
+  if (vtk_)
+    for (const auto& stage : stages) {
+      const double time = read_snapshot(dir_ + "/snapshots/" + stage + ".csv").header.at("time").get<double>();
+      pvd_.add(time, 0, stage + ".vtp");
+      pvd_.add(time, 1, stage + "_walls.vtp");
+    }
 }
 
 RunFolder::~RunFolder() {

@@ -1,6 +1,7 @@
 #pragma once
 #include <cstdio>
 #include <string>
+#include <vector>
 
 #include "core/engine/engine.hpp"
 #include "core/io/vtk.hpp"
@@ -12,6 +13,9 @@ namespace ff::io {
 class RunFolder {
  public:
   RunFolder(std::string dir, bool vtk);
+  // Reopens a run folder to resume at `step`: series rows after it are dropped (they are
+  // written again) and the ParaView collection is rebuilt from the stages already written.
+  RunFolder(std::string dir, bool vtk, std::int64_t resume_step, const std::vector<std::string>& stages);
   ~RunFolder();
   RunFolder(const RunFolder&) = delete;
 

@@ -1,0 +1,109 @@
+"""Spreading at smoke scale end to end (issue 3 §5, §7): every stage is written, the blade
+empties the pile, results are bit-identical for the same seed at 1 and 2 threads, and a run
+killed part-way and resumed from its checkpoint ends bit-identical to an uninterrupted one."""
+import json
+import signal
+import subprocess
+import time
+
+from conftest import BINARY, read_snapshot, run, run_json
+
+STAGES = ["inserted", "deposited"] + [f"blade_{k}" for k in range(1, 7)] + ["final"]
+
+
+def test_every_stage_and_a_physical_bed(spreading_run):
+    record = run_json(spreading_run)
+    assert record["status"] == "completed"
+    assert record["stages"] == STAGES
+    assert record["end_reason"] == "no particle ahead of the blade"
+    assert record["deposition"]["pile"]["settled"] is True
+    case = json.loads((spreading_run / "case.json").read_text())
+    header, rows = read_snapshot(spreading_run / "snapshots" / "final.csv")
+    blade = next(w for w in header["walls"] if w["name"] == "blade")
+    front = blade["center"][0] + blade["half_extents"][0]
+    assert abs(front - record["blade_travel"]) < 1e-9
+    gap = case["blade"]["gap"]
+    for r in rows:
+        # nothing below the bed, nothing left in the pile ahead of the blade
+        assert r["z"] - r["radius"] > -0.05 * r["radius"]
+        assert not (front < r["x"] < front + case["spreading"]["ahead_window"])
+    # the layer behind the blade is about one gap thick: particles there sit below ~gap + d_max
+    behind = [r for r in rows if case["geometry"]["pile_length"] < r["x"] < front - 2 * gap]
+    assert behind, "the blade laid a layer"
+    assert max(r["z"] + r["radius"] for r in behind) < 2.5 * gap
+    fines = sum(1 for r in rows if r["species"] == 1)
+    assert fines == record["fine_particles"] > 0
+
+
+def test_same_seed_same_bits_at_two_threads(spreading_case, spreading_run):
+    tmp, case = spreading_case
+    out = tmp / "two_threads"
+    run(["run", str(case), "--out", str(out), "--threads", "2"])
+    for stage in STAGES:
+        assert (out / "snapshots" / f"{stage}.csv").read_bytes() == \
+            (spreading_run / "snapshots" / f"{stage}.csv").read_bytes(), stage
+
+
+def test_killed_run_resumes_bit_identical(spreading_case, spreading_run):
+    tmp, case = spreading_case
+    out = tmp / "killed"
+    process = subprocess.Popen([BINARY, "run", str(case), "--out", str(out), "--threads", "1",
+                                "--checkpoint-every-steps", "20000"],
+                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    checkpoint = out / "checkpoint.json"
+    deadline = time.time() + 300
+    # kill it once a checkpoint from the blade's travel exists: resumed mid-phase, not at a stage
+    while time.time() < deadline:
+        if checkpoint.exists():
+            try:
+                state = json.loads(checkpoint.read_text())["runner"]
+            except (json.JSONDecodeError, KeyError):
+                state = {}
+            if state.get("phase") == "spreading" and state.get("next_stage", 0) >= 3:
+                break
+        time.sleep(0.2)
+    process.send_signal(signal.SIGKILL)
+    process.wait()
+    assert run_json(out)["status"] == "running", "killed before it finished"
+    run(["run", "--resume", str(out), "--threads", "1"])
+    record = run_json(out)
+    assert record["status"] == "completed"
+    assert record["resumed_from_step"] > 0
+    for stage in STAGES:
+        assert (out / "snapshots" / f"{stage}.csv").read_bytes() == \
+            (spreading_run / "snapshots" / f"{stage}.csv").read_bytes(), stage
+    assert (out / "series.csv").read_text() == (spreading_run / "series.csv").read_text()
+    assert not checkpoint.exists(), "a completed run removes its checkpoint"
+
+
+def test_corrupt_or_foreign_checkpoint_is_refused(spreading_case, tmp_path):
+    tmp, case = spreading_case
+    out = tmp_path / "partial"
+    process = subprocess.Popen([BINARY, "run", str(case), "--out", str(out), "--threads", "1",
+                                "--checkpoint-every-steps", "20000"],
+                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    checkpoint = out / "checkpoint.json"
+    while not checkpoint.exists() and process.poll() is None:
+        time.sleep(0.1)
+    process.send_signal(signal.SIGKILL)
+    process.wait()
+    before = (out / "run.json").read_bytes()
+    good = checkpoint.read_text()
+
+    checkpoint.write_text(good[: len(good) // 2])
+    result = run(["run", "--resume", str(out)], check=False)
+    assert result.returncode == 2 and "checkpoint.json" in result.stderr and "corrupt" in result.stderr.lower() \
+        or "parse" in result.stderr.lower()
+
+    foreign = json.loads(good)
+    foreign["case_id"] = "0123456789abcdef"
+    checkpoint.write_text(json.dumps(foreign))
+    result = run(["run", "--resume", str(out)], check=False)
+    assert result.returncode == 2 and "belongs to case 0123456789abcdef" in result.stderr
+
+    foreign = json.loads(good)
+    foreign["version"] = 99
+    checkpoint.write_text(json.dumps(foreign))
+    result = run(["run", "--resume", str(out)], check=False)
+    assert result.returncode == 2 and "version 99" in result.stderr
+    assert (out / "run.json").read_bytes() == before, "a refused resume leaves the run record untouched"
