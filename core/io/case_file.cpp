@@ -372,10 +372,15 @@ std::string read_scale(ObjectReader& root) {
   return root.text("scale", "quick", {"smoke", "quick", "paper"});
 }
 
-// STUDY.md: a smaller scale shrinks the domain, never the physics. Paper: L = W = 1400 um.
-double scale_factor(const std::string& scale) {
-  return scale == "paper" ? 1.0 : scale == "quick" ? 0.5 : 0.25;
+// STUDY.md: a smaller scale shrinks the domain, never the physics. The spreading pile's side
+// relative to the paper's L = W = 1400 um; the cost grows about as its fifth power (particles
+// ~ L^3, blade travel ~ L^2 at a fixed gap), so quick is sized for the whole quick study to run
+// in about half an hour on 2 cores (docs/case_files.md).
+double spreading_scale(const std::string& scale) {
+  return scale == "paper" ? 1.0 : scale == "quick" ? 0.35 : 0.25;
 }
+// The repose cylinder's radius relative to the paper's 800 um (smoke has its own size).
+double repose_scale(const std::string& scale) { return scale == "paper" ? 1.0 : 0.5; }
 
 SpreadingCase read_spreading(ObjectReader& root) {
   SpreadingCase s;
@@ -383,7 +388,7 @@ SpreadingCase read_spreading(ObjectReader& root) {
   s.scale = read_scale(root);
   s.powder = read_powder(root, "baseline", true);
   s.deposition = read_deposition(root, 1e-15);
-  const double f = scale_factor(s.scale);
+  const double f = spreading_scale(s.scale);
   {
     SubObject o(root, "geometry");
     ObjectReader& r = o.reader;
@@ -444,7 +449,7 @@ ReposeCase read_repose(ObjectReader& root) {
   c.scale = read_scale(root);
   c.powder = read_powder(root, "baseline", true);
   c.deposition = read_deposition(root, 1e-15);
-  const double f = scale_factor(c.scale);
+  const double f = repose_scale(c.scale);
   SubObject o(root, "cylinder");
   ObjectReader& r = o.reader;
   // smoke: the narrowest cylinder that holds a few particles across, a shallow fill

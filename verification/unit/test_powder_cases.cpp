@@ -1,0 +1,157 @@
+// The powder case types (spreading, repose, adhesion): defaults and derived geometry follow
+// docs/case_files.md and STUDY.md; bad input names its JSON path and what is allowed.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "core/cases/cases.hpp"
+#include "core/io/case_file.hpp"
+
+namespace ff::io {
+namespace {
+
+std::string error_of(const json& doc) {
+  try {
+    parse_case(doc);
+  } catch (const CaseError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+void expect_error(const json& doc, const std::string& path, const std::string& words) {
+  const std::string message = error_of(doc);
+  ASSERT_FALSE(message.empty()) << "accepted bad input, expected an error at " << path;
+  EXPECT_EQ(message.rfind(path + ": ", 0), 0u) << message;
+  EXPECT_NE(message.find(words), std::string::npos) << message;
+}
+
+TEST(SpreadingCase, PaperScaleDefaultsAreStudyValues) {
+  const CaseFile c = parse_case(json{{"case_type", "spreading"}, {"scale", "paper"}});
+  ASSERT_TRUE(c.spreading);
+  const SpreadingCase& s = *c.spreading;
+  EXPECT_DOUBLE_EQ(s.pile_length, 1400e-6);
+  EXPECT_DOUBLE_EQ(s.width, 1400e-6);
+  EXPECT_NEAR(s.powder.d50, 89e-6, 0.5e-6);               // baseline table, STUDY.md
+  EXPECT_NEAR(s.blade_gap, 3.0 * s.powder.d50, 1e-12);    // dg = 3 d50 = 267 um
+  EXPECT_NEAR(s.blade_gap, 267e-6, 2e-6);
+  EXPECT_DOUBLE_EQ(s.blade_speed, 0.025);
+  EXPECT_DOUBLE_EQ(s.blade_thickness, 100e-6);
+  EXPECT_DOUBLE_EQ(s.sampling_trailing_margin, 1400e-6);  // "1400 um behind the blade"
+  EXPECT_NEAR(s.sampling_height, 2.0 * s.powder.d50, 1e-12);
+  EXPECT_EQ(s.stages, 6);
+  EXPECT_GT(s.blade_height, s.insertion_height);
+  // insertion region holds the pile's solid volume at the insertion solid fraction
+  EXPECT_NEAR(s.insertion_height * s.pile_length * s.width * s.deposition.insertion_fraction,
+              0.40 * std::pow(s.pile_length, 3), 1e-18);
+  EXPECT_EQ(s.powder.species.size(), 2u);
+  EXPECT_EQ(s.powder.species[0].name, "coarse");
+  EXPECT_EQ(s.powder.species[1].name, "fine");
+}
+
+TEST(SpreadingCase, ScalesShrinkTheDomainNotThePhysics) {
+  const CaseFile paper = parse_case(json{{"case_type", "spreading"}, {"scale", "paper"}});
+  const CaseFile smoke = parse_case(json{{"case_type", "spreading"}, {"scale", "smoke"}});
+  EXPECT_LT(smoke.spreading->pile_length, paper.spreading->pile_length);
+  EXPECT_EQ(smoke.spreading->blade_gap, paper.spreading->blade_gap);
+  EXPECT_EQ(smoke.spreading->blade_speed, paper.spreading->blade_speed);
+  EXPECT_EQ(smoke.spreading->powder.species[0].z0, paper.spreading->powder.species[0].z0);
+  EXPECT_NE(smoke.case_id, paper.case_id);
+}
+
+TEST(SpreadingCase, CanonicalFormHoldsTheTableSoTheIdFollowsItsContent) {
+  const CaseFile named = parse_case(json{{"case_type", "spreading"}});
+  const json inline_table = named.canonical["powders"]["coarse"]["psd"];
+  ASSERT_TRUE(inline_table.contains("bins"));
+  json doc = {{"case_type", "spreading"}};
+  doc["powders"]["coarse"]["psd"] = inline_table;
+  EXPECT_EQ(parse_case(doc).case_id, named.case_id);
+  doc["powders"]["coarse"]["psd"]["bins"][0][2] = inline_table["bins"][0][2].get<double>() + 1e-3;
+  doc["powders"]["coarse"]["psd"]["bins"][1][2] = inline_table["bins"][1][2].get<double>() - 1e-3;
+  EXPECT_NE(parse_case(doc).case_id, named.case_id);
+}
+
+TEST(SpreadingCase, BadInputNamesThePath) {
+  expect_error({{"case_type", "spreading"}, {"fine_fraction", 1.0}}, "$.fine_fraction", "allowed");
+  expect_error({{"case_type", "spreading"}, {"fine_fraction", -0.1}}, "$.fine_fraction", "allowed");
+  expect_error({{"case_type", "spreading"}, {"scale", "huge"}}, "$.scale", "\"smoke\"");
+  expect_error({{"case_type", "spreading"}, {"blade", {{"speed", 0}}}}, "$.blade.speed", "allowed");
+  expect_error({{"case_type", "spreading"}, {"blade", {{"height", "100 um"}}}}, "$.blade.height", "overtops");
+  expect_error({{"case_type", "spreading"}, {"blade", {{"colour", "red"}}}}, "$.blade.colour", "unknown key");
+  expect_error({{"case_type", "spreading"}, {"geometry", {{"width", "200 um"}}}}, "$.geometry.width",
+               "twice the largest diameter");
+  expect_error({{"case_type", "spreading"}, {"powders", {{"coarse", {{"psd", "nonexistent"}}}}}},
+               "$.powders.coarse.psd", "cannot open");
+  expect_error({{"case_type", "spreading"}, {"powders", {{"fine", {{"material", "gold"}}}}}},
+               "$.powders.fine.material", "unknown material");
+  expect_error({{"case_type", "spreading"}, {"deposition", {{"insertion_fraction", 0.5}}}},
+               "$.deposition.insertion_fraction", "allowed");
+  expect_error({{"case_type", "spreading"}, {"deposition", {{"min_time", "1 s"}, {"max_time", "0.5 s"}}}},
+               "$.deposition.max_time", "min_time");
+  expect_error({{"case_type", "spreading"}, {"spreading", {{"stages", 6}, {"max_travel", "10 um"}}}},
+               "$.spreading.max_travel", "last stage");
+  json bad_bins = {{"case_type", "spreading"}};
+  bad_bins["powders"]["coarse"]["psd"] = {{"name", "x"}, {"bins", {{50e-6, 60e-6, 0.5}}}};
+  expect_error(bad_bins, "$.powders.coarse.psd.bins", "sum to");
+}
+
+TEST(ReposeCase, PaperDefaultsAndBadInput) {
+  const CaseFile c = parse_case(json{{"case_type", "repose"}, {"scale", "paper"}});
+  ASSERT_TRUE(c.repose);
+  EXPECT_DOUBLE_EQ(c.repose->cylinder_radius, 800e-6);
+  EXPECT_EQ(c.repose->particle_count, 9716);  // paper Figure 5
+  EXPECT_DOUBLE_EQ(c.repose->lift_speed, 0.01);
+  EXPECT_NEAR(c.repose->bin_width, c.repose->powder.d50, 1e-15);
+  expect_error({{"case_type", "repose"}, {"cylinder", {{"radius", "100 um"}}}}, "$.cylinder.radius", "twice");
+  expect_error({{"case_type", "repose"}, {"angle", {{"fit_low", 0.9}, {"fit_high", 0.1}}}}, "$.angle.fit_high",
+               "fit_low");
+}
+
+TEST(AdhesionCase, EscapeRunsWithoutGravityAndTapoffWithIt) {
+  const CaseFile e = parse_case(json{{"case_type", "adhesion"}, {"mode", "escape"}});
+  EXPECT_EQ(e.adhesion->powder.gravity.norm(), 0.0);
+  EXPECT_EQ(e.adhesion->escape_radii.size(), 12u);
+  const CaseFile t = parse_case(json{{"case_type", "adhesion"}, {"mode", "tapoff"}});
+  EXPECT_DOUBLE_EQ(t.adhesion->powder.gravity.z(), -9.81);
+  EXPECT_DOUBLE_EQ(t.adhesion->tap_speed, 7e-3);
+  EXPECT_EQ(t.adhesion->powder.coarse.name, "pda");
+  expect_error({{"case_type", "adhesion"}, {"mode", "tapoff"}, {"fine_fraction", 0.1}}, "$.fine_fraction",
+               "must be 0");
+  expect_error({{"case_type", "adhesion"}, {"escape", {{"radii", {"10 um"}}}}}, "$.escape.radii", "at least 2");
+  expect_error({{"case_type", "adhesion"}, {"mode", "glue"}}, "$.mode", "\"escape\"");
+}
+
+TEST(PowderCases, InitialWorldsAreOverlapFreeAndInsideTheirContainers) {
+  const CaseFile s = parse_case(json{{"case_type", "spreading"}, {"scale", "smoke"}, {"fine_fraction", 0.04}});
+  const World w = cases::initial_world(s);
+  const Particles& p = w.particles;
+  ASSERT_GT(p.size(), 20u);
+  double fine_volume = 0.0, volume = 0.0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const double v = 4.0 / 3.0 * M_PI * std::pow(p.radius[i], 3);
+    volume += v;
+    if (p.species[i] == 1) fine_volume += v;
+    EXPECT_GE(p.x[i].x() - p.radius[i], 0.0);
+    EXPECT_LE(p.x[i].x() + p.radius[i], s.spreading->pile_length);
+    EXPECT_GE(p.x[i].z() - p.radius[i], 0.0);
+    for (std::size_t j = 0; j < i; ++j)
+      EXPECT_GE(w.box.minimum_image(p.x[j] - p.x[i]).norm(), p.radius[i] + p.radius[j]);
+  }
+  // Psi met within one fine particle's volume (20-40 um: at most (4/3) pi (20 um)^3)
+  EXPECT_NEAR(fine_volume / volume, 0.04, 4.0 / 3.0 * M_PI * std::pow(20e-6, 3) / volume);
+
+  const CaseFile r = parse_case(json{{"case_type", "repose"}, {"scale", "smoke"}});
+  const World wr = cases::initial_world(r);
+  EXPECT_EQ(wr.particles.size(), 150u);
+  for (std::size_t i = 0; i < wr.particles.size(); ++i)
+    EXPECT_LE(std::hypot(wr.particles.x[i].x(), wr.particles.x[i].y()) + wr.particles.radius[i],
+              r.repose->cylinder_radius * (1 + 1e-12));
+
+  const CaseFile t = parse_case(json{{"case_type", "adhesion"}, {"mode", "tapoff"}, {"scale", "smoke"}});
+  const World wt = cases::initial_world(t);
+  for (std::size_t i = 0; i < wt.particles.size(); ++i)
+    EXPECT_DOUBLE_EQ(wt.particles.x[i].z(), wt.particles.radius[i]) << "on the plate at zero gap";
+}
+
+}  // namespace
+}  // namespace ff::io
