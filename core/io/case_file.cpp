@@ -415,8 +415,9 @@ SpreadingCase read_spreading(ObjectReader& root) {
       throw CaseError(r.path_of("height"), "must exceed the insertion height " + std::to_string(s.insertion_height) + " m, or the pile overtops the blade");
     r.finish();
   }
-  // travel that lays the whole pile as a layer of solid fraction 0.5 under the gap
-  const double expected_travel = pile_volume / (0.5 * s.blade_gap * s.width);
+  // travel that lays the whole pile as a layer of mean solid fraction 0.25 over the gap height
+  // (measured: a quick-scale pile at Psi = 0 is used up after 2.3x the travel at 0.5)
+  const double expected_travel = pile_volume / (0.25 * s.blade_gap * s.width);
   {
     SubObject o(root, "spreading");
     ObjectReader& r = o.reader;
