@@ -295,9 +295,12 @@ class Runner:
         return jobs
 
     def _on_signal(self, signum, _frame):
-        print(f"pipeline: {signal.Signals(signum).name}: stopping the running cases; run the same command "
-              f"again to resume", file=self.o.stream)
-        self.stop()
+        self.stop()  # first: telling the user may fail (a closed stderr) and must not prevent it
+        try:
+            print(f"pipeline: {signal.Signals(signum).name}: stopping the running cases; run the same command "
+                  f"again to resume", file=self.o.stream)
+        except OSError:
+            pass
 
     def _report_finished(self, job: Job) -> None:
         if job.status == "pending":

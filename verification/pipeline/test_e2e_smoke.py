@@ -14,7 +14,10 @@ from conftest import REPO, pipeline
 
 def _capability(fineflow, tmp_path) -> str | None:
     """None when the binary can run the study; otherwise the reason it cannot."""
-    if subprocess.run([str(fineflow), "metrics", "--help"], capture_output=True).returncode != 0:
+    # `fineflow metrics --help` would print the main help and exit 0 even without the
+    # subcommand, so look for it in the list of subcommands
+    commands = subprocess.run([str(fineflow), "--help"], capture_output=True, text=True).stdout
+    if not any(line.split()[:1] == ["metrics"] for line in commands.split("Subcommands:")[-1].splitlines()):
         return "`fineflow metrics` does not exist in this tree yet (issue 3)"
     case = tmp_path / "probe.json"
     case.write_text(json.dumps({"case_type": "spreading", "scale": "smoke", "seed": 1,
