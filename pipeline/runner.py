@@ -221,9 +221,9 @@ class Runner:
         version = run.get("code_version")
         if version and version != self.o.code_version and not self.stale_binary_warned:
             self.stale_binary_warned = True
-            print(f"pipeline: warning: the solver wrote code_version {version!r} but the source tree is "
-                  f"{self.o.code_version!r}: rebuild (cmake --build build/release), or resume will run "
-                  f"these cases again", file=self.o.stream)
+            self._say(f"pipeline: warning: the solver wrote code_version {version!r} but the current code version "
+                      f"is {self.o.code_version!r}: rebuild (cmake --build build/release), or resume will run "
+                      f"these cases again")
 
     # -- the study -----------------------------------------------------------------------------
     def save_state(self, jobs: list[Job]) -> None:
@@ -308,7 +308,14 @@ class Runner:
         text = f"pipeline: {job.key} {job.status} ({_format_seconds(job.wall_seconds)})"
         if job.error:
             text += f": {job.error}"
-        print(text, file=self.o.stream)
+        self._say(text)
+
+    def _say(self, text: str) -> None:
+        # progress is a courtesy: a closed or broken stderr must not stop the study
+        try:
+            print(text, file=self.o.stream, flush=True)
+        except (OSError, ValueError):
+            pass
 
     def eta(self, jobs: list[Job]) -> float | None:
         """Remaining wall time: each left or running case costs the mean wall time of the cases of
@@ -342,4 +349,4 @@ class Runner:
         for j in running:
             j.progress = last_progress(j.log)
             line += f"\n  {j.key}: {j.progress or 'starting'} ({_format_seconds(time.monotonic() - (j.started or time.monotonic()))})"
-        print(line, file=self.o.stream, flush=True)
+        self._say(line)
