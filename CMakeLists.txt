@@ -46,6 +46,17 @@ add_library(fineflow_core
   core/cases/psd.cpp
   core/cases/packing.cpp
   core/cases/deposition.cpp
+  core/metrics/particle_set.cpp
+  core/metrics/volume.cpp
+  core/metrics/coordination.cpp
+  core/metrics/surface.cpp
+  core/metrics/projection_index.cpp
+  core/metrics/flowability.cpp
+  core/metrics/lognormal.cpp
+  core/metrics/pile.cpp
+  core/metrics/repose.cpp
+  core/metrics/adhesion.cpp
+  core/metrics/run_metrics.cpp
 )
 add_dependencies(fineflow_core fineflow_version)
 target_include_directories(fineflow_core PRIVATE ${FINEFLOW_GENERATED})

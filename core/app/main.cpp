@@ -1,4 +1,4 @@
-// The `fineflow` command: run a case, print its timestep bound, calibrate z0 (Eq. 12).
+// The `fineflow` command: run a case, measure a run folder, print its timestep bound, calibrate z0 (Eq. 12).
 #include <omp.h>
 
 #include <CLI/CLI.hpp>
@@ -11,6 +11,7 @@
 #include "core/io/case_file.hpp"
 #include "core/io/provenance.hpp"
 #include "core/io/run_folder.hpp"
+#include "core/metrics/run_metrics.hpp"
 #include "core/model/calibration.hpp"
 
 namespace {
@@ -74,6 +75,20 @@ int timestep_command(const std::string& case_path) {
   return o.dt > b.dt_critical && !common.timestep.force ? 3 : 0;
 }
 
+int metrics_command(const std::string& run_dir, const std::string& out_file) {
+  try {
+    const io::json doc = metrics::write_run_metrics(run_dir, out_file);
+    std::printf("fineflow metrics: %zu metrics and %zu series of %zu stages written to %s\n", doc["metrics"].size(),
+                doc["series"].size(), doc["stages"].size(),
+                (out_file.empty() ? run_dir + "/metrics.json" : out_file).c_str());
+    if (!doc["missing_stages"].empty()) std::printf("  stages without a snapshot: %s\n", doc["missing_stages"].dump().c_str());
+    return 0;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "fineflow metrics: error: %s\n", e.what());
+    return 2;
+  }
+}
+
 double quantity(const std::string& text, io::Dimension d, const char* option) {
   try {
     return io::parse_quantity(text, d);
@@ -98,6 +113,11 @@ int main(int argc, char** argv) {
   auto* timestep = app.add_subcommand("timestep", "print the timestep bound per mode and the dt a case uses");
   timestep->add_option("case", case_path, "case file (JSON)")->required();
 
+  std::string run_dir, metrics_out;
+  auto* metrics = app.add_subcommand("metrics", "measure a run folder's snapshots into metrics.json (docs/metrics.md)");
+  metrics->add_option("run_dir", run_dir, "run folder (case.json, run.json, snapshots/)")->required();
+  metrics->add_option("--out", metrics_out, "file to write (default RUN_DIR/metrics.json)");
+
   std::string radius = "10 um", z0 = "0.7 nm", hamaker = "1.6e-19 J", density = "5500", gravity = "9.81";
   auto* calibrate = app.add_subcommand("calibrate", "Eq. 12: cut-off z0 from the adhering radius, and back");
   calibrate->require_subcommand(1);
@@ -115,6 +135,7 @@ int main(int argc, char** argv) {
   try {
     if (*run) return run_command(case_path, out_dir, threads);
     if (*timestep) return timestep_command(case_path);
+    if (*metrics) return metrics_command(run_dir, metrics_out);
     const double a = quantity(hamaker, io::Dimension::Energy, "--hamaker");
     const double rho = quantity(density, io::Dimension::Density, "--density");
     const double g = quantity(gravity, io::Dimension::Acceleration, "--gravity");

@@ -1,0 +1,48 @@
+// repose angle = atan(-slope of the top profile between 10% and 90% of H), and atan(2 H / D_base)
+#include "core/metrics/repose.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace ff::metrics {
+
+ReposeAngle repose_angle(const Particles& p, const Vec3& axis, double bed_z, double w, double fit_low,
+                         double fit_high) {
+  if (p.size() == 0) throw std::invalid_argument("no particles: the repose angle is undefined");
+  ReposeAngle out;
+  std::vector<double> r(p.size()), edge(p.size());
+  double r_max = 0.0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    r[i] = std::hypot(p.x[i].x() - axis.x(), p.x[i].y() - axis.y());
+    edge[i] = r[i] + p.radius[i];
+    r_max = std::max(r_max, r[i]);
+    out.height = std::max(out.height, p.x[i].z() + p.radius[i] - bed_z);
+  }
+  const int bins = int(std::floor(r_max / w)) + 1;
+  std::vector<double> top(bins, -1.0);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const int k = std::min(bins - 1, int(std::floor(r[i] / w)));
+    top[k] = std::max(top[k], p.x[i].z() + p.radius[i] - bed_z);
+  }
+  double sx = 0.0, sy = 0.0, sxx = 0.0, sxy = 0.0;
+  for (int k = 0; k < bins; ++k) {
+    if (top[k] < 0.0) continue;
+    const double x = (k + 0.5) * w;
+    out.bin_centre.push_back(x);
+    out.bin_top.push_back(top[k]);
+    if (top[k] < fit_low * out.height || top[k] > fit_high * out.height) continue;
+    ++out.fit_bins;
+    sx += x; sy += top[k]; sxx += x * x; sxy += x * top[k];
+  }
+  const double n = out.fit_bins;
+  const double det = n * sxx - sx * sx;
+  out.angle_fit = out.fit_bins >= 2 && det > 0.0 ? std::atan(-(n * sxy - sx * sy) / det) : std::nan("");
+  std::sort(edge.begin(), edge.end());
+  const std::size_t q = std::min(edge.size() - 1, std::size_t(std::ceil(0.99 * double(edge.size()))) - 1);
+  out.base_diameter = 2.0 * edge[q];
+  out.angle_2h_d = std::atan(2.0 * out.height / out.base_diameter);
+  return out;
+}
+
+}  // namespace ff::metrics

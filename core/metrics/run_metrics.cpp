@@ -1,0 +1,377 @@
+// `fineflow metrics RUN_DIR`: every metric of a run from its snapshots alone.
+#include "core/metrics/run_metrics.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <set>
+
+#include "core/io/case_file.hpp"
+#include "core/io/provenance.hpp"
+#include "core/io/snapshot.hpp"
+#include "core/metrics/adhesion.hpp"
+#include "core/metrics/coordination.hpp"
+#include "core/metrics/flowability.hpp"
+#include "core/metrics/lognormal.hpp"
+#include "core/metrics/particle_set.hpp"
+#include "core/metrics/pile.hpp"
+#include "core/metrics/projection_index.hpp"
+#include "core/metrics/repose.hpp"
+#include "core/metrics/surface.hpp"
+#include "core/metrics/volume.hpp"
+#include "core/model/calibration.hpp"
+
+namespace ff::metrics {
+
+namespace fs = std::filesystem;
+using io::json;
+
+namespace {
+
+constexpr double kRad = 180.0 / 3.14159265358979323846;
+constexpr double kReqBinWidth = 1e-6;  // 1 um bins: comparable across runs
+
+// The metrics and series lists; (name, stage) is unique, an undefined value is null + note.
+class Document {
+ public:
+  void metric(const std::string& name, const std::string& stage, double value, const std::string& unit,
+              const std::string& note_if_undefined = "") {
+    claim(name, stage);
+    json m = {{"name", name}, {"stage", stage}, {"unit", unit}};
+    if (std::isfinite(value)) {
+      m["value"] = value;
+    } else {
+      m["value"] = nullptr;
+      m["note"] = note_if_undefined.empty() ? "undefined for this state" : note_if_undefined;
+    }
+    metrics_.push_back(m);
+  }
+  void undefined(const std::string& name, const std::string& stage, const std::string& unit, const std::string& note) {
+    metric(name, stage, std::nan(""), unit, note);
+  }
+  void series(const std::string& name, const std::string& stage, const std::string& x_unit, const std::string& unit,
+              const std::vector<double>& x, const std::vector<double>& value) {
+    claim("series:" + name, stage);
+    json v = json::array();
+    for (double y : value) v.push_back(std::isfinite(y) ? json(y) : json(nullptr));
+    series_.push_back({{"name", name}, {"stage", stage}, {"x_unit", x_unit}, {"unit", unit}, {"x", x}, {"value", v}});
+  }
+  json metrics_ = json::array(), series_ = json::array();
+
+ private:
+  void claim(const std::string& name, const std::string& stage) {
+    if (!seen_.insert(name + "\n" + stage).second)
+      throw std::logic_error("metric " + name + " at stage " + stage + " written twice");
+  }
+  std::set<std::string> seen_;
+};
+
+struct Stage {
+  std::string name;
+  io::Snapshot snapshot;
+  Particles particles;
+  PeriodicBox box;
+  std::vector<Wall> walls;
+};
+
+Stage load_stage(const fs::path& file, const std::string& name) {
+  Stage s;
+  s.name = name;
+  s.snapshot = io::read_snapshot(file.string());
+  s.particles = particles_from_snapshot(s.snapshot);
+  s.box = box_from_header(s.snapshot.header, file.string());
+  s.walls = walls_from_header(s.snapshot.header, file.string());
+  return s;
+}
+
+const Wall& required_wall(const Stage& s, const std::string& name, const fs::path& file) {
+  const Wall* w = find_wall(s.walls, name);
+  if (!w) throw io::CaseError(file.string() + " header.walls", "has no wall named \"" + name + "\"");
+  return *w;
+}
+
+// The bed must be the plane z = const facing +z for the elevation-based metrics.
+double bed_height(const Wall& bed, const fs::path& file) {
+  if (bed.type != WallType::Plane || std::abs(bed.normal.z() - 1.0) > 1e-9)
+    throw io::CaseError(file.string() + " header.walls[bed]", "must be a plane with normal [0, 0, 1]");
+  return bed.point.z();
+}
+
+// gamma_f, gamma_e, the Req fit and histogram of the pile (Eq. 17, 21, 23, 24).
+void flowability_metrics(Document& doc, const Stage& s, const std::vector<ClosePair>& pairs,
+                         const std::vector<char>& in_pile, const std::vector<model::Material>& species,
+                         const Wall* bed, const model::Material& bed_material, double gravity) {
+  const auto interactions = pile_interactions(s.particles, pairs, in_pile, species, bed, bed_material);
+  const Vec3 bed_point = bed ? bed->point : Vec3::Zero();
+  const Vec3 bed_normal = bed ? bed->normal : Vec3::UnitZ();
+  const Flowability f = flowability(s.particles, in_pile, interactions, gravity, bed_point, bed_normal);
+  const std::string& st = s.name;
+  doc.metric("pile_particles", st, f.particles, "1");
+  doc.metric("vdw_interactions", st, f.interactions, "1");
+  doc.metric("vdw_bed_interactions", st, f.bed_interactions, "1");
+  doc.metric("gamma_f", st, f.gamma_f, "1", f.particles ? "zero gravity: no weight" : "no particles in the pile");
+  if (bed)
+    doc.metric("gamma_e", st, f.gamma_e, "1", f.particles ? "no gravitational potential energy above the bed" : "no particles in the pile");
+  else
+    doc.undefined("gamma_e", st, "1", "no plane wall to measure elevations from");
+  std::vector<double> req;
+  for (const auto& k : interactions) req.push_back(k.req);
+  doc.metric("req_count", st, double(req.size()), "1");
+  if (req.size() >= 2) {
+    const LognormalFit fit = fit_lognormal(req);
+    doc.metric("req_log_mu", st, fit.mu, "1");
+    doc.metric("req_log_sigma", st, fit.sigma, "1");
+    doc.metric("req_mean", st, fit.mean, "m");
+  } else {
+    for (const char* name : {"req_log_mu", "req_log_sigma"}) doc.undefined(name, st, "1", "fewer than 2 interactions");
+    doc.undefined("req_mean", st, "m", "fewer than 2 interactions");
+  }
+  const Histogram h = histogram(req, kReqBinWidth);
+  doc.series("req_histogram", st, "m", "1", h.centre, h.fraction);
+}
+
+// psi, alpha, xi, coverage, PI in the sampling region (Eq. 14-16, 18-20).
+void bed_metrics(Document& doc, const Stage& s, const std::vector<ClosePair>& pairs, const Region& region,
+                 double d50) {
+  const std::string& st = s.name;
+  const Particles& p = s.particles;
+  const VolumeFraction v = volume_fraction(p, s.box, pairs, region);
+  doc.metric("psi", st, v.psi, "1");
+  const double hb = region.hi.z() - region.lo.z();
+  const Coordination c = coordination_number(p, s.box, contact_counts(p, pairs, s.walls), region, 0.5 * hb,
+                                             region.lo.z() + 0.5 * hb);
+  doc.metric("alpha", st, c.spheres_used ? c.alpha : std::nan(""), "1",
+             c.spheres ? "no particle in any measurement sphere" : "the sampling region is narrower than one measurement sphere");
+  doc.metric("alpha_spheres_used", st, c.spheres_used, "1");
+  const Roughness r = surface_roughness(p, s.box, region, region.lo.z(), d50);
+  doc.metric("xi", st, r.xi, "1", "a single ray");
+  doc.metric("coverage", st, r.coverage, "1");
+  std::vector<std::array<double, 2>> fines;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (p.species[i] == 1 && p.x[i].x() >= region.lo.x() && p.x[i].x() < region.hi.x()) {
+      const Vec3 x = s.box.wrap(p.x[i]);
+      fines.push_back({x.x(), x.y()});
+    }
+  doc.metric("pi_fines", st, double(fines.size()), "1");
+  if (fines.size() >= 3) {
+    const ProjectionIndex pi = projection_index(fines, {region.lo.x(), region.lo.y()}, {region.hi.x(), region.hi.y()});
+    doc.metric("pi", st, pi.pi, "1");
+    doc.metric("pi_uncorrected", st, pi.pi_uncorrected, "1");
+  } else {
+    doc.undefined("pi", st, "1", "fewer than 3 fine particles in the sampling region");
+    doc.undefined("pi_uncorrected", st, "1", "fewer than 3 fine particles in the sampling region");
+  }
+}
+
+void bed_undefined(Document& doc, const std::string& st, const std::string& note) {
+  for (const char* name : {"psi", "alpha", "xi", "coverage", "pi", "pi_uncorrected"}) doc.undefined(name, st, "1", note);
+}
+
+std::vector<std::string> expected_stages(const io::CaseFile& c, const fs::path& snapshots) {
+  std::vector<std::string> out;
+  if (c.spreading) {
+    out.push_back("deposited");
+    if (!c.spreading->stop_after_deposition) {
+      for (int k = 1; k <= c.spreading->stages; ++k) out.push_back("blade_" + std::to_string(k));
+      out.push_back("final");
+    }
+  } else if (c.repose) {
+    out = {"final"};
+  } else if (c.adhesion) {
+    if (c.adhesion->mode == "escape")
+      for (int k = 0; k <= c.adhesion->refine_rounds; ++k) out.push_back("round_" + std::to_string(k));
+    out.push_back("final");
+  } else if (fs::is_directory(snapshots)) {  // scene: every snapshot written
+    for (const auto& e : fs::directory_iterator(snapshots))
+      if (e.path().extension() == ".csv") out.push_back(e.path().stem().string());
+    std::sort(out.begin(), out.end());
+  }
+  return out;
+}
+
+void spreading_stage(Document& doc, const io::SpreadingCase& c, const Stage& s, const fs::path& file) {
+  const Wall& bed = required_wall(s, "bed", file);
+  const Wall& blade = required_wall(s, "blade", file);
+  const double bed_z = bed_height(bed, file);
+  const Particles& p = s.particles;
+  const auto pairs = close_pairs(p, s.box);
+  const double front = blade.center.x() + blade.half_extents.x();
+  std::vector<char> ahead(p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) ahead[i] = p.x[i].x() > front;
+  const model::Material& wall_material = c.powder.wall_materials.at(c.powder.wall_material);
+  flowability_metrics(doc, s, pairs, ahead, c.powder.species, &bed, wall_material, c.powder.gravity.norm());
+  const PileComposition pc = pile_composition(p, ahead, c.comoving_threshold * c.blade_speed);
+  doc.metric("lambda", s.name, pc.lambda, "1", "no fine particles ahead of the blade");
+  doc.metric("comoving_fraction", s.name, pc.comoving_fraction, "1", "no particles ahead of the blade");
+  doc.metric("blade_front_x", s.name, front, "m");
+  if (s.name == "deposited") return;
+  // the bed: x from the pile's initial front edge to the margin behind the blade's back face
+  const double back = blade.center.x() - blade.half_extents.x();
+  Region region;
+  region.lo = Vec3(c.pile_length, s.box.lo.y(), bed_z);
+  region.hi = Vec3(back - c.sampling_trailing_margin, s.box.hi.y(), bed_z + c.sampling_height);
+  const double length = region.hi.x() - region.lo.x();
+  const bool final_stage = s.name == "final";
+  if (length <= 0.0 && !final_stage) return;  // blade stages: only once the bed has begun
+  doc.metric("sampling_length", s.name, length, "m");
+  if (!s.box.periodic[1])
+    throw io::CaseError(file.string() + " header.box.periodic", "a spreading bed must be periodic in y");
+  if (length <= 0.0)
+    bed_undefined(doc, s.name, "empty sampling region: the blade's back face minus the trailing margin is not beyond the pile length");
+  else
+    bed_metrics(doc, s, pairs, region, c.powder.d50);
+}
+
+void repose_final(Document& doc, const io::ReposeCase& c, const Stage& s, const fs::path& file) {
+  const double bed_z = bed_height(required_wall(s, "bed", file), file);
+  const Wall* cylinder = find_wall(s.walls, "cylinder");
+  const Vec3 axis = cylinder ? cylinder->center : Vec3::Zero();
+  if (s.particles.size() == 0) {
+    for (const char* name : {"repose_angle_fit", "repose_angle_2h_d"}) doc.undefined(name, s.name, "deg", "no particles");
+    return;
+  }
+  const ReposeAngle a = repose_angle(s.particles, axis, bed_z, c.bin_width, c.fit_low, c.fit_high);
+  doc.metric("repose_angle_fit", s.name, a.angle_fit * kRad, "deg", "fewer than 2 profile bins between the fit bounds");
+  doc.metric("repose_angle_2h_d", s.name, a.angle_2h_d * kRad, "deg");
+  doc.metric("heap_height", s.name, a.height, "m");
+  doc.metric("heap_base_diameter", s.name, a.base_diameter, "m");
+  doc.metric("repose_fit_bins", s.name, a.fit_bins, "1");
+  doc.series("heap_profile", s.name, "m", "m", a.bin_centre, a.bin_top);
+}
+
+void escape_results(Document& doc, const io::AdhesionCase& c, const std::vector<Stage>& stages,
+                    const fs::path& snapshots) {
+  std::vector<double> radii;
+  std::vector<char> adhered;
+  for (const Stage& s : stages) {
+    const auto flags = adhered_to(s.particles, required_wall(s, "bed", snapshots / (s.name + ".csv")));
+    std::vector<double> r(s.particles.radius), a(flags.begin(), flags.end());
+    doc.series("escape_adhered", s.name, "m", "1", r, a);
+    if (s.name == "final" && stages.size() > 1) continue;  // a copy of the last round
+    radii.insert(radii.end(), r.begin(), r.end());
+    adhered.insert(adhered.end(), flags.begin(), flags.end());
+  }
+  const EscapeBracket b = escape_bracket(radii, adhered);
+  const std::string st = "final";
+  doc.metric("escape_largest_adhering_radius", st, b.largest_adhering, "m", "no particle adhered");
+  doc.metric("escape_smallest_escaping_radius", st, b.smallest_escaping, "m", "no particle escaped");
+  doc.metric("escape_bracket_consistent", st, b.consistent ? 1.0 : 0.0, "1");
+  doc.metric("critical_radius", st, b.critical, "m", "the radii do not bracket the critical radius");
+  const model::MixedMaterial m = model::mix(c.powder.species.at(0), c.powder.wall_materials.at(c.powder.wall_material));
+  double analytic = std::nan("");
+  try {
+    analytic = model::critical_radius_from_cutoff(m.z0, m.hamaker, c.powder.species.at(0).density, c.reference_gravity);
+  } catch (const std::exception&) {
+  }
+  doc.metric("critical_radius_analytic", st, analytic, "m", "no radius adheres at this z0 (inverse of Eq. 12)");
+  doc.metric("critical_radius_relative_error", st, (b.critical - analytic) / analytic, "1",
+             "needs both the simulated and the analytic critical radius");
+}
+
+void tapoff_results(Document& doc, const io::AdhesionCase& c, const Stage& s, const fs::path& file) {
+  const auto flags = adhered_to(s.particles, required_wall(s, "bed", file));
+  std::vector<double> edges;
+  for (const auto& bin : c.powder.coarse.bins) {
+    edges.push_back(bin.d_min);
+    edges.push_back(bin.d_max);
+  }
+  std::sort(edges.begin(), edges.end());
+  edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+  const TapOff t = tap_off(s.particles, flags, edges);
+  doc.metric("adhered_particles", s.name, t.adhered, "1");
+  doc.metric("adhered_fraction", s.name, t.fraction, "1", "no particles");
+  doc.metric("largest_adhered_diameter", s.name, t.largest_adhered_diameter, "m", "no particle adhered");
+  doc.series("adhered_count", s.name, "m", "1", t.bin_centre, t.adhered_count);
+  std::vector<double> share(t.adhered_count.size());
+  for (std::size_t k = 0; k < share.size(); ++k)
+    share[k] = t.total_count[k] > 0.0 ? t.adhered_count[k] / t.total_count[k] : std::nan("");
+  doc.series("adhered_fraction_by_size", s.name, "m", "1", t.bin_centre, share);
+}
+
+void scene_stage(Document& doc, const io::SceneCase& c, const Stage& s, const fs::path& file) {
+  const Particles& p = s.particles;
+  const auto pairs = close_pairs(p, s.box);
+  // the first active plane is the bed, with the material and vdW flag the case gives it
+  const Wall* bed = nullptr;
+  model::Material bed_material = c.world.wall_materials.empty() ? model::Material{} : c.world.wall_materials.front();
+  for (std::size_t k = 0; k < s.walls.size() && !bed; ++k)
+    if (s.walls[k].type == WallType::Plane && s.walls[k].active) {
+      if (k >= c.world.walls.size() || c.world.walls[k].name != s.walls[k].name)
+        throw io::CaseError(file.string() + " header.walls[" + std::to_string(k) + "]", "does not match the case's walls");
+      bed = &s.walls[k];
+      bed_material = c.world.wall_materials.at(c.world.walls[k].material);
+      if (!c.world.walls[k].adhesion) bed = nullptr;
+    }
+  std::vector<char> all(p.size(), 1);
+  flowability_metrics(doc, s, pairs, all, c.world.species, bed, bed_material, c.world.gravity.norm());
+  doc.metric("mean_contact_count", s.name, p.size() ? mean_contact_count(contact_counts(p, pairs, s.walls)) : std::nan(""),
+             "1", "no particles");
+}
+
+}  // namespace
+
+json run_metrics(const std::string& run_dir) {
+  const fs::path dir(run_dir);
+  if (!fs::is_directory(dir)) throw io::CaseError(run_dir, "is not a run folder");
+  const io::CaseFile c = io::parse_case(io::load_json_file((dir / "case.json").string()));
+  const json record = io::load_json_file((dir / "run.json").string());
+  if (!record.contains("solver") || !record["solver"].is_string())
+    throw io::CaseError((dir / "run.json").string() + ": $.solver", "must be a string (\"core\" or \"yade\")");
+  if (record.contains("case_id") && record["case_id"].is_string() && record["case_id"] != c.case_id)
+    throw io::CaseError((dir / "run.json").string() + ": $.case_id",
+                        "is " + record["case_id"].get<std::string>() + " but case.json hashes to " + c.case_id);
+
+  Document doc;
+  const fs::path snapshots = dir / "snapshots";
+  std::vector<Stage> stages;
+  json missing = json::array(), measured = json::array();
+  for (const std::string& name : expected_stages(c, snapshots)) {
+    const fs::path file = snapshots / (name + ".csv");
+    if (!fs::exists(file)) {
+      missing.push_back(name);
+      continue;
+    }
+    stages.push_back(load_stage(file, name));
+    measured.push_back(name);
+  }
+  for (const Stage& s : stages) {
+    const fs::path file = snapshots / (s.name + ".csv");
+    if (c.spreading) spreading_stage(doc, *c.spreading, s, file);
+    else if (c.repose) repose_final(doc, *c.repose, s, file);
+    else if (c.scene) scene_stage(doc, *c.scene, s, file);
+    else if (c.adhesion && c.adhesion->mode == "tapoff") tapoff_results(doc, *c.adhesion, s, file);
+  }
+  if (c.adhesion && c.adhesion->mode == "escape" && !stages.empty()) escape_results(doc, *c.adhesion, stages, snapshots);
+
+  json out;
+  out["format"] = "fineflow-metrics";
+  out["version"] = 1;
+  out["case_id"] = c.case_id;
+  out["case_type"] = c.case_type;
+  out["solver"] = record["solver"];
+  out["code_version"] = io::code_version();
+  out["run_status"] = record.value("status", "unknown");
+  out["stages"] = measured;
+  out["missing_stages"] = missing;
+  out["metrics"] = doc.metrics_;
+  out["series"] = doc.series_;
+  return out;
+}
+
+json write_run_metrics(const std::string& run_dir, const std::string& out_file) {
+  const json doc = run_metrics(run_dir);
+  const std::string file = out_file.empty() ? (fs::path(run_dir) / "metrics.json").string() : out_file;
+  const std::string partial = file + ".partial";
+  {
+    std::ofstream out(partial);
+    if (!out) throw std::runtime_error("cannot write " + partial);
+    out << doc.dump(2) << '\n';
+    if (!out) throw std::runtime_error("cannot write " + partial);
+  }
+  fs::rename(partial, file);
+  return doc;
+}
+
+}  // namespace ff::metrics

@@ -1,0 +1,240 @@
+// `fineflow metrics RUN_DIR` on hand-built run folders: the names and values it writes, missing
+// stages skipped, and a corrupt snapshot refused with a message naming the file and row.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+
+#include "core/io/case_file.hpp"
+#include "core/io/snapshot.hpp"
+#include "core/metrics/run_metrics.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using ff::Vec3;
+using ff::io::json;
+constexpr double kPi = std::numbers::pi;
+constexpr double kG = 9.81, kA = 1.6e-19, kZ0 = 0.7e-9;
+
+fs::path scratch(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("fineflow_metrics_" + name);
+  fs::remove_all(dir);
+  fs::create_directories(dir / "snapshots");
+  return dir;
+}
+
+int run_binary(const std::string& args, const fs::path& log) {
+  const std::string cmd = std::string(FINEFLOW_BINARY) + " " + args + " > " + log.string() + " 2>&1";
+  return WEXITSTATUS(std::system(cmd.c_str()));
+}
+
+std::string read_text(const fs::path& f) {
+  std::ifstream in(f);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+json vec(const Vec3& v) { return {v.x(), v.y(), v.z()}; }
+double mass(double r) { return 4.0 / 3.0 * kPi * r * r * r * 5500.0; }
+
+struct Folder {
+  fs::path dir;
+  ff::io::CaseFile c;
+  std::vector<ff::io::SnapshotParticle> rows;
+
+  void add(double r, const Vec3& x, int species = 0, const Vec3& v = Vec3::Zero()) {
+    rows.push_back({std::int64_t(rows.size()), species, r, mass(r), x, v, Vec3::Zero()});
+  }
+  void write_case(const std::string& solver = "core") {
+    std::ofstream(dir / "case.json") << c.canonical.dump(2);
+    std::ofstream(dir / "run.json") << json{{"solver", solver}, {"status", "completed"}, {"case_id", c.case_id}}.dump();
+  }
+  void snapshot(const std::string& stage, const json& walls, const Vec3& lo, const Vec3& hi, std::array<bool, 3> periodic) {
+    ff::io::Snapshot s;
+    s.header = {{"format", "fineflow-snapshot"}, {"version", 1}, {"solver", "core"}, {"stage", stage},
+                {"time", 0.0}, {"step", 0}, {"box", {{"lo", vec(lo)}, {"hi", vec(hi)}, {"periodic", periodic}}},
+                {"walls", walls}, {"species", {"coarse", "fine"}}};
+    s.particles = rows;
+    ff::io::write_snapshot((dir / "snapshots" / (stage + ".csv")).string(), s);
+    rows.clear();
+  }
+};
+
+const json* find_metric(const json& doc, const std::string& name, const std::string& stage) {
+  for (const json& m : doc["metrics"])
+    if (m["name"] == name && m["stage"] == stage) return &m;
+  return nullptr;
+}
+double value(const json& doc, const std::string& name, const std::string& stage) {
+  const json* m = find_metric(doc, name, stage);
+  if (!m) throw std::runtime_error("no metric " + name + " at " + stage);
+  if ((*m)["value"].is_null()) throw std::runtime_error(name + " at " + stage + " is null: " + (*m)["note"].dump());
+  return (*m)["value"].get<double>();
+}
+
+json blade_wall(const ff::io::SpreadingCase& s, double front_x) {
+  return {{"name", "blade"}, {"type", "box"},
+          {"center", vec(Vec3(front_x - 0.5 * s.blade_thickness, 0.5 * s.width, 0.5 * (s.blade_gap + s.blade_height)))},
+          {"half_extents", vec(Vec3(0.5 * s.blade_thickness, 0.5 * s.width, 0.5 * (s.blade_height - s.blade_gap)))},
+          {"velocity", {s.blade_speed, 0, 0}}, {"active", true}};
+}
+json bed_wall() {
+  return {{"name", "bed"}, {"type", "plane"}, {"point", {0, 0, 0}}, {"normal", {0, 0, 1}}, {"velocity", {0, 0, 0}}, {"active", true}};
+}
+
+// A smoke spreading case 6 d50 wide: `deposited` holds a hand-built pile, `final` a monolayer
+// lattice (spacing 2 d50, radius d50 (1 + 1e-6): its neighbours and the bed overlap it slightly,
+// centres at z = d50) filling the sampling region, which is 4 lattice periods long; the blade
+// stages are missing.
+Folder spreading_folder(const std::string& name) {
+  Folder f;
+  f.dir = scratch(name);
+  json doc = {{"case_type", "spreading"}, {"scale", "smoke"}};
+  const double d50 = ff::io::parse_case(doc).spreading->powder.d50;
+  const double p = 2.0 * d50;
+  doc["geometry"] = {{"width", 3.0 * p}};
+  f.c = ff::io::parse_case(doc);
+  f.write_case();
+  const ff::io::SpreadingCase& s = *f.c.spreading;
+  const Vec3 lo(-s.blade_thickness, 0.0, 0.0), hi(s.bed_length, s.width, s.blade_height);
+
+  // deposited: a pair 1 nm apart, one coarse particle on the bed (1 nm overlap), one fine alone,
+  // one coarse particle behind the blade's front face (x < 0: not in the pile)
+  f.add(40e-6, Vec3(100e-6, 100e-6, 200e-6), 0, Vec3(0.03, 0, 0));
+  f.add(30e-6, Vec3(100e-6 + 70e-6 + 1e-9, 100e-6, 200e-6), 0, Vec3(0.03, 0, 0));
+  f.add(35e-6, Vec3(250e-6, 150e-6, 35e-6 - 1e-9));
+  f.add(12e-6, Vec3(300e-6, 100e-6, 300e-6), 1);
+  f.add(35e-6, Vec3(-200e-6, 100e-6, 300e-6));
+  f.snapshot("deposited", {bed_wall(), blade_wall(s, 0.0)}, lo, hi, {false, true, false});
+
+  // final: the lattice from one period before the region to one after it
+  const double r = d50 * (1.0 + 1e-6);
+  for (int i = -1; i < 5; ++i)
+    for (int j = 0; j < 3; ++j) f.add(r, Vec3(s.pile_length + (i + 0.5) * p, (j + 0.5) * p, d50));
+  const double back = s.pile_length + 4.0 * p + s.sampling_trailing_margin;
+  f.snapshot("final", {bed_wall(), blade_wall(s, back + s.blade_thickness)}, lo, hi, {false, true, false});
+  return f;
+}
+
+TEST(MetricsCommand, SpreadingFolderNamesAndValues) {
+  const Folder f = spreading_folder("spreading");
+  const fs::path log = f.dir / "log.txt";
+  ASSERT_EQ(run_binary("metrics " + f.dir.string(), log), 0) << read_text(log);
+  const json doc = json::parse(std::ifstream(f.dir / "metrics.json"));
+  EXPECT_EQ(doc["format"], "fineflow-metrics");
+  EXPECT_EQ(doc["version"], 1);
+  EXPECT_EQ(doc["case_id"], f.c.case_id);
+  EXPECT_EQ(doc["case_type"], "spreading");
+  EXPECT_EQ(doc["solver"], "core");
+  EXPECT_FALSE(doc["code_version"].get<std::string>().empty());
+  EXPECT_EQ(doc["stages"], json({"deposited", "final"}));
+  EXPECT_EQ(doc["missing_stages"], json({"blade_1", "blade_2", "blade_3", "blade_4", "blade_5", "blade_6"}));
+
+  // deposited, by hand: the pair (Req = 40*30/70 um) and the bed contact (Req = R = 35 um)
+  const double req = 40e-6 * 30e-6 / 70e-6, rbed = 35e-6;
+  auto force = [](double q) { return kA * q / (6 * kZ0 * kZ0); };
+  auto well = [](double q) { return kA * q / (12 * kZ0) + kA * q / 6 * (1 / kZ0 - 4 / q); };
+  const double weight = (mass(40e-6) + mass(30e-6) + mass(35e-6) + mass(12e-6)) * kG;
+  const double potential = ((mass(40e-6) + mass(30e-6)) * 200e-6 + mass(35e-6) * (35e-6 - 1e-9) + mass(12e-6) * 300e-6) * kG;
+  EXPECT_NEAR(value(doc, "gamma_f", "deposited") / ((force(req) + force(rbed)) / weight), 1.0, 1e-9);
+  EXPECT_NEAR(value(doc, "gamma_e", "deposited") / ((well(req) + well(rbed)) / potential), 1.0, 1e-9);
+  EXPECT_EQ(value(doc, "pile_particles", "deposited"), 4);
+  EXPECT_EQ(value(doc, "vdw_interactions", "deposited"), 2);
+  EXPECT_EQ(value(doc, "req_count", "deposited"), 2);
+  EXPECT_NEAR(value(doc, "req_mean", "deposited"),
+              std::exp(0.5 * (std::log(req) + std::log(rbed)) + 0.125 * std::pow(std::log(rbed / req), 2)), 1e-15);
+  EXPECT_DOUBLE_EQ(value(doc, "lambda", "deposited"), 3.0);
+  EXPECT_DOUBLE_EQ(value(doc, "comoving_fraction", "deposited"), 0.5);
+
+  // final: psi = (pi/6)(1 + 1e-6)^3 of the lattice (the caps beyond the box and the lenses are
+  // below 1e-12), alpha = 4 neighbours + the bed, the rays' closed form (offsets +-d50/4 and
+  // +-3 d50/4 from the centres: 4 of 16 rays miss), no fines for PI
+  const double d50 = f.c.spreading->powder.d50, p = 2.0 * d50, r = d50 * (1.0 + 1e-6);
+  EXPECT_NEAR(value(doc, "sampling_length", "final"), 4.0 * p, 1e-15);
+  EXPECT_NEAR(value(doc, "psi", "final"), kPi / 6.0 * std::pow(1.0 + 1e-6, 3), 1e-9);
+  EXPECT_DOUBLE_EQ(value(doc, "alpha", "final"), 5.0);
+  EXPECT_DOUBLE_EQ(value(doc, "coverage", "final"), 0.75);
+  {
+    const double q = d50 / 4.0, n = 16.0 * 12.0;  // 16 x 12 rays: 12 lattice cells of 16
+    const double h1 = d50 + std::sqrt(r * r - 2.0 * q * q);
+    const double h2 = d50 + std::sqrt(r * r - 10.0 * q * q);
+    const double mean = (4 * h1 + 8 * h2) / 16.0;
+    const double ss = 12.0 * (4 * std::pow(h1 - mean, 2) + 8 * std::pow(h2 - mean, 2) + 4 * mean * mean);
+    EXPECT_NEAR(value(doc, "xi", "final"), std::sqrt(ss / (n - 1)) / d50, 1e-9);
+  }
+  const json* pi = find_metric(doc, "pi", "final");
+  ASSERT_NE(pi, nullptr);
+  EXPECT_TRUE((*pi)["value"].is_null());
+  EXPECT_NE((*pi)["note"].get<std::string>().find("fewer than 3 fine"), std::string::npos);
+  const json* gamma = find_metric(doc, "gamma_f", "final");
+  ASSERT_NE(gamma, nullptr);
+  EXPECT_TRUE((*gamma)["value"].is_null());  // nothing left ahead of the blade
+
+  // every entry is well formed, and (name, stage) unique
+  std::set<std::string> keys;
+  for (const json& m : doc["metrics"]) {
+    for (const char* k : {"name", "stage", "value", "unit"}) EXPECT_TRUE(m.contains(k)) << m.dump();
+    if (m["value"].is_null()) {
+      EXPECT_TRUE(m.contains("note")) << m.dump();
+    }
+    EXPECT_TRUE(keys.insert(m["name"].get<std::string>() + "@" + m["stage"].get<std::string>()).second);
+  }
+  bool histogram = false;
+  for (const json& s : doc["series"])
+    if (s["name"] == "req_histogram" && s["stage"] == "deposited") {
+      histogram = true;
+      EXPECT_EQ(s["x"].size(), s["value"].size());
+      EXPECT_EQ(s["x_unit"], "m");
+    }
+  EXPECT_TRUE(histogram);
+}
+
+TEST(MetricsCommand, CorruptSnapshotIsAClearError) {
+  const Folder f = spreading_folder("corrupt");
+  {
+    std::ofstream out(f.dir / "snapshots" / "final.csv", std::ios::app);
+    out << "17,0,1e-5,not-a-number\n";
+  }
+  const fs::path log = f.dir / "log.txt";
+  EXPECT_EQ(run_binary("metrics " + f.dir.string() + " --out " + (f.dir / "m.json").string(), log), 2);
+  const std::string text = read_text(log);
+  EXPECT_NE(text.find("final.csv:"), std::string::npos) << text;
+  EXPECT_NE(text.find("expected 13 comma-separated values"), std::string::npos) << text;
+  EXPECT_FALSE(fs::exists(f.dir / "m.json"));
+}
+
+TEST(MetricsCommand, MissingCaseFileNamesIt) {
+  const fs::path dir = scratch("nocase");
+  EXPECT_THROW(ff::metrics::run_metrics(dir.string()), ff::io::CaseError);
+  try {
+    ff::metrics::run_metrics(dir.string());
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("case.json"), std::string::npos) << e.what();
+  }
+}
+
+TEST(MetricsCommand, SceneGammaAndContacts) {
+  Folder f;
+  f.dir = scratch("scene");
+  const json doc = {{"case_type", "scene"},
+                    {"domain", {{"lo", {0, 0, 0}}, {"hi", {"400 um", "400 um", "400 um"}}, {"periodic", {false, true, false}}}},
+                    {"duration", "0.01 ms"},
+                    {"particles", {{{"radius", "20 um"}, {"position", {"100 um", "100 um", "20 um"}}}}},
+                    {"walls", {{{"type", "plane"}, {"name", "floor"}, {"point", {0, 0, 0}}, {"normal", {0, 0, 1}}}}}};
+  f.c = ff::io::parse_case(doc);
+  f.write_case();
+  const double r = 20e-6;
+  f.add(r, Vec3(100e-6, 100e-6, r - 1e-9));  // on the floor, touching the second
+  f.add(r, Vec3(100e-6 + 2 * r - 1e-9, 100e-6, r - 1e-9));
+  f.add(r, Vec3(300e-6, 100e-6, 200e-6));  // alone
+  const json floor = {{"name", "floor"}, {"type", "plane"}, {"point", {0, 0, 0}}, {"normal", {0, 0, 1}}, {"velocity", {0, 0, 0}}, {"active", true}};
+  f.snapshot("final", json::array({floor}), Vec3(0, 0, 0), Vec3(400e-6, 400e-6, 400e-6), {false, true, false});
+  const json out = ff::metrics::run_metrics(f.dir.string());
+  const double force = kA / (6 * kZ0 * kZ0) * (r / 2 + 2 * r);  // one pair (R/2), two on the floor (R)
+  EXPECT_NEAR(value(out, "gamma_f", "final") / (force / (3 * mass(r) * kG)), 1.0, 1e-9);
+  EXPECT_NEAR(value(out, "mean_contact_count", "final"), 4.0 / 3.0, 1e-15);  // (2 + 2 + 0) / 3
+}
+
+}  // namespace
