@@ -10,6 +10,9 @@
 #include "core/io/case_file.hpp"
 #include "core/io/snapshot.hpp"
 #include "core/metrics/run_metrics.hpp"
+#include "core/model/calibration.hpp"
+#include <random>
+#include <set>
 
 namespace {
 
@@ -47,9 +50,9 @@ struct Folder {
   void add(double r, const Vec3& x, int species = 0, const Vec3& v = Vec3::Zero()) {
     rows.push_back({std::int64_t(rows.size()), species, r, mass(r), x, v, Vec3::Zero()});
   }
-  void write_case(const std::string& solver = "core") {
+  void write_case(const std::string& status = "completed") {
     std::ofstream(dir / "case.json") << c.canonical.dump(2);
-    std::ofstream(dir / "run.json") << json{{"solver", solver}, {"status", "completed"}, {"case_id", c.case_id}}.dump();
+    std::ofstream(dir / "run.json") << json{{"solver", "yade"}, {"status", status}, {"case_id", c.case_id}}.dump();
   }
   void snapshot(const std::string& stage, const json& walls, const Vec3& lo, const Vec3& hi, std::array<bool, 3> periodic) {
     ff::io::Snapshot s;
@@ -127,7 +130,7 @@ TEST(MetricsCommand, SpreadingFolderNamesAndValues) {
   EXPECT_EQ(doc["version"], 1);
   EXPECT_EQ(doc["case_id"], f.c.case_id);
   EXPECT_EQ(doc["case_type"], "spreading");
-  EXPECT_EQ(doc["solver"], "core");
+  EXPECT_EQ(doc["solver"], "yade");  // from run.json
   EXPECT_FALSE(doc["code_version"].get<std::string>().empty());
   EXPECT_EQ(doc["stages"], json({"deposited", "final"}));
   EXPECT_EQ(doc["missing_stages"], json({"blade_1", "blade_2", "blade_3", "blade_4", "blade_5", "blade_6"}));
@@ -235,6 +238,90 @@ TEST(MetricsCommand, SceneGammaAndContacts) {
   const double force = kA / (6 * kZ0 * kZ0) * (r / 2 + 2 * r);  // one pair (R/2), two on the floor (R)
   EXPECT_NEAR(value(out, "gamma_f", "final") / (force / (3 * mass(r) * kG)), 1.0, 1e-9);
   EXPECT_NEAR(value(out, "mean_contact_count", "final"), 4.0 / 3.0, 1e-15);  // (2 + 2 + 0) / 3
+}
+
+TEST(MetricsCommand, ReposeFolderAngle) {
+  Folder f;
+  f.dir = scratch("repose");
+  f.c = ff::io::parse_case({{"case_type", "repose"}, {"scale", "quick"}});
+  f.write_case();
+  // a 30 degree cone of base radius 600 um (tops on its surface), the cylinder lifted above it
+  const double base = 600e-6, r = 20e-6, t = std::tan(30.0 / 180.0 * kPi);
+  std::mt19937_64 rng(4);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (int k = 0; k < 6000; ++k) {
+    const double rr = base * std::sqrt(u(rng)), a = 2 * kPi * u(rng);
+    f.add(r, Vec3(rr * std::cos(a), rr * std::sin(a), std::max(r, (base - rr) * t - r)));
+  }
+  const json cylinder = {{"name", "cylinder"}, {"type", "cylinder"}, {"center", {0, 0, 1e-3}}, {"radius", 200e-6},
+                         {"height", 1e-3}, {"velocity", {0, 0, 0}}, {"active", true}};
+  f.snapshot("final", {bed_wall(), cylinder}, Vec3(-1e-3, -1e-3, 0), Vec3(1e-3, 1e-3, 2e-3), {false, false, false});
+  const json out = ff::metrics::run_metrics(f.dir.string());
+  EXPECT_NEAR(value(out, "repose_angle_fit", "final"), 30.0, 1.0);
+  // atan(2H/D) sees the foot particles' outer edge: biased low by about atan's change for
+  // D -> D + 2R (1.2 deg for R = 20 um on a 600 um base)
+  EXPECT_NEAR(value(out, "repose_angle_2h_d", "final"), 30.0, 2.0);
+  EXPECT_NEAR(value(out, "heap_height", "final"), base * t, 2 * r);
+  EXPECT_EQ(out["missing_stages"], json::array());
+}
+
+TEST(MetricsCommand, EscapeFolderBracketAgainstEq12) {
+  Folder f;
+  f.dir = scratch("escape");
+  f.c = ff::io::parse_case({{"case_type", "adhesion"}, {"mode", "escape"}, {"scale", "smoke"},
+                            {"escape", {{"radii", {"5 um", "10 um", "15 um", "20 um"}}, {"refine_rounds", 1}}}});
+  f.write_case();
+  const double rc = ff::model::critical_radius_from_cutoff(0.7e-9, 1.6e-19, 5500.0, 9.81);  // about 10 um
+  // each round: the particles that adhere sit at zero gap, the others are far away
+  auto round = [&](const std::string& stage, const std::vector<double>& radii) {
+    for (double r : radii) f.add(r, Vec3(f.rows.size() * 1e-3, 0, r + (r <= rc ? 0.0 : 1e-3)));
+    f.snapshot(stage, json::array({bed_wall()}), Vec3(0, 0, 0), Vec3(1, 1, 1), {false, false, false});
+  };
+  round("round_0", {5e-6, 10e-6, 15e-6, 20e-6});
+  round("round_1", {8e-6, 9e-6, 10.5e-6, 11e-6, 12e-6});
+  round("final", {8e-6, 9e-6, 10.5e-6, 11e-6, 12e-6});
+  const json out = ff::metrics::run_metrics(f.dir.string());
+  ASSERT_GT(rc, 10e-6);
+  ASSERT_LT(rc, 10.5e-6);
+  EXPECT_DOUBLE_EQ(value(out, "escape_largest_adhering_radius", "final"), 10e-6);
+  EXPECT_DOUBLE_EQ(value(out, "escape_smallest_escaping_radius", "final"), 10.5e-6);
+  EXPECT_DOUBLE_EQ(value(out, "critical_radius", "final"), 10.25e-6);
+  EXPECT_NEAR(value(out, "critical_radius_analytic", "final"), rc, 1e-15);
+  EXPECT_NEAR(value(out, "critical_radius_relative_error", "final"), 10.25e-6 / rc - 1.0, 1e-12);
+  EXPECT_EQ(value(out, "escape_bracket_consistent", "final"), 1.0);
+  int rounds = 0;
+  for (const json& s : out["series"])
+    if (s["name"] == "escape_adhered") {
+      ++rounds;
+      if (s["stage"] == "round_0") {
+        EXPECT_EQ(s["value"], json({1.0, 1.0, 0.0, 0.0}));
+      }
+    }
+  EXPECT_EQ(rounds, 3);
+}
+
+TEST(MetricsCommand, TapOffFolderOfAFailedRun) {
+  Folder f;
+  f.dir = scratch("tapoff");
+  f.c = ff::io::parse_case({{"case_type", "adhesion"}, {"mode", "tapoff"}, {"scale", "smoke"}});
+  f.write_case("failed");  // measured all the same, on the stages it wrote
+  const double plate = -14e-6;  // moved away by 14 um
+  // diameters 10 and 22 um adhere (gap 0.1 R), 15 and 60 um have left (gap 0.5 R)
+  for (auto [d, stays] : {std::pair{10e-6, true}, {15e-6, false}, {22e-6, true}, {60e-6, false}})
+    f.add(0.5 * d, Vec3(f.rows.size() * 1e-3, 0, plate + 0.5 * d * (stays ? 1.1 : 1.5)));
+  json bed = bed_wall();
+  bed["point"] = {0, 0, plate};
+  f.snapshot("final", json::array({bed}), Vec3(0, 0, -1), Vec3(1, 1, 1), {false, false, false});
+  const json out = ff::metrics::run_metrics(f.dir.string());
+  EXPECT_EQ(out["run_status"], "failed");
+  EXPECT_EQ(value(out, "adhered_particles", "final"), 2);
+  EXPECT_DOUBLE_EQ(value(out, "adhered_fraction", "final"), 0.5);
+  EXPECT_DOUBLE_EQ(value(out, "largest_adhered_diameter", "final"), 22e-6);
+  double total = 0.0;
+  for (const json& s : out["series"])
+    if (s["name"] == "adhered_count")
+      for (const json& v : s["value"]) total += v.get<double>();
+  EXPECT_EQ(total, 2.0);  // both adhering particles fall in the table's bins (pda: 5-88 um)
 }
 
 }  // namespace

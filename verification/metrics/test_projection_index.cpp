@@ -24,7 +24,7 @@ TEST(ProjectionIndex, PoissonPatternIsOne) {
   for (auto& q : pts) q = {ux(rng), uy(rng)};
   const ProjectionIndex pi = projection_index(pts, {0.0, 0.0}, {lx, ly});
   EXPECT_EQ(pi.count, 20000);
-  EXPECT_NEAR(pi.pi, 1.0, 0.05);
+  EXPECT_NEAR(pi.pi, 1.0, 0.05);  // seed-to-seed sd 0.0013 over 10 seeds
   // the literal form sees the falling projected density of the window's ends
   EXPECT_GT(pi.pi_uncorrected, pi.pi);
   std::printf("[ measured ] Poisson N = 20000: PI = %.4f, uncorrected %.4f\n", pi.pi, pi.pi_uncorrected);

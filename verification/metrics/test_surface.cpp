@@ -76,10 +76,10 @@ TEST(Roughness, RandomMonolayerMatchesTheBooleanModel) {
     m2 += h * h * density * r / steps;
   }
   const double xi = std::sqrt(m2 - m1 * m1) / d50;
-  // tolerances ~3 standard deviations of this window (about 14000 particle areas), estimated
-  // from 20 seeds: coverage sd 0.005, xi sd 0.9%
-  EXPECT_NEAR(s.coverage, 0.6, 0.015);
-  EXPECT_NEAR(s.xi / xi, 1.0, 0.03);
+  // seed-to-seed spread of this window measured over 20 seeds: coverage sd 0.0067, xi sd 0.22%;
+  // tolerances 3 and 4.5 of those
+  EXPECT_NEAR(s.coverage, 0.6, 0.02);
+  EXPECT_NEAR(s.xi / xi, 1.0, 0.01);
   EXPECT_NEAR(s.mean_elevation / m1, 1.0, 0.03);
   std::printf("[ measured ] random monolayer: coverage %.4f (0.6), xi %.4f (%.4f)\n", s.coverage, s.xi, xi);
 }
