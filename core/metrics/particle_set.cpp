@@ -81,6 +81,7 @@ std::vector<Wall> walls_from_header(const io::json& header, const std::string& w
     } else {
       throw io::CaseError(path + ".type", "is \"" + t + "\", allowed plane, box, cylinder");
     }
+    if (j.contains("active") && !j["active"].is_boolean()) throw io::CaseError(path + ".active", "must be true or false");
     w.active = !j.contains("active") || j["active"].get<bool>();
     walls.push_back(w);
   }
