@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <vector>
 
 namespace ff::metrics {
 
@@ -17,17 +18,24 @@ ReposeAngle repose_angle(const Particles& p, const Vec3& axis, double bed_z, dou
     r[i] = std::hypot(p.x[i].x() - axis.x(), p.x[i].y() - axis.y());
     edge[i] = r[i] + p.radius[i];
     r_max = std::max(r_max, r[i]);
-    out.height = std::max(out.height, p.x[i].z() + p.radius[i] - bed_z);
   }
   const int bins = int(std::floor(r_max / w)) + 1;
   std::vector<double> top(bins, -1.0);
+  std::vector<int> bin_of(p.size());
   for (std::size_t i = 0; i < p.size(); ++i) {
-    const int k = std::min(bins - 1, int(std::floor(r[i] / w)));
-    top[k] = std::max(top[k], p.x[i].z() + p.radius[i] - bed_z);
+    bin_of[i] = std::min(bins - 1, int(std::floor(r[i] / w)));
+    top[bin_of[i]] = std::max(top[bin_of[i]], p.x[i].z() + p.radius[i] - bed_z);
   }
+  // the heap ends at the first empty bin out from the first occupied one: particles beyond it
+  // rolled away alone and are not its surface
+  int first = 0;
+  while (top[first] < 0.0) ++first;
+  int foot = first;
+  while (foot + 1 < bins && top[foot + 1] >= 0.0) ++foot;
+  out.height = 0.0;
+  for (int k = first; k <= foot; ++k) out.height = std::max(out.height, top[k]);
   double sx = 0.0, sy = 0.0, sxx = 0.0, sxy = 0.0;
-  for (int k = 0; k < bins; ++k) {
-    if (top[k] < 0.0) continue;
+  for (int k = first; k <= foot; ++k) {
     const double x = (k + 0.5) * w;
     out.bin_centre.push_back(x);
     out.bin_top.push_back(top[k]);
@@ -38,9 +46,10 @@ ReposeAngle repose_angle(const Particles& p, const Vec3& axis, double bed_z, dou
   const double n = out.fit_bins;
   const double det = n * sxx - sx * sx;
   out.angle_fit = out.fit_bins >= 2 && det > 0.0 ? std::atan(-(n * sxy - sx * sy) / det) : std::nan("");
-  std::sort(edge.begin(), edge.end());
-  const std::size_t q = std::min(edge.size() - 1, std::size_t(std::ceil(0.99 * double(edge.size()))) - 1);
-  out.base_diameter = 2.0 * edge[q];
+  double base_radius = 0.0;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (bin_of[i] <= foot) base_radius = std::max(base_radius, edge[i]);
+  out.base_diameter = 2.0 * base_radius;
   out.angle_2h_d = std::atan(2.0 * out.height / out.base_diameter);
   return out;
 }

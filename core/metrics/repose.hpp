@@ -7,10 +7,12 @@ namespace ff::metrics {
 
 // Angle of repose of a heap centred at `axis` (x, y) on the bed z = bed_z (STUDY.md Case 2).
 // Profile: in radial bins [k w, (k+1) w) of the centre's distance to the axis, the top of the
-// highest sphere (z + R - bed_z). H = the heap's highest top. Fit: least-squares line through
-// (bin centre, top) over the bins whose top lies in [fit_low H, fit_high H]; angle = atan(-slope).
-// Base: R_base = the radius holding 99% of the particles (99th percentile of r_i + R_i, the outer
-// edge of the particle), D_base = 2 R_base; angle_2h_d = atan(2 H / D_base).
+// highest sphere (z + R - bed_z); the heap's profile runs out from the first occupied bin to the
+// last bin before an empty one (its foot: particles beyond rolled away alone). H = the highest
+// top of the profile. Fit: least-squares line through (bin centre, top) over the profile bins
+// whose top lies in [fit_low H, fit_high H]; angle = atan(-slope). Base: R_base = the outer edge
+// (r_i + R_i) of the farthest particle of the profile bins, D_base = 2 R_base;
+// angle_2h_d = atan(2 H / D_base).
 struct ReposeAngle {
   double angle_fit = 0.0;  // rad, NaN with fewer than 2 bins in the fit band
   double angle_2h_d = 0.0;  // rad

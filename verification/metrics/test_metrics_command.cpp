@@ -258,8 +258,8 @@ TEST(MetricsCommand, ReposeFolderAngle) {
   f.snapshot("final", {bed_wall(), cylinder}, Vec3(-1e-3, -1e-3, 0), Vec3(1e-3, 1e-3, 2e-3), {false, false, false});
   const json out = ff::metrics::run_metrics(f.dir.string());
   EXPECT_NEAR(value(out, "repose_angle_fit", "final"), 30.0, 1.0);
-  // atan(2H/D) sees the foot particles' outer edge: biased low by about atan's change for
-  // D -> D + 2R (1.2 deg for R = 20 um on a 600 um base)
+  // atan(2H/D) takes the foot particles' outer edge: biased low by about atan's change for
+  // D -> D + 2R (0.8 deg for R = 20 um on a 600 um base)
   EXPECT_NEAR(value(out, "repose_angle_2h_d", "final"), 30.0, 2.0);
   EXPECT_NEAR(value(out, "heap_height", "final"), base * t, 2 * r);
   EXPECT_EQ(out["missing_stages"], json::array());
