@@ -102,8 +102,8 @@ double bed_height(const Wall& bed, const fs::path& file) {
 // gamma_f, gamma_e, the Req fit and histogram of the pile (Eq. 17, 21, 23, 24).
 void flowability_metrics(Document& doc, const Stage& s, const std::vector<ClosePair>& pairs,
                          const std::vector<char>& in_pile, const std::vector<model::Material>& species,
-                         const Wall* bed, const model::Material& bed_material, double gravity) {
-  const auto interactions = pile_interactions(s.particles, pairs, in_pile, species, bed, bed_material);
+                         const Wall* bed, bool bed_adhesion, const model::Material& bed_material, double gravity) {
+  const auto interactions = pile_interactions(s.particles, pairs, in_pile, species, bed_adhesion ? bed : nullptr, bed_material);
   const Vec3 bed_point = bed ? bed->point : Vec3::Zero();
   const Vec3 bed_normal = bed ? bed->normal : Vec3::UnitZ();
   const Flowability f = flowability(s.particles, in_pile, interactions, gravity, bed_point, bed_normal);
@@ -201,7 +201,7 @@ void spreading_stage(Document& doc, const io::SpreadingCase& c, const Stage& s, 
   std::vector<char> ahead(p.size());
   for (std::size_t i = 0; i < p.size(); ++i) ahead[i] = p.x[i].x() > front;
   const model::Material& wall_material = c.powder.wall_materials.at(c.powder.wall_material);
-  flowability_metrics(doc, s, pairs, ahead, c.powder.species, &bed, wall_material, c.powder.gravity.norm());
+  flowability_metrics(doc, s, pairs, ahead, c.powder.species, &bed, true, wall_material, c.powder.gravity.norm());
   const PileComposition pc = pile_composition(p, ahead, c.comoving_threshold * c.blade_speed);
   doc.metric("lambda", s.name, pc.lambda, "1", "no fine particles ahead of the blade");
   doc.metric("comoving_fraction", s.name, pc.comoving_fraction, "1", "no particles ahead of the blade");
@@ -295,6 +295,7 @@ void scene_stage(Document& doc, const io::SceneCase& c, const Stage& s, const fs
   const auto pairs = close_pairs(p, s.box);
   // the first active plane is the bed, with the material and vdW flag the case gives it
   const Wall* bed = nullptr;
+  bool bed_adhesion = false;
   model::Material bed_material = c.world.wall_materials.empty() ? model::Material{} : c.world.wall_materials.front();
   for (std::size_t k = 0; k < s.walls.size() && !bed; ++k)
     if (s.walls[k].type == WallType::Plane && s.walls[k].active) {
@@ -302,10 +303,10 @@ void scene_stage(Document& doc, const io::SceneCase& c, const Stage& s, const fs
         throw io::CaseError(file.string() + " header.walls[" + std::to_string(k) + "]", "does not match the case's walls");
       bed = &s.walls[k];
       bed_material = c.world.wall_materials.at(c.world.walls[k].material);
-      if (!c.world.walls[k].adhesion) bed = nullptr;
+      bed_adhesion = c.world.walls[k].adhesion;  // without vdW it still defines the elevations
     }
   std::vector<char> all(p.size(), 1);
-  flowability_metrics(doc, s, pairs, all, c.world.species, bed, bed_material, c.world.gravity.norm());
+  flowability_metrics(doc, s, pairs, all, c.world.species, bed, bed_adhesion, bed_material, c.world.gravity.norm());
   doc.metric("mean_contact_count", s.name, p.size() ? mean_contact_count(contact_counts(p, pairs, s.walls)) : std::nan(""),
              "1", "no particles");
 }
