@@ -25,7 +25,7 @@ if(metrics_sources)
 endif()
 
 # suites that run the command line
-foreach(suite unit_tests metrics_tests)
+foreach(suite unit_tests physics_tests metrics_tests)
   if(TARGET ${suite} AND TARGET fineflow)
     target_compile_definitions(${suite} PRIVATE FINEFLOW_BINARY="$<TARGET_FILE:fineflow>")
     add_dependencies(${suite} fineflow)
