@@ -249,7 +249,7 @@ void escape_results(Document& doc, const io::AdhesionCase& c, const std::vector<
     const auto flags = adhered_to(s.particles, required_wall(s, "bed", snapshots / (s.name + ".csv")));
     std::vector<double> r(s.particles.radius), a(flags.begin(), flags.end());
     doc.series("escape_adhered", s.name, "m", "1", r, a);
-    if (s.name == "final" && stages.size() > 1) continue;  // a copy of the last round
+    // `final` repeats the last round: a repeated result leaves the bracket unchanged
     radii.insert(radii.end(), r.begin(), r.end());
     adhered.insert(adhered.end(), flags.begin(), flags.end());
   }
