@@ -1,4 +1,5 @@
-// The `fineflow` command: run a case, measure a run folder, print its timestep bound, calibrate z0 (Eq. 12).
+// The `fineflow` command: run a case, measure a run folder, print its timestep bound, calibrate z0
+// (Eq. 12), the results database.
 #include <omp.h>
 
 #include <CLI/CLI.hpp>
@@ -8,6 +9,7 @@
 #include <iostream>
 #include <optional>
 
+#include "core/app/db_command.hpp"
 #include "core/cases/cases.hpp"
 #include "core/io/case_file.hpp"
 #include "core/io/checkpoint.hpp"
@@ -181,7 +183,10 @@ int main(int argc, char** argv) {
     sub->add_option("--gravity", gravity, "gravity (default 9.81 m/s^2)");
   }
 
+  const ff::app::DbCommand db(app);
+
   CLI11_PARSE(app, argc, argv);
+  if (db.chosen()) return db.run();
   try {
     if (*run) {
       if (resume_dir.empty() && (case_path.empty() || out_dir.empty()))
