@@ -1,4 +1,5 @@
-// The `fineflow` command: run a case, print its timestep bound, calibrate z0 (Eq. 12), the results database.
+// The `fineflow` command: run a case, measure a run folder, print its timestep bound, calibrate z0
+// (Eq. 12), the results database.
 #include <omp.h>
 
 #include <CLI/CLI.hpp>
@@ -14,6 +15,7 @@
 #include "core/io/checkpoint.hpp"
 #include "core/io/provenance.hpp"
 #include "core/io/run_folder.hpp"
+#include "core/metrics/run_metrics.hpp"
 #include "core/model/calibration.hpp"
 
 namespace {
@@ -117,6 +119,20 @@ int timestep_command(const std::string& case_path) {
   return o.dt > b.dt_critical && !common.timestep.force ? 3 : 0;
 }
 
+int metrics_command(const std::string& run_dir, const std::string& out_file) {
+  try {
+    const io::json doc = metrics::write_run_metrics(run_dir, out_file);
+    std::printf("fineflow metrics: %zu metrics and %zu series of %zu stages written to %s\n", doc["metrics"].size(),
+                doc["series"].size(), doc["stages"].size(),
+                (out_file.empty() ? run_dir + "/metrics.json" : out_file).c_str());
+    if (!doc["missing_stages"].empty()) std::printf("  stages without a snapshot: %s\n", doc["missing_stages"].dump().c_str());
+    return 0;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "fineflow metrics: error: %s\n", e.what());
+    return 2;
+  }
+}
+
 double quantity(const std::string& text, io::Dimension d, const char* option) {
   try {
     return io::parse_quantity(text, d);
@@ -153,6 +169,11 @@ int main(int argc, char** argv) {
   auto* case_info = app.add_subcommand("case", "print a case file's case_id and canonical form as JSON");
   case_info->add_option("case", case_path, "case file (JSON)")->required();
 
+  std::string run_dir, metrics_out;
+  auto* metrics = app.add_subcommand("metrics", "measure a run folder's snapshots into metrics.json (docs/metrics.md)");
+  metrics->add_option("run_dir", run_dir, "run folder (case.json, run.json, snapshots/)")->required();
+  metrics->add_option("--out", metrics_out, "file to write (default RUN_DIR/metrics.json)");
+
   std::string radius = "10 um", z0 = "0.7 nm", hamaker = "1.6e-19 J", density = "5500", gravity = "9.81";
   auto* calibrate = app.add_subcommand("calibrate", "Eq. 12: cut-off z0 from the adhering radius, and back");
   calibrate->require_subcommand(1);
@@ -182,6 +203,7 @@ int main(int argc, char** argv) {
       std::cout << nlohmann::json{{"case_id", c.case_id}, {"canonical", c.canonical}}.dump() << '\n';
       return 0;
     }
+    if (*metrics) return metrics_command(run_dir, metrics_out);
     const double a = quantity(hamaker, io::Dimension::Energy, "--hamaker");
     const double rho = quantity(density, io::Dimension::Density, "--density");
     const double g = quantity(gravity, io::Dimension::Acceleration, "--gravity");
