@@ -74,6 +74,25 @@ int timestep_command(const std::string& case_path) {
   return o.dt > b.dt_critical && !common.timestep.force ? 3 : 0;
 }
 
+// The validated case for other solvers (yade_cases/run_case.py): one JSON object on stdout with
+// the canonical case, its id and the dt a run uses, so no other code re-implements validation.
+int case_command(const std::string& case_path) {
+  const io::CaseFile c = io::load_case(case_path);
+  io::json out = {{"case_id", c.case_id}, {"case_type", c.case_type}, {"canonical", c.canonical},
+              {"code_version", io::code_version()}};
+  if (c.scene) {
+    const model::TimestepBound b = ff::timestep_bound(c.scene->world, c.scene->common.slots);
+    const EngineOptions o = io::engine_options(c.scene->common, b);
+    if (o.dt > b.dt_critical && !c.scene->common.timestep.force)
+      throw io::CaseError("$.timestep", "dt = " + std::to_string(o.dt) + " s is above the stability bound " +
+                                            std::to_string(b.dt_critical) + " s; lower it or set timestep.force = true");
+    out["dt"] = o.dt;
+    out["dt_critical"] = b.dt_critical;
+  }
+  std::printf("%s\n", out.dump().c_str());
+  return 0;
+}
+
 double quantity(const std::string& text, io::Dimension d, const char* option) {
   try {
     return io::parse_quantity(text, d);
@@ -98,6 +117,9 @@ int main(int argc, char** argv) {
   auto* timestep = app.add_subcommand("timestep", "print the timestep bound per mode and the dt a case uses");
   timestep->add_option("case", case_path, "case file (JSON)")->required();
 
+  auto* case_cmd = app.add_subcommand("case", "validate a case file; print its canonical form, case id and dt as JSON");
+  case_cmd->add_option("case", case_path, "case file (JSON)")->required();
+
   std::string radius = "10 um", z0 = "0.7 nm", hamaker = "1.6e-19 J", density = "5500", gravity = "9.81";
   auto* calibrate = app.add_subcommand("calibrate", "Eq. 12: cut-off z0 from the adhering radius, and back");
   calibrate->require_subcommand(1);
@@ -115,6 +137,7 @@ int main(int argc, char** argv) {
   try {
     if (*run) return run_command(case_path, out_dir, threads);
     if (*timestep) return timestep_command(case_path);
+    if (*case_cmd) return case_command(case_path);
     const double a = quantity(hamaker, io::Dimension::Energy, "--hamaker");
     const double rho = quantity(density, io::Dimension::Density, "--density");
     const double g = quantity(gravity, io::Dimension::Acceleration, "--gravity");

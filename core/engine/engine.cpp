@@ -87,6 +87,8 @@ Engine::Engine(World world, model::Slots slots, EngineOptions options)
     : world_(std::move(world)), slots_(slots), options_(options) {
   Particles& p = world_.particles;
   species_count_ = int(world_.species.size());
+  if (slots_.profile == model::Profile::yade_viscel && (slots_.rolling || slots_.adhesion))
+    throw std::invalid_argument("model: profile yade_viscel has no rolling resistance and no vdW (set them to none)");
   if (species_count_ == 0) throw std::invalid_argument("species: at least one species is required");
   for (std::size_t i = 0; i < p.size(); ++i) {
     if (p.species[i] < 0 || p.species[i] >= species_count_)
@@ -99,9 +101,9 @@ Engine::Engine(World world, model::Slots slots, EngineOptions options)
       throw std::invalid_argument("wall " + w.name + ": material index out of range");
 
   for (const auto& a : world_.species)
-    for (const auto& b : world_.species) pair_mix_.push_back(model::mix(a, b));
+    for (const auto& b : world_.species) pair_mix_.push_back(model::mix(a, b, slots_.profile));
   for (const auto& a : world_.species)
-    for (const auto& w : world_.wall_materials) wall_mix_.push_back(model::mix(a, w));
+    for (const auto& w : world_.wall_materials) wall_mix_.push_back(model::mix(a, w, slots_.profile));
 
   if (options_.skin <= 0.0) {
     double r_min = INFINITY;
@@ -226,7 +228,7 @@ void Engine::rebuild() {
   ++rebuilds_;
 }
 
-template <bool kN, bool kT, bool kR, bool kA, bool kE>
+template <bool kN, bool kT, bool kR, bool kA, bool kE, bool kC>
 void Engine::compute_forces(double history_dt, double kick) {
   Particles& p = world_.particles;
   const NeighbourList& list = list_;
@@ -287,7 +289,7 @@ void Engine::compute_forces(double history_dt, double kick) {
           g.v_contact = p.v[j] - p.v[i] - (lever_j * p.w[j] + lever_i * p.w[i]).cross(nrm);
           g.w_relative = p.w[i] - p.w[j];
           const model::ContactForces out =
-              model::evaluate_contact<kN, kT, kR, kA>(c, g, history[q], history_dt);
+              model::evaluate_contact<kN, kT, kR, kA, kC>(c, g, history[q], history_dt);
           const Vec3 shear_moment = nrm.cross(out.shear);
           pair_force_[q] = out.force_on_b;
           pair_torque_a_[q] = out.rolling_moment - lever_i * shear_moment;
@@ -351,8 +353,8 @@ void Engine::compute_forces(double history_dt, double kick) {
           g.v_contact = p.v[k] - lever * p.w[k].cross(nrm) - v_wall;
           g.w_relative = -p.w[k];
           const model::ContactForces out =
-              adhesive ? model::evaluate_contact<kN, kT, kR, kA>(c, g, wall_history[s], history_dt)
-                       : model::evaluate_contact<kN, kT, kR, false>(c, g, wall_history[s], history_dt);
+              adhesive ? model::evaluate_contact<kN, kT, kR, kA, kC>(c, g, wall_history[s], history_dt)
+                       : model::evaluate_contact<kN, kT, kR, false, kC>(c, g, wall_history[s], history_dt);
           f += out.force_on_b;
           t += -out.rolling_moment - lever * nrm.cross(out.shear);
           wall_force_[s] = -out.force_on_b;
@@ -380,7 +382,7 @@ void Engine::forces(double history_dt, double kick) {
   // Compile-time composition of the slots: one instantiation per combination.
   using Fn = void (Engine::*)(double, double);
   static const Fn table[32] = {
-#define FF_ENTRY(i) &Engine::compute_forces<bool(i & 1), bool(i & 2), bool(i & 4), bool(i & 8), bool(i & 16)>
+#define FF_ENTRY(i) &Engine::compute_forces<bool(i & 1), bool(i & 2), bool(i & 4), bool(i & 8), bool(i & 16), false>
       FF_ENTRY(0),  FF_ENTRY(1),  FF_ENTRY(2),  FF_ENTRY(3),  FF_ENTRY(4),  FF_ENTRY(5),
       FF_ENTRY(6),  FF_ENTRY(7),  FF_ENTRY(8),  FF_ENTRY(9),  FF_ENTRY(10), FF_ENTRY(11),
       FF_ENTRY(12), FF_ENTRY(13), FF_ENTRY(14), FF_ENTRY(15), FF_ENTRY(16), FF_ENTRY(17),
@@ -389,6 +391,19 @@ void Engine::forces(double history_dt, double kick) {
       FF_ENTRY(30), FF_ENTRY(31),
 #undef FF_ENTRY
   };
+  // yade_viscel: the clipped normal law, never with rolling or adhesion (the case parser and
+  // the constructor refuse them), so only the normal/tangential/energy combinations exist.
+  static const Fn viscel_table[8] = {
+#define FF_VISCEL(i) &Engine::compute_forces<bool(i & 1), bool(i & 2), false, false, bool(i & 4), true>
+      FF_VISCEL(0), FF_VISCEL(1), FF_VISCEL(2), FF_VISCEL(3),
+      FF_VISCEL(4), FF_VISCEL(5), FF_VISCEL(6), FF_VISCEL(7),
+#undef FF_VISCEL
+  };
+  if (slots_.profile == model::Profile::yade_viscel) {
+    const int v = int(slots_.normal) | int(slots_.tangential) << 1 | int(options_.track_energy) << 2;
+    (this->*viscel_table[v])(history_dt, kick);
+    return;
+  }
   const int index = int(slots_.normal) | int(slots_.tangential) << 1 | int(slots_.rolling) << 2 |
                     int(slots_.adhesion) << 3 | int(options_.track_energy) << 4;
   (this->*table[index])(history_dt, kick);

@@ -55,8 +55,9 @@ class Engine {
 
  private:
   // Forces at the current positions; springs advance by history_dt (0 when only priming the
-  // forces), then velocities get the closing half kick `kick` (0 when priming).
-  template <bool kN, bool kT, bool kR, bool kA, bool kE>
+  // forces), then velocities get the closing half kick `kick` (0 when priming). kC: the clipped
+  // normal law of profile yade_viscel.
+  template <bool kN, bool kT, bool kR, bool kA, bool kE, bool kC>
   void compute_forces(double history_dt, double kick);
   void forces(double history_dt, double kick);
   void rebuild();

@@ -14,10 +14,17 @@ model::Slots read_model(ObjectReader& root) {
   const json* object = root.object("model", false);
   const json empty = json::object();
   ObjectReader r(object ? *object : empty, root.path_of("model"), canon);
+  const bool viscel = r.text("profile", "paper", {"paper", "yade_viscel"}) == "yade_viscel";
+  slots.profile = viscel ? model::Profile::yade_viscel : model::Profile::paper;
   slots.normal = r.text("normal", "linear_spring_dashpot", {"linear_spring_dashpot", "none"}) != "none";
   slots.tangential = r.text("tangential", "incremental_coulomb", {"incremental_coulomb", "none"}) != "none";
-  slots.rolling = r.text("rolling", "spring_slider", {"spring_slider", "none"}) != "none";
-  slots.adhesion = r.text("adhesion", "vdw_ramp", {"vdw_ramp", "none"}) != "none";
+  // YADE's ViscEl law has neither rolling resistance nor vdW: the profile turns them off
+  slots.rolling = r.text("rolling", viscel ? "none" : "spring_slider", {"spring_slider", "none"}) != "none";
+  slots.adhesion = r.text("adhesion", viscel ? "none" : "vdw_ramp", {"vdw_ramp", "none"}) != "none";
+  if (viscel && slots.rolling)
+    throw CaseError(r.path_of("rolling"), "must be \"none\" with profile yade_viscel (YADE's ViscEl law has no rolling resistance)");
+  if (viscel && slots.adhesion)
+    throw CaseError(r.path_of("adhesion"), "must be \"none\" with profile yade_viscel (YADE's ViscEl law has no vdW)");
   r.finish();
   return slots;
 }

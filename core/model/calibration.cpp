@@ -62,7 +62,7 @@ TimestepBound timestep_bound(const Slots& slots, const std::vector<SpeciesRange>
   Tracker t;
   for (std::size_t i = 0; i < species.size(); ++i)
     for (std::size_t j = i; j < species.size(); ++j) {
-      const MixedMaterial m = mix(species[i].material, species[j].material);
+      const MixedMaterial m = mix(species[i].material, species[j].material, slots.profile);
       for (double ra : radius_samples(species[i]))
         for (double rb : radius_samples(species[j])) {
           const double ma = sphere_mass(ra, species[i].material.density);
@@ -82,7 +82,7 @@ TimestepBound timestep_bound(const Slots& slots, const std::vector<SpeciesRange>
     }
   for (const Material& wall : wall_materials)
     for (const SpeciesRange& s : species) {
-      const MixedMaterial m = mix(s.material, wall);
+      const MixedMaterial m = mix(s.material, wall, slots.profile);
       for (double r : radius_samples(s)) {
         const double mass = sphere_mass(r, s.material.density);
         const ContactCoefficients c = wall_coefficients(m, r, mass);

@@ -24,6 +24,13 @@ struct Material {
   double z0 = 0.7e-9;             // vdW cut-off
 };
 
+// The model profile (case file `model.profile`): the paper's model (MODEL.md), or YADE's built-in
+// Law2_ScGeom_ViscElPhys_Basic as it is, so the two codes can be compared at YADE's C++ speed:
+// per-body stiffness 2 E R combined in series, restitution by a damping that makes the
+// tension-clipped linear law give e exactly, total normal force clipped at zero, Coulomb on the
+// clipped total, no shear dashpot (YADE's young/en mode sets cs = 0), no rolling, no vdW.
+enum class Profile { paper, yade_viscel };
+
 // Which law fills each slot; "none" switches a slot off. Chosen at run time, dispatched at
 // compile time (see Engine), so the inner loop has no virtual calls.
 struct Slots {
@@ -31,13 +38,17 @@ struct Slots {
   bool tangential = true;  // "incremental_coulomb" | "none"
   bool rolling = true;     // "spring_slider" | "none"
   bool adhesion = true;    // "vdw_ramp" | "none"
+  Profile profile = Profile::paper;  // yade_viscel: rolling and adhesion are off
 };
 
 // Parameters of one (material a, material b) combination after mixing.
 struct MixedMaterial {
   double modulus, beta, stiffness_ratio, friction, rolling_friction, hamaker, z0;
   double shear_per_normal;  // ks / kn = 1 / stiffness_ratio
-  double shear_damping;     // eta_s / eta_n = sqrt(ks / kn), as beta_s = beta_n
+  double shear_damping;     // eta_s / eta_n = sqrt(ks / kn), as beta_s = beta_n (0: yade_viscel)
+  // yade_viscel only: kn = series(2 E_a R_a, 2 E_b R_b), `modulus` is E_a and this E_b
+  double modulus_b = 0.0;
+  Profile profile = Profile::paper;
 };
 
 // What a pair's coefficients need beyond its mixed material; the engine keeps these per pair in
@@ -77,10 +88,21 @@ struct ContactGeometry {
 
 // Pair mixing [choice, documented in docs/model.md]: moduli in series, restitution, stiffness
 // ratio, friction, rolling friction and z0 as arithmetic means, Hamaker A12 = sqrt(A1 A2).
-MixedMaterial mix(const Material& a, const Material& b);
+// yade_viscel mixes as YADE's Ip2_ViscElMat_ViscElMat_ViscElPhys: per-body stiffnesses in
+// series (in pair_constants), restitution as the harmonic mean 2 e1 e2 / (e1 + e2), friction
+// tan(min(phi1, phi2)) = min(mu1, mu2), beta from the clipped law (clipped_damping_ratio).
+MixedMaterial mix(const Material& a, const Material& b, Profile profile = Profile::paper);
+
+// yade_viscel: restitution of a binary collision under the linear spring-dashpot whose total
+// force is clipped at zero (the contact ends when the force vanishes, before the overlap does;
+// Schwager & Poeschel 2007): e = exp(-beta/w (pi - atan2(2 beta w, 1 - 2 beta^2))), w = sqrt(1 -
+// beta^2), and its inverse (bisection to rounding; throws for e below the beta -> 1 limit).
+double clipped_restitution(double beta);
+double clipped_damping_ratio(double restitution);
 
 // Eq. 1, 4: the body-dependent constants of a pair (Req, kn, eta_n) and of a particle on a
-// wall (Req = R, m_c = m, kn = 4 Ec R [choice, MODEL.md]).
+// wall (Req = R, m_c = m, kn = 4 Ec R [choice, MODEL.md]). yade_viscel: kn = series(2 E_a R_a,
+// 2 E_b R_b) for a pair and 2 E R on a wall (a rigid wall is infinitely stiff in series).
 PairConstants pair_constants(const MixedMaterial& m, double ra, double rb, double ma, double mb);
 PairConstants wall_constants(const MixedMaterial& m, double r, double mass);
 
@@ -108,7 +130,9 @@ ContactCoefficients pair_coefficients(const MixedMaterial& m, double ra, double 
 ContactCoefficients wall_coefficients(const MixedMaterial& m, double r, double mass);
 
 // One contact: the composition of the slots. Pure apart from the history it updates.
-template <bool kNormal, bool kTangential, bool kRolling, bool kAdhesion>
+// kClipped (profile yade_viscel): the total normal force is clipped at zero and is what the
+// Coulomb cap uses (normal_elastic below is then the clipped total).
+template <bool kNormal, bool kTangential, bool kRolling, bool kAdhesion, bool kClipped = false>
 FF_INLINE ContactForces evaluate_contact(const ContactCoefficients& c, const ContactGeometry& g,
                                       ContactHistory& h, double dt) {
   ContactForces out;
@@ -117,9 +141,16 @@ FF_INLINE ContactForces evaluate_contact(const ContactCoefficients& c, const Con
     double normal_elastic = 0.0;
     if constexpr (kNormal) {
       const NormalForce fn = linear_normal_force(c.kn, c.eta_n, g.overlap, overlap_rate);
-      normal_elastic = fn.elastic;
-      out.force_on_b = fn.total * g.n;
-      out.normal_dashpot = c.eta_n * overlap_rate * overlap_rate * dt;
+      if constexpr (kClipped) {
+        const double total = fn.total > 0.0 ? fn.total : 0.0;
+        normal_elastic = total;
+        out.force_on_b = total * g.n;
+        out.normal_dashpot = (total - fn.elastic) * overlap_rate * dt;  // work of the non-elastic part
+      } else {
+        normal_elastic = fn.elastic;
+        out.force_on_b = fn.total * g.n;
+        out.normal_dashpot = c.eta_n * overlap_rate * overlap_rate * dt;
+      }
     }
     if constexpr (kTangential) {
       const Vec3 v_t = g.v_contact - g.n * g.v_contact.dot(g.n);
