@@ -28,3 +28,27 @@ foreach(suite unit_tests physics_tests)
     target_compile_definitions(${suite} PRIVATE FINEFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   endif()
 endforeach()
+
+# Cross-code tests (label cross_code): the same case files through `fineflow run` and YADE
+# (yade_cases/run_case.py), compared by pytest; they need YADE and numpy (scripts/install-deps).
+find_program(FINEFLOW_YADE yade)
+if(FINEFLOW_YADE AND TARGET fineflow)
+  set(cross_code_dir ${CMAKE_CURRENT_SOURCE_DIR}/cross_code)
+  foreach(entry
+      "paper_impacts|test_paper_contacts.py::test_impact_agrees"
+      "paper_sphere_on_wall|test_paper_contacts.py::test_sphere_on_wall_deceleration"
+      "paper_escape|test_paper_adhesion.py::test_escape_critical_radius"
+      "paper_cluster|test_paper_adhesion.py::test_cohesive_cluster_statistics"
+      "viscel_bed|test_viscel_bed.py::test_settled_bed_statistics")
+    string(REPLACE "|" ";" parts "${entry}")
+    list(GET parts 0 name)
+    list(GET parts 1 node)
+    add_test(NAME cross_code.${name}
+             COMMAND /usr/bin/python3 -m pytest -q -s -p no:cacheprovider ${cross_code_dir}/${node}
+             WORKING_DIRECTORY ${cross_code_dir})
+    set_tests_properties(cross_code.${name} PROPERTIES LABELS cross_code TIMEOUT 900
+      ENVIRONMENT "FINEFLOW_BINARY=$<TARGET_FILE:fineflow>;FINEFLOW_SOURCE_DIR=${PROJECT_SOURCE_DIR};OMP_NUM_THREADS=1;PYTHONDONTWRITEBYTECODE=1")
+  endforeach()
+else()
+  message(STATUS "yade not found: the cross_code tests are not registered (scripts/install-deps installs it)")
+endif()
