@@ -1,0 +1,97 @@
+# Cross-code tests, profile `paper` with vdW: the escape test (STUDY.md Case 3(a)) and a small
+# cohesive cluster settling on the floor. In YADE the vdW force is a Python engine (pairs and
+# the bed, across the periodic boundary), so these cases are kept small.
+import math
+
+import numpy as np
+
+from crosscode import G, RHO, mass, run_core, run_yade, write_case
+from bedstats import agree, coordination, random_spheres
+
+A, Z0 = 1.6e-19, 0.7e-9
+
+
+def critical_radius():
+    """Inverse of Eq. 12: the radius where the well depth equals the work of gravity over Req/4."""
+    f = lambda r: 3 * A * r / (4 * math.pi * RHO * G * r ** 4 + 8 * A) - Z0
+    lo, hi = 1e-6, 1e-4  # f > 0 below the root, < 0 above
+    for _ in range(200):
+        mid = math.sqrt(lo * hi)
+        (lo, hi) = (mid, hi) if f(mid) > 0 else (lo, mid)
+    return math.sqrt(lo * hi)
+
+
+def escape_case(r):
+    """A particle just above the bed (gap 1 pm, where the ramp force is 1/700 of its peak: a
+    rounding-level overlap would instead be a contact whose dashpot holds the particle, and
+    YADE's box face is exact only to rounding) launched upwards with the kinetic energy of the work
+    of gravity over the vdW range, W_g = m g r/4; gravity off, so it escapes iff the well is
+    shallower than W_g. Runs for 10 zmax / v0 (with 4, slow escapers near the critical radius
+    are still inside the range at the end: +2% bias); escaped = beyond zmax at the end."""
+    v0 = math.sqrt(2 * (mass(r) * G * r / 4) / mass(r))
+    return {"case_type": "scene", "gravity": [0, 0, 0],
+            "domain": {"lo": [-1e-4, -1e-4, 0], "hi": [1e-4, 1e-4, 2e-4]},
+            "duration": 10 * (r / 4) / v0, "output": {"vtk": False},
+            "walls": [{"name": "bed", "type": "plane", "point": [0, 0, 0], "normal": [0, 0, 1]}],
+            "particles": [{"radius": r, "position": [0, 0, r + 1e-12], "velocity": [0, 0, v0]}]}
+
+
+def escaped(run, r):
+    _, d = run.snapshot("final")
+    return d["z"][0] - r > r / 4
+
+
+def bisect(runner, tmp_path, tag, lo, hi, iterations):
+    for k in range(iterations):
+        mid = 0.5 * (lo + hi)
+        f = write_case(tmp_path / ("%s%d.json" % (tag, k)), escape_case(mid))
+        if escaped(runner(str(f), str(tmp_path / ("%s%d" % (tag, k)))), mid):
+            hi = mid
+        else:
+            lo = mid
+    return 0.5 * (lo + hi)
+
+
+def test_escape_critical_radius(tmp_path):
+    rc = critical_radius()
+    # a bracket of +-15% around Eq. 12 and 6 halvings: the bisection's own resolution is 0.5%
+    lo, hi = 0.85 * rc, 1.15 * rc
+    core = bisect(run_core, tmp_path, "core", lo, hi, 6)
+    yade = bisect(run_yade, tmp_path, "yade", lo, hi, 6)
+    print("critical radius: core %.4f um, yade %.4f um (%+.2f%%), Eq. 12 %.4f um (core %+.2f%%)"
+          % (core * 1e6, yade * 1e6, 100 * (yade / core - 1), rc * 1e6, 100 * (core / rc - 1)))
+    assert abs(yade / core - 1) <= 0.02  # the issue's tolerance: critical radius within 2%
+    assert abs(core / rc - 1) <= 0.02    # and on Eq. 12 (the core's own test, finer dt: 2%)
+
+
+SEEDS = (1, 2, 3)
+
+
+def cluster_case(seed):
+    """48 fines (radii 8-12 um) at rest, loosely placed just above the bed of a box periodic in
+    x and y, settle under gravity with vdW between them and with the bed."""
+    L = 90e-6
+    spheres = random_spheres(seed, 48, 8e-6, 12e-6, [0, 0, 0], [L, L, 80e-6], [True, True, False])
+    return {"case_type": "scene", "seed": seed,
+            "domain": {"lo": [0, 0, 0], "hi": [L, L, 2e-4], "periodic": [True, True, False]},
+            "duration": 1.5e-3, "output": {"vtk": False},
+            "walls": [{"name": "bed", "type": "plane", "point": [0, 0, 0], "normal": [0, 0, 1]}],
+            "particles": [{"radius": r, "position": x} for x, r in spheres]}
+
+
+def test_cohesive_cluster_statistics(tmp_path):
+    m = {"core": {"z": [], "height": [], "rate": []}, "yade": {"z": [], "height": [], "rate": []}}
+    for seed in SEEDS:
+        f = write_case(tmp_path / ("cluster%d.json" % seed), cluster_case(seed))
+        for code, runner in (("core", run_core), ("yade", run_yade)):
+            run = runner(str(f), str(tmp_path / ("%s%d" % (code, seed))))
+            h, d = run.snapshot("final")
+            m[code]["z"].append(coordination(h, d))
+            m[code]["height"].append(float(np.mean(d["z"])) * 1e6)
+            m[code]["rate"].append(run.run["particle_steps_per_second"])
+    for code in m:
+        print("%s: throughput %s particle-steps/s" % (code, ["%.3g" % v for v in m[code]["rate"]]))
+    # difference of means within 3 combined standard errors of the seed-to-seed spread; floors
+    # (0.2 contacts per particle, 1 um) below which three seeds resolve nothing
+    assert agree("coordination number", m["core"]["z"], m["yade"]["z"], floor=0.2)
+    assert agree("mean centre height (um)", m["core"]["height"], m["yade"]["height"], floor=1.0)
