@@ -429,6 +429,9 @@ class PaperPhysics:
         self.rolling = scene.slots["rolling"]
         self.tangential = scene.slots["tangential"]
         self.cache = {}  # (id1, id2) -> contact constants
+        self.collider_runs = -1
+        self.ended = []   # contacts that ended this step (re-armed by prestep)
+        self.live = set()
         if self.vdw:
             sp = np.array(self.spec)
             A = np.array([[m["hamaker"] for m in row] for row in self.pair_mix])
@@ -464,26 +467,38 @@ class PaperPhysics:
     def prestep(self):
         """Give every interaction the collider proposes its physics before the InteractionLoop
         makes it real, so the law uses MODEL.md's kn, ks, kr and limits from its first step (the
-        Ip2 functor leaves an existing phys alone)."""
+        Ip2 functor leaves an existing phys alone). New candidates appear only when the collider
+        has run; an ended contact loses its phys and stays a candidate: both are re-armed."""
+        O = self.s.O
+        runs = O.engines[1].numAction
+        if runs != self.collider_runs:
+            self.collider_runs = runs
+            candidates = O.interactions.all(False)
+        else:
+            candidates = [O.interactions[a, b] for a, b in self.ended if O.interactions.has(a, b)]
+        self.ended = []
+        for i in candidates:
+            if not i.isReal and i.phys is None:
+                i.phys = self.physics_of(i.id1, i.id2)
+
+    def physics_of(self, id1, id2):
         from yade.wrapper import CohFrictPhys
-        for i in self.s.O.interactions.all(False):
-            if i.isReal or i.phys is not None:
-                continue
-            c = self.constants(i.id1, i.id2)
-            ph = CohFrictPhys(kn=c["kn"], ks=c["ks"] if self.tangential else 0.0,
-                              kr=c["kr"] if self.rolling else 0.0, ktw=0.0,
-                              tangensOfFrictionAngle=c["mu"] if self.tangential else 0.0,
-                              maxRollPl=c["roll"] if self.rolling else 0.0, maxTwistPl=0.0,
-                              momentRotationLaw=self.rolling, fragile=True)
-            i.phys = ph
-            self.cache[(i.id1, i.id2)] = c
+        c = self.constants(id1, id2)
+        self.cache[(id1, id2)] = c
+        return CohFrictPhys(kn=c["kn"], ks=c["ks"] if self.tangential else 0.0,
+                            kr=c["kr"] if self.rolling else 0.0, ktw=0.0,
+                            tangensOfFrictionAngle=c["mu"] if self.tangential else 0.0,
+                            maxRollPl=c["roll"] if self.rolling else 0.0, maxTwistPl=0.0,
+                            momentRotationLaw=self.rolling, fragile=True)
 
     def poststep(self):
         from yade import Vector3
         O = self.s.O
         dt = self.s.dt
         cell = self.s.size
+        live = set()
         for i in O.interactions:
+            live.add((i.id1, i.id2))
             c = self.cache.get((i.id1, i.id2))
             if c is None:
                 c = self.cache[(i.id1, i.id2)] = self.constants(i.id1, i.id2)
@@ -506,6 +521,8 @@ class PaperPhysics:
             p2 = b2.pos + shift if shift is not None else b2.pos
             O.forces.addT(i.id1, (cp - b1.pos).cross(-f))
             O.forces.addT(i.id2, (cp - p2).cross(f))
+        self.ended = list(self.live - live)
+        self.live = live
         if self.vdw:
             self.apply_vdw()
 

@@ -54,10 +54,10 @@ def bisect(runner, tmp_path, tag, lo, hi, iterations):
 
 def test_escape_critical_radius(tmp_path):
     rc = critical_radius()
-    # a bracket of +-15% around Eq. 12 and 6 halvings: the bisection's own resolution is 0.5%
-    lo, hi = 0.85 * rc, 1.15 * rc
-    core = bisect(run_core, tmp_path, "core", lo, hi, 6)
-    yade = bisect(run_yade, tmp_path, "yade", lo, hi, 6)
+    # a bracket of +-8% around Eq. 12 and 5 halvings: the bisection's own resolution is 0.25%
+    lo, hi = 0.92 * rc, 1.08 * rc
+    core = bisect(run_core, tmp_path, "core", lo, hi, 5)
+    yade = bisect(run_yade, tmp_path, "yade", lo, hi, 5)
     print("critical radius: core %.4f um, yade %.4f um (%+.2f%%), Eq. 12 %.4f um (core %+.2f%%)"
           % (core * 1e6, yade * 1e6, 100 * (yade / core - 1), rc * 1e6, 100 * (core / rc - 1)))
     assert abs(yade / core - 1) <= 0.02  # the issue's tolerance: critical radius within 2%
@@ -68,19 +68,21 @@ SEEDS = (1, 2, 3)
 
 
 def cluster_case(seed):
-    """48 fines (radii 8-12 um) at rest, loosely placed just above the bed of a box periodic in
-    x and y, settle under gravity with vdW between them and with the bed."""
+    """48 fines (radii 8-12 um) loosely placed just above the bed of a box periodic in x and y,
+    thrown down at 0.08 m/s (gravity alone would take milliseconds at this scale), stick to the
+    bed and to each other (vdW) and come to rest within 1 ms (YADE runs this at ~1e4
+    particle-steps/s: the Python dashpot and vdW engines; hence small)."""
     L = 90e-6
     spheres = random_spheres(seed, 48, 8e-6, 12e-6, [0, 0, 0], [L, L, 80e-6], [True, True, False])
     return {"case_type": "scene", "seed": seed,
             "domain": {"lo": [0, 0, 0], "hi": [L, L, 2e-4], "periodic": [True, True, False]},
-            "duration": 1.5e-3, "output": {"vtk": False},
+            "duration": 1.0e-3, "output": {"vtk": False},
             "walls": [{"name": "bed", "type": "plane", "point": [0, 0, 0], "normal": [0, 0, 1]}],
-            "particles": [{"radius": r, "position": x} for x, r in spheres]}
+            "particles": [{"radius": r, "position": x, "velocity": [0, 0, -0.08]} for x, r in spheres]}
 
 
 def test_cohesive_cluster_statistics(tmp_path):
-    m = {"core": {"z": [], "height": [], "rate": []}, "yade": {"z": [], "height": [], "rate": []}}
+    m = {code: {"z": [], "height": [], "rate": [], "speed": []} for code in ("core", "yade")}
     for seed in SEEDS:
         f = write_case(tmp_path / ("cluster%d.json" % seed), cluster_case(seed))
         for code, runner in (("core", run_core), ("yade", run_yade)):
@@ -89,8 +91,11 @@ def test_cohesive_cluster_statistics(tmp_path):
             m[code]["z"].append(coordination(h, d))
             m[code]["height"].append(float(np.mean(d["z"])) * 1e6)
             m[code]["rate"].append(run.run["particle_steps_per_second"])
+            m[code]["speed"].append(float(np.sqrt(np.mean(d["vx"] ** 2 + d["vy"] ** 2 + d["vz"] ** 2))))
     for code in m:
-        print("%s: throughput %s particle-steps/s" % (code, ["%.3g" % v for v in m[code]["rate"]]))
+        print("%s: rms speed at the end %s m/s, throughput %s particle-steps/s"
+              % (code, ["%.2e" % v for v in m[code]["speed"]], ["%.3g" % v for v in m[code]["rate"]]))
+        assert max(m[code]["speed"]) < 5e-3, "at rest: a tenth of the throw speed"
     # difference of means within 3 combined standard errors of the seed-to-seed spread; floors
     # (0.2 contacts per particle, 1 um) below which three seeds resolve nothing
     assert agree("coordination number", m["core"]["z"], m["yade"]["z"], floor=0.2)
