@@ -42,10 +42,16 @@ add_library(fineflow_core
   core/io/vtk.cpp
   core/io/provenance.cpp
   core/io/run_folder.cpp
+  core/io/checkpoint.cpp
   core/cases/scene.cpp
   core/cases/psd.cpp
   core/cases/packing.cpp
   core/cases/deposition.cpp
+  core/cases/powder_case.cpp
+  core/cases/spreading.cpp
+  core/cases/repose.cpp
+  core/cases/adhesion.cpp
+  core/cases/cases.cpp
 )
 add_dependencies(fineflow_core fineflow_version)
 target_include_directories(fineflow_core PRIVATE ${FINEFLOW_GENERATED})
@@ -53,7 +59,8 @@ target_include_directories(fineflow_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(fineflow_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
 target_compile_definitions(fineflow_core PUBLIC
   FINEFLOW_BUILD_TYPE="${CMAKE_BUILD_TYPE}"
-  FINEFLOW_COMPILER="${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}")
+  FINEFLOW_COMPILER="${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}"
+  FINEFLOW_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/core/app/main.cpp)
   add_executable(fineflow core/app/main.cpp)

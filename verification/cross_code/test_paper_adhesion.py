@@ -26,19 +26,28 @@ def escape_case(r):
     rounding-level overlap would instead be a contact whose dashpot holds the particle, and
     YADE's box face is exact only to rounding) launched upwards with the kinetic energy of the work
     of gravity over the vdW range, W_g = m g r/4; gravity off, so it escapes iff the well is
-    shallower than W_g. Runs for 10 zmax / v0 (with 4, slow escapers near the critical radius
-    are still inside the range at the end: +2% bias); escaped = beyond zmax at the end."""
+    shallower than W_g. Runs for zmax / v0 (the ramp, where the discretisation acts, is crossed
+    within the first percent of it); then the particle escapes iff its energy, kinetic plus the
+    vdW potential left (zero beyond zmax, no other force acts), is positive."""
     v0 = math.sqrt(2 * (mass(r) * G * r / 4) / mass(r))
     return {"case_type": "scene", "gravity": [0, 0, 0],
             "domain": {"lo": [-1e-4, -1e-4, 0], "hi": [1e-4, 1e-4, 2e-4]},
-            "duration": 10 * (r / 4) / v0, "output": {"vtk": False},
+            "duration": (r / 4) / v0, "output": {"vtk": False},
             "walls": [{"name": "bed", "type": "plane", "point": [0, 0, 0], "normal": [0, 0, 1]}],
             "particles": [{"radius": r, "position": [0, 0, r + 1e-12], "velocity": [0, 0, v0]}]}
 
 
+def vdw_potential(r, gap):
+    zmax = r / 4
+    if gap >= zmax:
+        return 0.0
+    tail = A * r / 6 * (1 / max(gap, Z0) - 1 / zmax)
+    return -tail if gap >= Z0 else -(tail + A * r / (12 * Z0 ** 3) * (Z0 ** 2 - gap ** 2))
+
+
 def escaped(run, r):
     _, d = run.snapshot("final")
-    return d["z"][0] - r > r / 4
+    return 0.5 * mass(r) * d["vz"][0] ** 2 + vdw_potential(r, d["z"][0] - r) > 0 and d["vz"][0] > 0
 
 
 def bisect(runner, tmp_path, tag, lo, hi, iterations):
@@ -69,16 +78,16 @@ SEEDS = (1, 2, 3)
 
 def cluster_case(seed):
     """48 fines (radii 8-12 um) loosely placed just above the bed of a box periodic in x and y,
-    thrown down at 0.08 m/s (gravity alone would take milliseconds at this scale), stick to the
-    bed and to each other (vdW) and come to rest within 1 ms (YADE runs this at ~1e4
+    thrown down at 0.12 m/s (gravity alone would take milliseconds at this scale), stick to the
+    bed and to each other (vdW) and come to rest within 0.7 ms (YADE runs this at ~1e4
     particle-steps/s: the Python dashpot and vdW engines; hence small)."""
-    L = 90e-6
-    spheres = random_spheres(seed, 48, 8e-6, 12e-6, [0, 0, 0], [L, L, 80e-6], [True, True, False])
+    L = 100e-6
+    spheres = random_spheres(seed, 48, 8e-6, 12e-6, [0, 0, 0], [L, L, 60e-6], [True, True, False])
     return {"case_type": "scene", "seed": seed,
             "domain": {"lo": [0, 0, 0], "hi": [L, L, 2e-4], "periodic": [True, True, False]},
-            "duration": 1.0e-3, "output": {"vtk": False},
+            "duration": 0.7e-3, "output": {"vtk": False},
             "walls": [{"name": "bed", "type": "plane", "point": [0, 0, 0], "normal": [0, 0, 1]}],
-            "particles": [{"radius": r, "position": x, "velocity": [0, 0, -0.08]} for x, r in spheres]}
+            "particles": [{"radius": r, "position": x, "velocity": [0, 0, -0.12]} for x, r in spheres]}
 
 
 def test_cohesive_cluster_statistics(tmp_path):
@@ -95,7 +104,7 @@ def test_cohesive_cluster_statistics(tmp_path):
     for code in m:
         print("%s: rms speed at the end %s m/s, throughput %s particle-steps/s"
               % (code, ["%.2e" % v for v in m[code]["speed"]], ["%.3g" % v for v in m[code]["rate"]]))
-        assert max(m[code]["speed"]) < 5e-3, "at rest: a tenth of the throw speed"
+        assert max(m[code]["speed"]) < 6e-3, "at rest: a twentieth of the throw speed"
     # difference of means within 3 combined standard errors of the seed-to-seed spread; floors
     # (0.2 contacts per particle, 1 um) below which three seeds resolve nothing
     assert agree("coordination number", m["core"]["z"], m["yade"]["z"], floor=0.2)
