@@ -78,16 +78,17 @@ SEEDS = (1, 2, 3)
 
 def cluster_case(seed):
     """48 fines (radii 8-12 um) loosely placed just above the bed of a box periodic in x and y,
-    thrown down at 0.08 m/s (gravity alone would take milliseconds at this scale), stick to the
-    bed and to each other (vdW) and come to rest within 1 ms (YADE runs this at ~1e4
+    thrown down at 0.05 m/s (gravity alone would take milliseconds at this scale), stick to the
+    bed and to each other (vdW) and come to rest within 1.5 ms (1 ms is too short: the rms
+    speed is then 3-5 mm/s and the coordination still rising) (YADE runs this at ~1e4
     particle-steps/s: the Python dashpot and vdW engines; hence small)."""
     L = 90e-6
     spheres = random_spheres(seed, 48, 8e-6, 12e-6, [0, 0, 0], [L, L, 80e-6], [True, True, False])
     return {"case_type": "scene", "seed": seed,
             "domain": {"lo": [0, 0, 0], "hi": [L, L, 2e-4], "periodic": [True, True, False]},
-            "duration": 1.0e-3, "output": {"vtk": False},
+            "duration": 1.5e-3, "output": {"vtk": False},
             "walls": [{"name": "bed", "type": "plane", "point": [0, 0, 0], "normal": [0, 0, 1]}],
-            "particles": [{"radius": r, "position": x, "velocity": [0, 0, -0.08]} for x, r in spheres]}
+            "particles": [{"radius": r, "position": x, "velocity": [0, 0, -0.05]} for x, r in spheres]}
 
 
 def test_cohesive_cluster_statistics(tmp_path):
@@ -104,7 +105,7 @@ def test_cohesive_cluster_statistics(tmp_path):
     for code in m:
         print("%s: rms speed at the end %s m/s, throughput %s particle-steps/s"
               % (code, ["%.2e" % v for v in m[code]["speed"]], ["%.3g" % v for v in m[code]["rate"]]))
-        assert max(m[code]["speed"]) < 5e-3, "at rest: a sixteenth of the throw speed"
+        assert max(m[code]["speed"]) < 5e-3, "at rest: a tenth of the throw speed"
     # difference of means within 3 combined standard errors of the seed-to-seed spread; floors
     # (0.2 contacts per particle, 1 um) below which three seeds resolve nothing
     assert agree("coordination number", m["core"]["z"], m["yade"]["z"], floor=0.2)
