@@ -133,6 +133,25 @@ int metrics_command(const std::string& run_dir, const std::string& out_file) {
   }
 }
 
+// The validated case for other solvers (yade_cases/run_case.py): one JSON object on stdout with
+// the canonical case, its id and the dt a run uses, so no other code re-implements validation.
+int case_command(const std::string& case_path) {
+  const io::CaseFile c = io::load_case(case_path);
+  io::json out = {{"case_id", c.case_id}, {"case_type", c.case_type}, {"canonical", c.canonical},
+              {"code_version", io::code_version()}};
+  if (c.scene) {
+    const model::TimestepBound b = ff::timestep_bound(c.scene->world, c.scene->common.slots);
+    const EngineOptions o = io::engine_options(c.scene->common, b);
+    if (o.dt > b.dt_critical && !c.scene->common.timestep.force)
+      throw io::CaseError("$.timestep", "dt = " + std::to_string(o.dt) + " s is above the stability bound " +
+                                            std::to_string(b.dt_critical) + " s; lower it or set timestep.force = true");
+    out["dt"] = o.dt;
+    out["dt_critical"] = b.dt_critical;
+  }
+  std::printf("%s\n", out.dump().c_str());
+  return 0;
+}
+
 double quantity(const std::string& text, io::Dimension d, const char* option) {
   try {
     return io::parse_quantity(text, d);
@@ -169,6 +188,8 @@ int main(int argc, char** argv) {
   auto* metrics = app.add_subcommand("metrics", "measure a run folder's snapshots into metrics.json (docs/metrics.md)");
   metrics->add_option("run_dir", run_dir, "run folder (case.json, run.json, snapshots/)")->required();
   metrics->add_option("--out", metrics_out, "file to write (default RUN_DIR/metrics.json)");
+  auto* case_cmd = app.add_subcommand("case", "validate a case file; print its canonical form, case id and dt as JSON");
+  case_cmd->add_option("case", case_path, "case file (JSON)")->required();
 
   std::string radius = "10 um", z0 = "0.7 nm", hamaker = "1.6e-19 J", density = "5500", gravity = "9.81";
   auto* calibrate = app.add_subcommand("calibrate", "Eq. 12: cut-off z0 from the adhering radius, and back");
@@ -195,6 +216,7 @@ int main(int argc, char** argv) {
     }
     if (*timestep) return timestep_command(case_path);
     if (*metrics) return metrics_command(run_dir, metrics_out);
+    if (*case_cmd) return case_command(case_path);
     const double a = quantity(hamaker, io::Dimension::Energy, "--hamaker");
     const double rho = quantity(density, io::Dimension::Density, "--density");
     const double g = quantity(gravity, io::Dimension::Acceleration, "--gravity");
