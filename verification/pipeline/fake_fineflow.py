@@ -103,7 +103,7 @@ def metrics(run_dir: str):
     cid = record["case_id"]
     psi_pct = 100.0 * case.get("fine_fraction", 0.0)
     shift = record.get("fake_shift", 0.0)  # set at run time, so a yade run keeps its own
-    values = [("psi", "final", 0.51 + 0.002 * psi_pct + 0.003 * noise(cid, "psi") + shift, "1"),
+    values = [("psi", "final", 0.505 + 0.004 * psi_pct + 0.003 * noise(cid, "psi") + shift, "1"),
               ("xi", "final", 0.18 - 0.004 * psi_pct + 0.005 * noise(cid, "xi"), "1"),
               ("alpha", "final", 5.8 + 0.05 * psi_pct + 0.05 * noise(cid, "alpha"), "1"),
               ("pi", "final", 1.1 + 0.15 * psi_pct + 0.02 * noise(cid, "pi"), "1"),
