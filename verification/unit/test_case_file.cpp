@@ -8,6 +8,7 @@
 
 #include "core/cases/scene.hpp"
 #include "core/io/case_file.hpp"
+#include "verification/unit/case_errors.hpp"
 #include "core/io/snapshot.hpp"
 
 namespace ff::io {
@@ -24,22 +25,8 @@ json minimal_scene() {
   })");
 }
 
-// The error message of parsing `doc`, or "" if it parsed.
-std::string error_of(const json& doc) {
-  try {
-    parse_case(doc);
-  } catch (const CaseError& e) {
-    return e.what();
-  }
-  return "";
-}
-
-void expect_error(const json& doc, const std::string& path, const std::string& words) {
-  const std::string message = error_of(doc);
-  ASSERT_FALSE(message.empty()) << "accepted bad input, expected an error at " << path;
-  EXPECT_EQ(message.rfind(path + ": ", 0), 0u) << message;
-  EXPECT_NE(message.find(words), std::string::npos) << message;
-}
+using testing::error_of;
+using testing::expect_error;
 
 TEST(CaseFile, MinimalSceneParsesWithDefaults) {
   const CaseFile c = parse_case(minimal_scene());
