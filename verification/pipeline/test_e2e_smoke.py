@@ -1,7 +1,7 @@
 """The real study end to end: the real `fineflow run`, `fineflow metrics` and `fineflow db
-ingest`, then the report. By default only the escape sweep (one real case, seconds), so the
-default test run stays fast; FINEFLOW_E2E_FULL=1 runs every sweep of the smoke study with one
-seed (on this loaded 2-core VM a smoke repose case alone took about 18 minutes).
+ingest`, then the report: every sweep of the smoke study with one seed, two cases at a time
+(28 cases, 2.5 min on the 2-core VM, measured 2026-12-13). FINEFLOW_E2E_ESCAPE_ONLY=1 runs
+only the escape sweep (one real case, seconds).
 
 It needs the case runners of the cases-and-metrics issue. Until the merged tree's `fineflow
 run` solves a spreading case (writes its snapshots) and has `fineflow metrics`, it is skipped
@@ -39,12 +39,13 @@ def _capability(fineflow, tmp_path, full: bool) -> str | None:
 
 
 def test_smoke_study_end_to_end(fineflow, tmp_path):
-    full = os.environ.get("FINEFLOW_E2E_FULL") == "1"
+    full = os.environ.get("FINEFLOW_E2E_ESCAPE_ONLY") != "1"
     reason = _capability(fineflow, tmp_path, full)
     if reason:
         pytest.skip(reason)
     only = [] if full else ["--only", "escape"]
-    done = pipeline(["study", "paper", "--scale", "smoke", "--seeds", "1", "--workers", "1", "--threads", "2", *only,
+    workers = ["--workers", "2", "--threads", "1"] if full else ["--workers", "1", "--threads", "2"]
+    done = pipeline(["study", "paper", "--scale", "smoke", "--seeds", "1", *workers, *only,
                      "--fineflow", fineflow, "--db", tmp_path / "smoke.db", "--runs", tmp_path / "runs",
                      "--report", tmp_path / "report", "--progress-seconds", "30"], cwd=REPO, timeout=1800)
     state = json.loads((tmp_path / "runs" / "studies" / "paper-smoke.json").read_text())
@@ -56,7 +57,6 @@ def test_smoke_study_end_to_end(fineflow, tmp_path):
     with_data = [r for r in rows[2:] if "no data" not in r]
     if full:
         assert len(with_data) >= len(rows[2:]) // 2, "most comparison rows must have our values"
-    else:
-        escape = [r for r in rows if r.startswith("| escape radius vs Eq. 12 |")]
-        assert escape and "| yes |" in escape[0], f"the simulated escape radius must be within 2% of Eq. 12: {escape}"
+    escape = [r for r in rows if r.startswith("| escape radius vs Eq. 12 |")]
+    assert escape and "| yes |" in escape[0], f"the simulated escape radius must be within 2% of Eq. 12: {escape}"
     assert "## Cost of each case" in md and "| escape test |" in md
