@@ -44,26 +44,33 @@ def test_same_seed_same_bits_at_two_threads(spreading_case, spreading_run):
             (spreading_run / "snapshots" / f"{stage}.csv").read_bytes(), stage
 
 
-def test_killed_run_resumes_bit_identical(spreading_case, spreading_run):
-    tmp, case = spreading_case
-    out = tmp / "killed"
+def kill_at_checkpoint(case, out, wanted):
+    """Starts a checkpointing run and kills it (SIGKILL) once its checkpoint's runner state
+    satisfies `wanted`; returns the checkpoint file."""
     process = subprocess.Popen([BINARY, "run", str(case), "--out", str(out), "--threads", "1",
                                 "--checkpoint-every-steps", "20000"],
                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     checkpoint = out / "checkpoint.json"
     deadline = time.time() + 300
-    # kill it once a checkpoint from the blade's travel exists: resumed mid-phase, not at a stage
-    while time.time() < deadline:
+    while time.time() < deadline and process.poll() is None:
         if checkpoint.exists():
             try:
-                state = json.loads(checkpoint.read_text())["runner"]
+                if wanted(json.loads(checkpoint.read_text())["runner"]):
+                    break
             except (json.JSONDecodeError, KeyError):
-                state = {}
-            if state.get("phase") == "spreading" and state.get("next_stage", 0) >= 3:
-                break
-        time.sleep(0.2)
+                pass  # being replaced right now
+        time.sleep(0.1)
     process.send_signal(signal.SIGKILL)
     process.wait()
+    return checkpoint
+
+
+def test_killed_run_resumes_bit_identical(spreading_case, spreading_run):
+    tmp, case = spreading_case
+    out = tmp / "killed"
+    # killed during the blade's travel: resumed mid-phase, not at a stage
+    checkpoint = kill_at_checkpoint(case, out, lambda state: state.get("phase") == "spreading"
+                                    and state.get("next_stage", 0) >= 3)
     assert run_json(out)["status"] == "running", "killed before it finished"
     run(["run", "--resume", str(out), "--threads", "1"])
     record = run_json(out)
@@ -79,21 +86,13 @@ def test_killed_run_resumes_bit_identical(spreading_case, spreading_run):
 def test_corrupt_or_foreign_checkpoint_is_refused(spreading_case, tmp_path):
     tmp, case = spreading_case
     out = tmp_path / "partial"
-    process = subprocess.Popen([BINARY, "run", str(case), "--out", str(out), "--threads", "1",
-                                "--checkpoint-every-steps", "20000"],
-                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    checkpoint = out / "checkpoint.json"
-    while not checkpoint.exists() and process.poll() is None:
-        time.sleep(0.1)
-    process.send_signal(signal.SIGKILL)
-    process.wait()
+    checkpoint = kill_at_checkpoint(case, out, lambda state: True)
     before = (out / "run.json").read_bytes()
     good = checkpoint.read_text()
 
     checkpoint.write_text(good[: len(good) // 2])
     result = run(["run", "--resume", str(out)], check=False)
-    assert result.returncode == 2 and "checkpoint.json" in result.stderr and "corrupt" in result.stderr.lower() \
-        or "parse" in result.stderr.lower()
+    assert result.returncode == 2 and "checkpoint.json" in result.stderr
 
     foreign = json.loads(good)
     foreign["case_id"] = "0123456789abcdef"
