@@ -19,6 +19,9 @@ find_package(OpenMP REQUIRED)
 find_package(Threads REQUIRED)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
+# Numbers must not depend on the CPU the force kernel's runtime dispatch picks (engine.cpp): no
+# FMA contraction. Nothing reads errno from the math library, so sqrt can be one instruction.
+add_compile_options(-ffp-contract=off -fno-math-errno)
 
 # Provenance baked into the binary: build type, compiler, and the code version (git describe
 # with a dirty flag) re-read at every build by cmake/version.cmake.

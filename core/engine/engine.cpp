@@ -261,9 +261,9 @@ void Engine::rebuild_with(const HistoryMap& pair_history, const HistoryMap& wall
                                                  p.radius[i], p.radius[j], p.mass[i], p.mass[j]);
     }
 
-  pair_force_.assign(list_.pair_count(), Vec3::Zero());
-  pair_torque_a_.assign(list_.pair_count(), Vec3::Zero());
-  pair_torque_b_.assign(list_.pair_count(), Vec3::Zero());
+  partner_load_.assign(list_.pair_count(), PartnerLoad{});
+  row_force_.assign(p.size(), Vec3::Zero());
+  row_torque_.assign(p.size(), Vec3::Zero());
   wall_force_.assign(list_.wall_index.size(), Vec3::Zero());
   reference_x_ = p.x;
   reference_wall_shift_.clear();
@@ -273,7 +273,10 @@ void Engine::rebuild_with(const HistoryMap& pair_history, const HistoryMap& wall
   last_rebuild_step_ = steps_;
 }
 
+// Runtime dispatch: an AVX2 clone where the CPU has it, the baseline elsewhere, so the default
+// build stays portable. FMA contraction is off (CMakeLists), so both clones round alike.
 template <bool kN, bool kT, bool kR, bool kA, bool kE, bool kC>
+__attribute__((target_clones("arch=x86-64-v3", "default")))
 void Engine::compute_forces(double history_dt, double kick) {
   Particles& p = world_.particles;
   const NeighbourList& list = list_;
@@ -297,6 +300,7 @@ void Engine::compute_forces(double history_dt, double kick) {
         const Vec3 xi = p.x[i];
         const double ri = p.radius[i];
         const model::MixedMaterial* mix_row = &pair_mix_[p.species[i] * species];
+        Vec3 row_force = Vec3::Zero(), row_torque = Vec3::Zero();
         for (int q = list.row_begin[i]; q < list.row_begin[i + 1]; ++q) {
           const int j = list.partner[q];
           const Vec3 d = p.x[j] + list.shifts[list.image[q]] - xi;
@@ -306,10 +310,8 @@ void Engine::compute_forces(double history_dt, double kick) {
           const double reach = kA ? sum + model::vdw_range(constants.req) : sum;
           const double dist2 = d.squaredNorm();
           if (dist2 > reach * reach || (!kA && dist2 >= sum * sum)) {
-            history[q] = model::ContactHistory{};
-            pair_force_[q].setZero();
-            pair_torque_a_[q].setZero();
-            pair_torque_b_[q].setZero();
+            if (has_history(history[q])) history[q] = model::ContactHistory{};
+            partner_load_[q] = PartnerLoad{};
             continue;
           }
           const double dist = std::sqrt(dist2);
@@ -320,9 +322,9 @@ void Engine::compute_forces(double history_dt, double kick) {
             // within the vdW range only (kA): a central force, no springs, no torques
             model::ContactHistory& h = history[q];
             if (h.shear.squaredNorm() + h.rolling.squaredNorm() != 0.0) h = model::ContactHistory{};
-            pair_force_[q] = -model::vdw_force(mix.hamaker, constants.req, mix.z0, -overlap) * nrm;
-            pair_torque_a_[q].setZero();
-            pair_torque_b_[q].setZero();
+            const Vec3 force_on_b = -model::vdw_force(mix.hamaker, constants.req, mix.z0, -overlap) * nrm;
+            partner_load_[q] = {force_on_b, Vec3::Zero()};
+            row_force -= force_on_b;
             continue;
           }
           const model::ContactCoefficients c = model::coefficients(mix, constants);
@@ -336,9 +338,9 @@ void Engine::compute_forces(double history_dt, double kick) {
           const model::ContactForces out =
               model::evaluate_contact<kN, kT, kR, kA, kC>(c, g, history[q], history_dt);
           const Vec3 shear_moment = nrm.cross(out.shear);
-          pair_force_[q] = out.force_on_b;
-          pair_torque_a_[q] = out.rolling_moment - lever_i * shear_moment;
-          pair_torque_b_[q] = -out.rolling_moment - lever_j * shear_moment;
+          partner_load_[q] = {out.force_on_b, -out.rolling_moment - lever_j * shear_moment};
+          row_force -= out.force_on_b;
+          row_torque += out.rolling_moment - lever_i * shear_moment;
           if constexpr (kE) {
             tally.normal_dashpot += out.normal_dashpot;
             tally.shear_dashpot += out.shear_dashpot;
@@ -346,6 +348,8 @@ void Engine::compute_forces(double history_dt, double kick) {
             tally.rolling += out.rolling_slip;
           }
         }
+        row_force_[i] = row_force;
+        row_torque_[i] = row_torque;
       }
       if constexpr (kE) block_tally_[b] = tally;
     }
@@ -355,16 +359,12 @@ void Engine::compute_forces(double history_dt, double kick) {
       DissipationTally tally;
       const int end = std::min(n, (b + 1) * kBlock);
       for (int k = b * kBlock; k < end; ++k) {
-        Vec3 f = p.mass[k] * gravity;
-        Vec3 t = Vec3::Zero();
+        Vec3 f = p.mass[k] * gravity + row_force_[k];
+        Vec3 t = row_torque_[k];
         for (int c = list.column_begin[k]; c < list.column_begin[k + 1]; ++c) {
-          const int q = list.column_pair[c];
-          f += pair_force_[q];
-          t += pair_torque_b_[q];
-        }
-        for (int q = list.row_begin[k]; q < list.row_begin[k + 1]; ++q) {
-          f -= pair_force_[q];
-          t += pair_torque_a_[q];
+          const PartnerLoad& load = partner_load_[list.column_pair[c]];
+          f += load.force;
+          t += load.torque;
         }
         const double rk = p.radius[k];
         for (int s = list.wall_begin[k]; s < list.wall_begin[k + 1]; ++s) {

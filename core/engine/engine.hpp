@@ -94,7 +94,13 @@ class Engine {
   std::vector<model::MixedMaterial> pair_mix_;  // species x species
   std::vector<model::MixedMaterial> wall_mix_;  // species x wall material
   int species_count_ = 0;
-  std::vector<Vec3> pair_force_, pair_torque_a_, pair_torque_b_, wall_force_;
+  // What each pair does to its partner (the row particle's share is summed in the pair loop
+  // into row_force_/row_torque_), summed per particle in the fixed column order.
+  struct PartnerLoad {
+    Vec3 force = Vec3::Zero(), torque = Vec3::Zero();
+  };
+  std::vector<PartnerLoad> partner_load_;
+  std::vector<Vec3> row_force_, row_torque_, wall_force_;
   std::vector<Vec3> reference_x_;
   std::vector<Vec3> reference_wall_shift_;
   std::vector<DissipationTally> block_tally_;

@@ -27,8 +27,9 @@ def test_every_stage_and_a_physical_bed(spreading_run):
         # nothing below the bed, nothing left in the pile ahead of the blade
         assert r["z"] - r["radius"] > -0.05 * r["radius"]
         assert not (front < r["x"] < front + case["spreading"]["ahead_window"])
-    # the layer behind the blade is about one gap thick: particles there sit below ~gap + d_max
-    behind = [r for r in rows if case["geometry"]["pile_length"] < r["x"] < front - 2 * gap]
+    # the layer the blade laid between the pile's place and its front is about one gap thick:
+    # particles there sit below ~gap + d_max (the travel, hence the layer's length, varies)
+    behind = [r for r in rows if case["geometry"]["pile_length"] < r["x"] < front]
     assert behind, "the blade laid a layer"
     assert max(r["z"] + r["radius"] for r in behind) < 2.5 * gap
     fines = sum(1 for r in rows if r["species"] == 1)
