@@ -8,6 +8,8 @@
 #include <stdexcept>
 #include <unordered_map>
 
+#include <omp.h>
+
 namespace ff {
 
 namespace {
@@ -50,6 +52,26 @@ model::ContactHistory oriented_by_id(model::ContactHistory h, std::int64_t id_a,
     h.rolling = -h.rolling;
   }
   return h;
+}
+
+// Blocks [begin, end) of thread `thread` of `threads`: contiguous and about equal in work, counted
+// as one per row plus one per pair.
+std::pair<int, int> thread_blocks(const NeighbourList& list, int n, int thread, int threads) {
+  const int blocks = (n + kBlock - 1) / kBlock;
+  auto work_before = [&](int b) {
+    const int row = std::min(n, b * kBlock);
+    return std::int64_t(list.row_begin[row]) + row;
+  };
+  auto first_block_from = [&](int t) {
+    const std::int64_t target = work_before(blocks) * t / threads;
+    int lo = 0, hi = blocks;  // smallest b with work_before(b) >= target
+    while (lo < hi) {
+      const int mid = (lo + hi) / 2;
+      (work_before(mid) < target ? lo = mid + 1 : hi = mid);
+    }
+    return lo;
+  };
+  return {first_block_from(thread), thread + 1 == threads ? blocks : first_block_from(thread + 1)};
 }
 
 std::string format_bound(const model::TimestepBound& b) {
@@ -292,8 +314,11 @@ void Engine::compute_forces(double history_dt, double kick) {
 
 #pragma omp parallel if (blocks > 1)
   {
-#pragma omp for schedule(dynamic, 1)
-    for (int b = 0; b < blocks; ++b) {
+    // Each thread takes one contiguous run of blocks, balanced by pair count, in both loops, so
+    // it sums the forces of rows whose pairs it computed, in its own cache. (Results do not
+    // depend on the split: every block's sums are fixed.)
+    const auto [block_begin, block_end] = thread_blocks(list, n, omp_get_thread_num(), omp_get_num_threads());
+    for (int b = block_begin; b < block_end; ++b) {
       DissipationTally tally;
       const int end = std::min(n, (b + 1) * kBlock);
       for (int i = b * kBlock; i < end; ++i) {
@@ -354,8 +379,8 @@ void Engine::compute_forces(double history_dt, double kick) {
       if constexpr (kE) block_tally_[b] = tally;
     }
 
-#pragma omp for schedule(dynamic, 1)
-    for (int b = 0; b < blocks; ++b) {
+#pragma omp barrier
+    for (int b = block_begin; b < block_end; ++b) {
       DissipationTally tally;
       const int end = std::min(n, (b + 1) * kBlock);
       for (int k = b * kBlock; k < end; ++k) {
