@@ -346,7 +346,7 @@ void Engine::compute_forces(double history_dt, double kick) {
           if (overlap <= 0.0) {
             // within the vdW range only (kA): a central force, no springs, no torques
             model::ContactHistory& h = history[q];
-            if (h.shear.squaredNorm() + h.rolling.squaredNorm() != 0.0) h = model::ContactHistory{};
+            if (has_history(h)) h = model::ContactHistory{};
             const Vec3 force_on_b = -model::vdw_force(mix.hamaker, constants.req, mix.z0, -overlap) * nrm;
             partner_load_[q] = {force_on_b, Vec3::Zero()};
             row_force -= force_on_b;
