@@ -3,6 +3,7 @@
 #include <omp.h>
 
 #include <CLI/CLI.hpp>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -15,6 +16,7 @@
 #include "core/io/checkpoint.hpp"
 #include "core/io/provenance.hpp"
 #include "core/io/run_folder.hpp"
+#include "core/io/snapshot.hpp"
 #include "core/metrics/run_metrics.hpp"
 #include "core/model/calibration.hpp"
 
@@ -133,20 +135,67 @@ int metrics_command(const std::string& run_dir, const std::string& out_file) {
   }
 }
 
+io::json material_json(const model::Material& m) {
+  return {{"name", m.name},         {"density", m.density},   {"modulus", m.modulus},
+          {"restitution", m.restitution}, {"stiffness_ratio", m.stiffness_ratio}, {"friction", m.friction},
+          {"rolling_friction", m.rolling_friction}, {"hamaker", m.hamaker}, {"z0", m.z0}};
+}
+
+io::json vec_json(const Vec3& v) { return {v.x(), v.y(), v.z()}; }
+
+// What a snapshot header leaves out of a world: the materials, and per wall its material, vdW
+// flag and motion (times in s; `end` null = never stops).
+io::json world_json(const World& w) {
+  io::json out = {{"species", io::json::array()}, {"wall_materials", io::json::array()}, {"walls", io::json::array()},
+                  {"gravity", vec_json(w.gravity)}, {"particles", w.particles.size()}};
+  for (const auto& m : w.species) out["species"].push_back(material_json(m));
+  for (const auto& m : w.wall_materials) out["wall_materials"].push_back(material_json(m));
+  for (const Wall& wall : w.walls) {
+    io::json j = {{"name", wall.name}, {"type", wall_type_name(wall.type)}, {"material", wall.material},
+                  {"adhesion", wall.adhesion}, {"active", wall.active}};
+    switch (wall.type) {
+      case WallType::Plane: j["point"] = vec_json(wall.point), j["normal"] = vec_json(wall.normal); break;
+      case WallType::Box:
+        if (!wall.axes.isIdentity()) throw std::invalid_argument("wall " + wall.name + ": rotated boxes are not exported");
+        j["center"] = vec_json(wall.center), j["half_extents"] = vec_json(wall.half_extents);
+        break;
+      case WallType::Cylinder: j["center"] = vec_json(wall.center), j["radius"] = wall.radius, j["height"] = wall.height; break;
+    }
+    j["motion"] = {{"velocity", vec_json(wall.motion.velocity)}, {"start", wall.motion.start},
+                   {"end", std::isfinite(wall.motion.end) ? io::json(wall.motion.end) : io::json(nullptr)}};
+    out["walls"].push_back(j);
+  }
+  return out;
+}
+
 // The validated case for other solvers (yade_cases/run_case.py): one JSON object on stdout with
-// the canonical case, its id and the dt a run uses, so no other code re-implements validation.
-int case_command(const std::string& case_path) {
+// the canonical case, its id, the dt a run uses (the bound of the case's initial world) and, for
+// the powder cases, the diameters the runners derive lengths from, so no other code
+// re-implements validation or generation. With `initial_world_file`, the world a run starts from
+// (particles generated and placed) is written there as a snapshot (stage `initial`) and the
+// rest of it (materials, walls' materials, vdW flags and motion) goes into `initial_world`.
+int case_command(const std::string& case_path, const std::string& initial_world_file) {
   const io::CaseFile c = io::load_case(case_path);
   io::json out = {{"case_id", c.case_id}, {"case_type", c.case_type}, {"canonical", c.canonical},
               {"code_version", io::code_version()}};
-  if (c.scene) {
-    const model::TimestepBound b = ff::timestep_bound(c.scene->world, c.scene->common.slots);
-    const EngineOptions o = io::engine_options(c.scene->common, b);
-    if (o.dt > b.dt_critical && !c.scene->common.timestep.force)
-      throw io::CaseError("$.timestep", "dt = " + std::to_string(o.dt) + " s is above the stability bound " +
-                                            std::to_string(b.dt_critical) + " s; lower it or set timestep.force = true");
-    out["dt"] = o.dt;
-    out["dt_critical"] = b.dt_critical;
+  const World world = cases::initial_world(c);
+  const io::CommonSpec& common = c.common();
+  const model::TimestepBound b = ff::timestep_bound(world, common.slots);
+  const EngineOptions o = io::engine_options(common, b);
+  if (o.dt > b.dt_critical && !common.timestep.force)
+    throw io::CaseError("$.timestep", "dt = " + std::to_string(o.dt) + " s is above the stability bound " +
+                                          std::to_string(b.dt_critical) + " s; lower it or set timestep.force = true");
+  out["dt"] = o.dt;
+  out["dt_critical"] = b.dt_critical;
+  const io::PowderSpec* powder = c.spreading ? &c.spreading->powder
+                                 : c.repose  ? &c.repose->powder
+                                 : c.adhesion ? &c.adhesion->powder
+                                              : nullptr;
+  if (powder) out["powder"] = {{"d50", powder->d50}, {"d_max", powder->d_max}};
+  if (!initial_world_file.empty()) {
+    io::write_snapshot(initial_world_file, {io::snapshot_header(world, "initial", 0, "core"), io::snapshot_rows(world)});
+    out["initial_world"] = world_json(world);
+    out["initial_world"]["file"] = initial_world_file;
   }
   std::printf("%s\n", out.dump().c_str());
   return 0;
@@ -190,6 +239,9 @@ int main(int argc, char** argv) {
   metrics->add_option("--out", metrics_out, "file to write (default RUN_DIR/metrics.json)");
   auto* case_cmd = app.add_subcommand("case", "validate a case file; print its canonical form, case id and dt as JSON");
   case_cmd->add_option("case", case_path, "case file (JSON)")->required();
+  std::string initial_world_file;
+  case_cmd->add_option("--initial-world", initial_world_file,
+                       "write the world the case starts from (generated particles, walls) to this snapshot file");
 
   std::string radius = "10 um", z0 = "0.7 nm", hamaker = "1.6e-19 J", density = "5500", gravity = "9.81";
   auto* calibrate = app.add_subcommand("calibrate", "Eq. 12: cut-off z0 from the adhering radius, and back");
@@ -216,7 +268,7 @@ int main(int argc, char** argv) {
     }
     if (*timestep) return timestep_command(case_path);
     if (*metrics) return metrics_command(run_dir, metrics_out);
-    if (*case_cmd) return case_command(case_path);
+    if (*case_cmd) return case_command(case_path, initial_world_file);
     const double a = quantity(hamaker, io::Dimension::Energy, "--hamaker");
     const double rho = quantity(density, io::Dimension::Density, "--density");
     const double g = quantity(gravity, io::Dimension::Acceleration, "--gravity");

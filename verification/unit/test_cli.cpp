@@ -7,6 +7,7 @@
 #include <fstream>
 
 #include "core/io/json_reader.hpp"
+#include "core/io/snapshot.hpp"
 
 namespace {
 
@@ -15,6 +16,12 @@ using ff::io::json;
 
 int run(const std::string& args) {
   const std::string cmd = std::string(FINEFLOW_BINARY) + " " + args + " > /dev/null 2>&1";
+  return WEXITSTATUS(std::system(cmd.c_str()));
+}
+
+// Runs fineflow with stdout into `out`.
+int run_to(const std::string& args, const fs::path& out) {
+  const std::string cmd = std::string(FINEFLOW_BINARY) + " " + args + " > " + out.string() + " 2> /dev/null";
   return WEXITSTATUS(std::system(cmd.c_str()));
 }
 
@@ -67,6 +74,46 @@ TEST(Cli, TimestepAndCalibrateCommandsRun) {
   EXPECT_EQ(run("calibrate z0 --radius \"10 um\""), 0);
   EXPECT_EQ(run("calibrate radius --z0 \"0.7 nm\""), 0);
   EXPECT_NE(run("calibrate radius --z0 \"0.7 kg\""), 0);
+}
+
+// `fineflow case --initial-world` (what yade_cases/run_case.py starts from) exports exactly the
+// world `fineflow run` starts from: the same particles, bit for bit, the same walls and dt.
+TEST(Cli, CaseExportsTheInitialWorldARunStartsFrom) {
+  const fs::path dir = scratch("initial_world");
+  std::ofstream(dir / "case.json") << R"({"case_type": "spreading", "scale": "smoke", "seed": 5, "fine_fraction": 0.02,
+    "output": {"vtk": false}, "deposition": {"min_time": "0.01 ms", "max_time": "0.02 ms"},
+    "spreading": {"stop_after_deposition": true}})";
+  const std::string exported = (dir / "initial.csv").string();
+  ASSERT_EQ(run_to("case " + (dir / "case.json").string() + " --initial-world " + exported, dir / "case_out.json"), 0);
+  ASSERT_EQ(run("run " + (dir / "case.json").string() + " --out " + (dir / "out").string() + " --threads 1"), 0);
+  const json info = json::parse(std::ifstream(dir / "case_out.json"));
+  const json record = json::parse(std::ifstream(dir / "out" / "run.json"));
+  EXPECT_EQ(info["dt"].get<double>(), record["dt"].get<double>());
+  EXPECT_GT(info["powder"]["d_max"].get<double>(), 0.0);
+  const ff::io::Snapshot a = ff::io::read_snapshot(exported);
+  const ff::io::Snapshot b = ff::io::read_snapshot((dir / "out" / "snapshots" / "inserted.csv").string());
+  ASSERT_EQ(a.particles.size(), b.particles.size());
+  ASSERT_GT(a.particles.size(), 10u);
+  EXPECT_EQ(info["initial_world"]["particles"].get<std::size_t>(), a.particles.size());
+  for (std::size_t i = 0; i < a.particles.size(); ++i) {
+    const auto &p = a.particles[i], &q = b.particles[i];
+    EXPECT_EQ(p.id, q.id);
+    EXPECT_EQ(p.species, q.species);
+    EXPECT_EQ(p.radius, q.radius);
+    EXPECT_EQ(p.mass, q.mass);
+    EXPECT_EQ(p.x, q.x) << "particle " << p.id;
+    EXPECT_EQ(p.v, q.v);
+  }
+  EXPECT_EQ(a.header["walls"], b.header["walls"]);
+  EXPECT_EQ(a.header["box"], b.header["box"]);
+  const json& walls = info["initial_world"]["walls"];
+  ASSERT_EQ(walls.size(), 4u);
+  EXPECT_EQ(walls[0]["name"], "bed");
+  EXPECT_EQ(walls[0]["adhesion"], true);
+  EXPECT_EQ(walls[1]["name"], "blade");
+  EXPECT_EQ(walls[1]["adhesion"], false);
+  EXPECT_TRUE(walls[1]["motion"]["end"].is_null());
+  EXPECT_EQ(info["initial_world"]["species"].size(), 2u);
 }
 
 }  // namespace
