@@ -6,8 +6,10 @@
 # binary from --fineflow, else $FINEFLOW_BINARY, else build/release/fineflow beside this
 # folder), so both codes read exactly the same input. Writes OUT_DIR/run.json (solver "yade"),
 # case.json, snapshots/<stage>.csv (interchange format v1, docs/formats.md) and series.csv.
-# Case types: scene. Model profiles (model.profile): "paper" and "yade_viscel"; how each part of
-# the model is realised, and how exactly, is in yade_cases/README.md.
+# Case types: scene, spreading, repose, adhesion (escape and tapoff), with the core's stages;
+# every run starts from the world the core exports (`fineflow case CASE --initial-world FILE`).
+# Model profiles (model.profile): "paper" and "yade_viscel"; how each part of the model is
+# realised, and how exactly, is in yade_cases/README.md.
 import json, math, os, socket, subprocess, sys, time, traceback
 
 # under `yade -x`, __file__ is the yade launcher and sys.argv[0] this script
@@ -66,9 +68,12 @@ class RunRecord:
         self.write()
 
 
-def canonical_case(case_file, binary):
+def canonical_case(case_file, binary, world_file):
+    """`fineflow case CASE --initial-world FILE`: the canonical case, its id, dt, and the world
+    the core starts it from (docs/case_files.md)."""
     try:
-        p = subprocess.run([binary, "case", case_file], capture_output=True, text=True, timeout=120)
+        p = subprocess.run([binary, "case", case_file, "--initial-world", world_file], capture_output=True,
+                           text=True, timeout=300)
     except OSError as e:
         raise CaseFailure("cannot run the fineflow binary %r (set --fineflow or FINEFLOW_BINARY): %s"
                           % (binary, e))
@@ -122,10 +127,32 @@ def vdw_potential(A, req, z0, gap):
 
 
 # ---------------------------------------------------------------------------------------------
-class Scene:
-    """The canonical scene case built in YADE."""
+def read_initial_world(info):
+    """The world the core starts the case from (`fineflow case --initial-world`): the snapshot's
+    box and particles, and the materials, walls' materials, vdW flags and motion beside it."""
+    w = info["initial_world"]
+    with open(w["file"]) as f:
+        header = json.loads(f.readline()[len("# fineflow-snapshot "):])
+        columns = f.readline().strip().split(",")
+        rows = [dict(zip(columns, line.strip().split(","))) for line in f if line.strip()]
+    particles = [dict(id=int(r["id"]), species=int(r["species"]), radius=float(r["radius"]), mass=float(r["mass"]),
+                      position=[float(r[k]) for k in "xyz"], velocity=[float(r[k]) for k in ("vx", "vy", "vz")],
+                      angular_velocity=[float(r[k]) for k in ("wx", "wy", "wz")]) for r in rows]
+    return dict(box=header["box"], particles=particles, species=w["species"], wall_materials=w["wall_materials"],
+                walls=[dict(wall) for wall in w["walls"]], gravity=w["gravity"])
 
-    def __init__(self, info):
+
+def cylinder_segments(radius, smallest_particle_radius, deviation=0.01):
+    """Segments of the facet polygon whose faces touch the circle at their middles and whose
+    corners lie at most `deviation` x the smallest particle radius outside it."""
+    ratio = 1 + deviation * smallest_particle_radius / radius  # 1 / cos(pi / N)
+    return max(8, int(math.ceil(math.pi / math.acos(1 / ratio))))
+
+
+class Scene:
+    """A world (from the core's export) built in YADE, with its walls' removal and motion."""
+
+    def __init__(self, info, world):
         import numpy as np
         self.np = np
         c = info["canonical"]
@@ -135,20 +162,16 @@ class Scene:
         self.slots = {k: c["model"][k] != "none" for k in ("normal", "tangential", "rolling", "adhesion")}
         if not self.slots["normal"]:
             raise CaseFailure("$.model.normal: \"none\" is not supported by the YADE runner")
-        self.materials = c["materials"]
-        self.species = [s["name"] for s in c["species"]]
-        self.species_material = [self.materials[s["material"]] for s in c["species"]]
-        self.material_names = sorted(self.materials)  # walls index materials by sorted name
-        dom = c["domain"]
-        self.lo, self.hi, self.per = dom["lo"], dom["hi"], [bool(p) for p in dom["periodic"]]
-        self.gravity = c["gravity"]
-        self.duration = c["duration"]
-        self.interval = c["output"]["interval"]
-        self.walls = c.get("walls", [])
-        self.particles = c["particles"]
+        self.species_material = world["species"]
+        self.species = [m["name"] for m in self.species_material]
+        self.wall_materials = world["wall_materials"]
+        box = world["box"]
+        self.lo, self.hi, self.per = box["lo"], box["hi"], [bool(p) for p in box["periodic"]]
+        self.gravity = list(world["gravity"])
+        self.walls = world["walls"]
+        self.particles = world["particles"]
+        self.wall_info = {}  # what run.json says about how walls were built (facet cylinders)
         for i, w in enumerate(self.walls):
-            if w["type"] == "cylinder":
-                raise CaseFailure("$.walls[%d].type: \"cylinder\" is not supported by the YADE runner yet" % i)
             if w["adhesion"] and self.slots["adhesion"] and w["type"] != "plane":
                 raise CaseFailure("$.walls[%d].adhesion: vdW with a %s wall is not supported by the YADE "
                                   "runner (planes only)" % (i, w["type"]))
@@ -183,19 +206,19 @@ class Scene:
         start, end = m["start"], m["end"]
         if t <= start:
             return [0.0] * 3
-        stop = t if end < 0 else min(t, end)
+        stop = t if end is None else min(t, end)
         return [v * (stop - start) for v in m["velocity"]]
 
     def wall_velocity(self, w, t):
         m = w["motion"]
-        moving = t >= m["start"] and (m["end"] < 0 or t < m["end"])
+        moving = t >= m["start"] and (m["end"] is None or t < m["end"])
         return list(m["velocity"]) if moving else [0.0] * 3
 
     def build(self):
-        from yade import O, utils
+        from yade import O, utils, geom
         from yade.wrapper import (ViscElMat, CohFrictMat, ForceResetter, InsertionSortCollider,
-                                  Bo1_Sphere_Aabb, Bo1_Box_Aabb, InteractionLoop, NewtonIntegrator,
-                                  PyRunner)
+                                  Bo1_Sphere_Aabb, Bo1_Box_Aabb, Bo1_Facet_Aabb, InteractionLoop,
+                                  NewtonIntegrator, PyRunner)
         import yade.wrapper as W
         self.O = O
         self.layout()
@@ -216,69 +239,129 @@ class Scene:
                                                 en=m["restitution"], frictionAngle=math.atan(m["friction"]),
                                                 density=m["density"]))
         species_mat = [yade_material(m, False) for m in self.species_material]
-        wall_mat = {name: yade_material(self.materials[name], True) for name in self.material_names}
+        wall_mat = [yade_material(m, True) for m in self.wall_materials]
 
         self.body_wall = {}    # YADE body id -> wall index
+        self.wall_bodies = {}  # wall index -> YADE body ids
         self.body_particle = {}  # YADE body id -> particle index
         extent = 100.0
-        heavy = RIGID * max(4 / 3 * math.pi * p["radius"] ** 3 * self.species_material[self.species.index(p["species"])]["density"]
-                            for p in self.particles)
+        heavy = RIGID * max(p["mass"] for p in self.particles)
+        rmin = min(p["radius"] for p in self.particles)
         for k, w in enumerate(self.walls):
             if not w["active"]:
                 continue
-            if w["type"] == "plane":
-                n = w["normal"]
-                a = [i for i in range(3) if abs(n[i]) > 1e-12][0]
-                sign = 1 if n[a] > 0 else -1
-                if self.periodic:
-                    half = [extent * self.size[i] if self.per[i] else 0.45 * self.size[i] for i in range(3)]
-                    center = [0.5 * self.size[i] for i in range(3)]
-                else:
-                    span = max(self.hi[i] - self.lo[i] for i in range(3))
-                    half = [10 * span] * 3
-                    center = [0.5 * (self.lo[i] + self.hi[i]) for i in range(3)]
-                half[a] = 2 * self.rmax  # a slab whose face on the particles' side is the plane
-                center[a] = w["point"][a] + self.shift[a] - sign * half[a]
+            if w["type"] == "cylinder":
+                # an open polygonal tube of facets: faces touch the circle at their middles, the
+                # corners lie at most 1% of the smallest particle radius outside it
+                n_seg = cylinder_segments(w["radius"], rmin)
+                corner = w["radius"] / math.cos(math.pi / n_seg)
+                center = [w["center"][a] + self.shift[a] for a in range(3)]
+                center[2] += 0.5 * w["height"]
+                bodies = geom.facetCylinder(tuple(center), corner, w["height"], segmentsNumber=n_seg, wallMask=4,
+                                            fixed=True, material=wall_mat[w["material"]])
+                self.wall_info[w["name"]] = dict(facet_segments=n_seg, facets=len(bodies),
+                                                 corner_deviation=corner - w["radius"])
             else:
-                half = list(w["half_extents"])
-                center = [w["center"][i] + self.shift[i] for i in range(3)]
-            b = utils.box(tuple(center), tuple(half), fixed=True, material=wall_mat[w["material"]])
-            b.state.mass = heavy  # ViscEl solves its dashpot for m1 m2/(m1+m2): a wall is heavy
-            self.body_wall[O.bodies.append(b)] = k
+                if w["type"] == "plane":
+                    n = w["normal"]
+                    a = [i for i in range(3) if abs(n[i]) > 1e-12][0]
+                    sign = 1 if n[a] > 0 else -1
+                    if self.periodic:
+                        half = [extent * self.size[i] if self.per[i] else 0.45 * self.size[i] for i in range(3)]
+                        center = [0.5 * self.size[i] for i in range(3)]
+                    else:
+                        span = max(self.hi[i] - self.lo[i] for i in range(3))
+                        half = [10 * span] * 3
+                        center = [0.5 * (self.lo[i] + self.hi[i]) for i in range(3)]
+                    half[a] = 2 * self.rmax  # a slab whose face on the particles' side is the plane
+                    center[a] = w["point"][a] + self.shift[a] - sign * half[a]
+                else:
+                    half = list(w["half_extents"])
+                    center = [w["center"][i] + self.shift[i] for i in range(3)]
+                bodies = [utils.box(tuple(center), tuple(half), fixed=True, material=wall_mat[w["material"]])]
+            ids = []
+            for b in bodies:
+                b.state.mass = heavy  # ViscEl solves its dashpot for m1 m2/(m1+m2): a wall is heavy
+                i = O.bodies.append(b)
+                self.body_wall[i] = k
+                ids.append(i)
+            self.wall_bodies[k] = ids
         for k, p in enumerate(self.particles):
-            s = self.species.index(p["species"])
             pos = tuple(p["position"][a] + self.shift[a] for a in range(3))
-            b = utils.sphere(pos, p["radius"], material=species_mat[s])
-            mass = 4 / 3 * math.pi * p["radius"] ** 3 * p["density"]
-            b.state.mass = mass
-            b.state.inertia = (0.4 * mass * p["radius"] ** 2,) * 3
+            b = utils.sphere(pos, p["radius"], material=species_mat[p["species"]])
+            b.state.mass = p["mass"]
+            b.state.inertia = (0.4 * p["mass"] * p["radius"] ** 2,) * 3
             b.state.vel, b.state.angVel = tuple(p["velocity"]), tuple(p["angular_velocity"])
             self.body_particle[O.bodies.append(b)] = k
         self.particle_body = {k: i for i, k in self.body_particle.items()}
+        self.particle_ids = [self.particle_body[k] for k in range(len(self.particles))]
 
         sort_axis = self.per.index(False) if False in self.per else 0
-        collider = InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Box_Aabb()], allowBiggerThanPeriod=True,
-                                         sortAxis=sort_axis, label="collider")
+        collider = InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Box_Aabb(), Bo1_Facet_Aabb()],
+                                         allowBiggerThanPeriod=True, sortAxis=sort_axis, label="collider")
+        self.newton = NewtonIntegrator(damping=0.0, gravity=tuple(self.gravity))
         if paper:
             loop = InteractionLoop(
-                [W.Ig2_Sphere_Sphere_ScGeom6D(avoidGranularRatcheting=False), W.Ig2_Box_Sphere_ScGeom6D()],
+                [W.Ig2_Sphere_Sphere_ScGeom6D(avoidGranularRatcheting=False), W.Ig2_Box_Sphere_ScGeom6D(),
+                 W.Ig2_Facet_Sphere_ScGeom6D()],
                 [W.Ip2_CohFrictMat_CohFrictMat_CohFrictPhys()],
                 [W.Law2_ScGeom6D_CohFrictPhys_CohesionMoment(useIncrementalForm=True, always_use_moment_law=True)])
             self.physics = PaperPhysics(self)
             O.engines = [ForceResetter(), collider,
                          PyRunner(command="_scene.physics.prestep()", iterPeriod=1, initRun=True), loop,
                          PyRunner(command="_scene.physics.poststep()", iterPeriod=1, initRun=True),
-                         NewtonIntegrator(damping=0.0, gravity=tuple(self.gravity))]
+                         self.newton]
         else:
-            loop = InteractionLoop([W.Ig2_Sphere_Sphere_ScGeom(), W.Ig2_Box_Sphere_ScGeom()],
+            loop = InteractionLoop([W.Ig2_Sphere_Sphere_ScGeom(), W.Ig2_Box_Sphere_ScGeom(),
+                                    W.Ig2_Facet_Sphere_ScGeom()],
                                    [W.Ip2_ViscElMat_ViscElMat_ViscElPhys()],
                                    [W.Law2_ScGeom_ViscElPhys_Basic()])
             self.physics = None
-            O.engines = [ForceResetter(), collider, loop,
-                         NewtonIntegrator(damping=0.0, gravity=tuple(self.gravity))]
-        self.moving = [(i, self.walls[k]) for i, k in self.body_wall.items()
-                       if any(v != 0 for v in self.walls[k]["motion"]["velocity"])]
+            O.engines = [ForceResetter(), collider, loop, self.newton]
+        self.refresh_motion()
         O.dt = self.dt
+
+    # changes the case runners make ---------------------------------------------------------------
+    def refresh_motion(self):
+        self.moving = [(ids, self.walls[k]) for k, ids in self.wall_bodies.items()
+                       if self.walls[k]["active"] and any(v != 0 for v in self.walls[k]["motion"]["velocity"])]
+
+    def wall_index(self, name):
+        return [w["name"] for w in self.walls].index(name)
+
+    def remove_wall(self, name):
+        """An inactive wall exerts nothing: its bodies (and their contacts) are erased."""
+        k = self.wall_index(name)
+        self.walls[k]["active"] = False
+        for i in self.wall_bodies.pop(k, []):
+            self.O.bodies.erase(i)
+            del self.body_wall[i]
+        self.refresh_motion()
+
+    def move_wall(self, name, velocity, start, end):
+        """Prescribed motion from `start` to `end` (s); the pose before is kept."""
+        w = self.walls[self.wall_index(name)]
+        w["motion"] = dict(velocity=list(velocity), start=start, end=end)
+        self.refresh_motion()
+
+    def set_gravity(self, g):
+        self.gravity = list(g)
+        self.newton.gravity = tuple(g)
+
+    def positions(self):
+        """Particle centres in case coordinates (unwrapped), one row per particle."""
+        np, O = self.np, self.O
+        x = np.array([tuple(O.bodies[i].state.pos) for i in self.particle_ids])
+        return x - np.array(self.shift)
+
+    def mean_kinetic_energy(self):
+        """As the core's settling criterion: translational + rotational, per particle."""
+        O = self.O
+        e = 0.0
+        for i in self.particle_ids:
+            st = O.bodies[i].state
+            e += 0.5 * st.mass * st.vel.squaredNorm() + 0.5 * st.inertia[0] * st.angVel.squaredNorm()
+        return e / len(self.particle_ids)
 
     def advance(self, limit):
         """Run up to `limit` steps; returns how many ran. Prescribed wall motion: each wall moves
@@ -287,11 +370,15 @@ class Scene:
         engines run inside O.step: under O.run, YADE 2023.02a aborts with a GIL error)."""
         O, t, dt = self.O, self.O.time, self.dt
         n = limit
-        for i, w in self.moving:
+        for ids, w in self.moving:
             d0, d1 = self.wall_displacement(w, t), self.wall_displacement(w, t + dt)
-            O.bodies[i].state.vel = tuple((d1[a] - d0[a]) / dt for a in range(3))
+            v = tuple((d1[a] - d0[a]) / dt for a in range(3))
+            for i in ids:
+                O.bodies[i].state.vel = v
             m = w["motion"]
             for tb in (m["start"], m["end"]):
+                if tb is None:
+                    continue
                 if tb >= t + dt * (1 - 1e-9):  # the velocity is constant until tb
                     n = min(n, max(1, int(math.floor((tb - t) / dt + 1e-9))))
                 elif tb > t:
@@ -319,8 +406,10 @@ class Scene:
             j = dict(name=w["name"], type=w["type"])
             if w["type"] == "plane":
                 j.update(point=[w["point"][a] + d[a] for a in range(3)], normal=w["normal"])
-            else:
+            elif w["type"] == "box":
                 j.update(center=[w["center"][a] + d[a] for a in range(3)], half_extents=w["half_extents"])
+            else:
+                j.update(center=[w["center"][a] + d[a] for a in range(3)], radius=w["radius"], height=w["height"])
             j.update(velocity=self.wall_velocity(w, t), active=w["active"])
             walls.append(j)
         return dict(format="fineflow-snapshot", version=1, solver="yade", stage=stage, time=t, step=step,
@@ -331,7 +420,7 @@ class Scene:
         for k, p in enumerate(self.particles):
             st = self.O.bodies[self.particle_body[k]].state
             x = [self.wrap(st.pos[a] - self.shift[a], a) for a in range(3)]
-            rows.append("%d,%d,%s" % (k, self.species.index(p["species"]), ",".join(
+            rows.append("%d,%d,%s" % (p["id"], p["species"], ",".join(
                 "%.17g" % v for v in [p["radius"], st.mass] + x + list(st.vel) + list(st.angVel))))
         partial = path + ".partial"
         with open(partial, "w") as f:
@@ -362,52 +451,270 @@ class Scene:
         nan = float("nan")
         return [kt, kr, grav, en, es, er, vdw, nan, nan, nan, nan, nan, nan]
 
-    def run(self, out_dir, record):
-        O = self.O
-        total = int(math.ceil(self.duration / self.dt - 1e-9))
-        every = max(1, int(round(self.interval / self.dt))) if self.interval > 0 else total
-        record.data.update(dt=self.dt, particles=len(self.particles), total_steps=total)
-        record.write()
+
+
+class Output:
+    """The run folder's stages: a snapshot and a series row each, the list kept in run.json (as
+    the core's StageLog), and the steps and compute time of every engine that ran."""
+
+    def __init__(self, out_dir, record):
+        self.dir, self.record = out_dir, record
         os.makedirs(os.path.join(out_dir, "snapshots"), exist_ok=True)
-        series = open(os.path.join(out_dir, "series.csv"), "w")
-        series.write(SERIES_COLUMNS + "\n")
+        self.series = open(os.path.join(out_dir, "series.csv"), "w")
+        self.series.write(SERIES_COLUMNS + "\n")
+        self.stages = []
+        self.compute = 0.0
+        self.steps = 0             # over every engine (escape rounds)
+        self.particle_steps = 0.0
+        self.last_print = time.monotonic()
 
-        def sample(step):
-            series.write(",".join(["%.17g" % O.time, str(step)] + ["%.17g" % v for v in self.energies()]) + "\n")
-            series.flush()
+    def stage(self, scene, name):
+        O = scene.O
+        scene.write_snapshot(os.path.join(self.dir, "snapshots", name + ".csv"), name, O.iter)
+        self.sample(scene)
+        self.stages.append(name)
+        self.record.data["stages"] = self.stages
+        self.record.write()
 
-        stages = []
-        def stage(name, step):
-            stages.append(name)
-            self.write_snapshot(os.path.join(out_dir, "snapshots", name + ".csv"), name, step)
+    def sample(self, scene):
+        O = scene.O
+        self.series.write(",".join(["%.17g" % O.time, str(O.iter)] + ["%.17g" % v for v in scene.energies()]) + "\n")
+        self.series.flush()
 
-        index, step = 0, 0
-        stage("t%04d" % index, 0)
-        index += 1
-        sample(0)
-        compute = 0.0
-        last_print = time.monotonic()
-        while step < total:
-            target = min(total, (step // every + 1) * every)
-            t0 = time.perf_counter()
-            while step < target:
-                n = self.advance(target - step)
-                step += n
-            compute += time.perf_counter() - t0
-            if step % every == 0 and step != total:
-                stage("t%04d" % index, step)
-                index += 1
-                sample(step)
-            if time.monotonic() - last_print > 2.0 or step == total:
-                last_print = time.monotonic()
-                sys.stderr.write("[yade scene] step %d/%d (%.1f%%) t=%.4g s  %.3g particle-steps/s\n"
-                                 % (step, total, 100.0 * step / total, O.time,
-                                    len(self.particles) * step / compute if compute > 0 else 0))
-        sample(step)
-        stage("final", step)
-        series.close()
-        record.data.update(steps=total, simulated_time=O.time, compute_seconds=compute, stages=stages,
-                           particle_steps_per_second=len(self.particles) * total / compute if compute > 0 else 0.0)
+    def run(self, scene, n, label=""):
+        """Exactly n steps of the scene (wall motion handled by Scene.advance)."""
+        t0 = time.perf_counter()
+        done = 0
+        while done < n:
+            done += scene.advance(n - done)
+        dt = time.perf_counter() - t0
+        self.compute += dt
+        self.steps += n
+        self.particle_steps += n * len(scene.particles)
+        if time.monotonic() - self.last_print > 5.0:
+            self.last_print = time.monotonic()
+            sys.stderr.write("[yade %s] step %d, t = %.4g s, %.3g particle-steps/s\n"
+                             % (label, scene.O.iter, scene.O.time, self.particle_steps / max(self.compute, 1e-9)))
+
+    def finish(self, scene):
+        self.series.close()
+        self.record.data.update(steps=self.steps, simulated_time=scene.O.time, compute_seconds=self.compute,
+                                stages=self.stages,
+                                particle_steps_per_second=self.particle_steps / self.compute if self.compute > 0 else 0.0)
+
+
+def run_scene(scene, out, record):
+    c = scene.case
+    O = scene.O
+    total = int(math.ceil(c["duration"] / scene.dt - 1e-9))
+    interval = c["output"]["interval"]
+    every = max(1, int(round(interval / scene.dt))) if interval > 0 else total
+    record.data.update(total_steps=total)
+    index, step = 0, 0
+    out.stage(scene, "t%04d" % index)
+    index += 1
+    while step < total:
+        target = min(total, (step // every + 1) * every)
+        out.run(scene, target - step, "scene")
+        step = target
+        if step % every == 0 and step != total:
+            out.stage(scene, "t%04d" % index)
+            index += 1
+    out.stage(scene, "final")
+
+
+def settle(scene, out, record, deposition, phase, check_every=200):
+    """The core's settle_phase: until the mean kinetic energy per particle is below
+    deposition.ke_threshold, checked every 200 steps once deposition.min_time has passed, or
+    until deposition.max_time; the outcome goes to run.json under deposition.<phase>."""
+    O = scene.O
+    t0, s0 = O.time, O.iter
+    while True:
+        k = O.iter - s0
+        if k > 0 and k % check_every == 0:
+            ke = scene.mean_kinetic_energy()
+            elapsed = O.time - t0
+            if (ke < deposition["ke_threshold"] and elapsed >= deposition["min_time"]) or elapsed >= deposition["max_time"]:
+                settled = ke < deposition["ke_threshold"] and elapsed >= deposition["min_time"]
+                record.data.setdefault("deposition", {})[phase] = dict(
+                    settled=settled, mean_kinetic_energy=ke, threshold=deposition["ke_threshold"],
+                    time=O.time - t0, steps=k)
+                record.write()
+                if not settled:
+                    sys.stderr.write("run_case.py: warning: %s did not settle: mean kinetic energy %.3g J per particle "
+                                     "is above deposition.ke_threshold %.3g J after deposition.max_time %.3g s; "
+                                     "recorded as settled: false\n" % (phase, ke, deposition["ke_threshold"],
+                                                                        deposition["max_time"]))
+                return settled
+        out.run(scene, check_every - k % check_every, phase)
+
+
+def run_spreading(scene, out, record, info):
+    """core/cases/spreading.cpp: inserted, settled (deposited), the front wall and the gap
+    closure removed, the blade moving at V with stages every stage_spacing of travel, until no
+    particle is ahead of the blade within ahead_window or at the maximum travel."""
+    c = scene.case
+    O = scene.O
+    np = scene.np
+    sp, blade = c["spreading"], c["blade"]
+    record.data["fine_particles"] = sum(1 for p in scene.particles if p["species"] == 1)
+    out.stage(scene, "inserted")
+    settle(scene, out, record, c["deposition"], "pile")
+    out.stage(scene, "deposited")
+    if sp["stop_after_deposition"]:
+        record.data["end_reason"] = "stop after deposition"
+        return
+    V = blade["speed"]
+    scene.remove_wall("front_wall")
+    scene.remove_wall("gap_closure")
+    scene.move_wall("blade", [V, 0.0, 0.0], O.time, O.time + sp["max_travel"] / V)
+    t_start, s0 = O.time, O.iter
+    total = int(math.ceil(sp["max_travel"] / V / scene.dt))
+    check_every, next_stage = 100, 1
+    radius = np.array([p["radius"] for p in scene.particles])
+    end_reason = "maximum travel"
+    while True:
+        s = O.iter - s0
+        if s > 0 and (s % check_every == 0 or s >= total):
+            travel = V * (O.time - t_start)
+            while next_stage <= sp["stages"] and travel >= next_stage * sp["stage_spacing"]:
+                out.stage(scene, "blade_%d" % next_stage)
+                next_stage += 1
+            x = scene.positions()[:, 0]
+            if not np.any((x > travel) & (x - radius < travel + sp["ahead_window"])):
+                end_reason = "no particle ahead of the blade"
+                break
+            if s >= total:
+                break
+        out.run(scene, min(check_every - s % check_every, total - s) if s < total else 1, "spreading")
+    travel = V * (O.time - t_start)
+    record.data.update(end_reason=end_reason, blade_travel=travel)
+    out.stage(scene, "final")
+    sys.stderr.write("spreading: ended (%s) at blade travel %.4g m\n" % (end_reason, travel))
+
+
+def run_repose(scene, out, record, info):
+    """core/cases/repose.cpp: inserted, settled in the cylinder (filled), the cylinder lifted at
+    lift_speed until its bottom edge is one largest diameter above the column (lifted), removed,
+    the heap settled (final)."""
+    c = scene.case
+    O = scene.O
+    out.stage(scene, "inserted")
+    settle(scene, out, record, c["deposition"], "fill")
+    out.stage(scene, "filled")
+    radius = scene.np.array([p["radius"] for p in scene.particles])
+    top = max(0.0, float(scene.np.max(scene.positions()[:, 2] + radius)))
+    lift = top + info["powder"]["d_max"]
+    speed = c["cylinder"]["lift_speed"]
+    scene.move_wall("cylinder", [0.0, 0.0, speed], O.time, O.time + lift / speed)
+    record.data["lift_distance"] = lift
+    out.run(scene, int(math.ceil(lift / speed / scene.dt)), "lift")
+    out.stage(scene, "lifted")
+    scene.remove_wall("cylinder")
+    settle(scene, out, record, c["deposition"], "heap")
+    out.stage(scene, "final")
+
+
+def run_tapoff(scene, out, record, info):
+    """core/cases/adhesion.cpp (tap-off): the layer settles on the plate (settled); gravity off,
+    the plate moves away at tap_speed for tap_time (final)."""
+    c = scene.case
+    O = scene.O
+    settle(scene, out, record, c["deposition"], "layer")
+    out.stage(scene, "settled")
+    scene.set_gravity([0.0, 0.0, 0.0])
+    t = c["tapoff"]
+    scene.move_wall("bed", [0.0, 0.0, -t["tap_speed"]], O.time, O.time + t["tap_time"])
+    out.run(scene, int(math.ceil(t["tap_time"] / scene.dt)), "tap")
+    out.stage(scene, "final")
+
+
+def escape_round(scene, out, escape_time):
+    """core/cases/adhesion.cpp run_escape_round: after every step, a particle beyond the vdW
+    range (Req/4 = r/4 for the bed) moving away has escaped (+1), one moving back has adhered
+    (-1); until all are decided or escape.time has passed."""
+    O = scene.O
+    n = len(scene.particles)
+    outcome = [0] * n
+    decided = 0
+    limit = int(math.ceil(escape_time / scene.dt))
+    radius = [p["radius"] for p in scene.particles]
+    ids = [p["id"] for p in scene.particles]
+    s = 0
+    while s < limit and decided < n:
+        out.run(scene, 1, "escape")
+        s += 1
+        for k in range(n):
+            if outcome[ids[k]] != 0:
+                continue
+            st = O.bodies[scene.particle_ids[k]].state
+            gap = st.pos[2] - scene.shift[2] - radius[k]
+            if gap > 0.25 * radius[k] and st.vel[2] > 0:
+                outcome[ids[k]] = 1
+                decided += 1
+            elif st.vel[2] < 0:
+                outcome[ids[k]] = -1
+                decided += 1
+    return outcome
+
+
+def run_escape(info, case_file, binary, out, record, work_dir):
+    """core/cases/adhesion.cpp run_escape: rounds of radii, each a new world (the core's
+    escape_world for those radii, exported by `fineflow case` from the case file with
+    escape.radii replaced, so positions, launch speeds and dt are the core's), refined between
+    the largest adhering and the smallest escaping radius."""
+    from yade import O
+    c = info["canonical"]
+    e = c["escape"]
+    with open(case_file) as f:
+        user_case = json.load(f)
+    listed = user_case.get("escape", {}).get("radii")
+    radii = sorted(c["escape"]["radii"])
+    rounds, lo, hi = [], 0.0, 0.0
+    scene = None
+    for k in range(e["refine_rounds"] + 1):
+        variant = json.loads(json.dumps(user_case))
+        if k == 0 and listed is not None:
+            # the listed radii as given (units, digits), in ascending order as the core runs them
+            order = sorted(range(len(listed)), key=lambda i: c["escape"]["radii"][i])
+            variant["escape"]["radii"] = [listed[i] for i in order]
+        elif k > 0:
+            variant.setdefault("escape", {})["radii"] = radii
+        round_file = os.path.join(work_dir, "escape_round_%d.json" % k)
+        with open(round_file, "w") as f:
+            json.dump(variant, f)
+        round_info = canonical_case(round_file, binary, os.path.join(work_dir, "escape_round_%d.csv" % k))
+        if k > 0:
+            O.reset()
+        scene = Scene(round_info, read_initial_world(round_info))
+        globals()["_scene"] = scene
+        import builtins
+        builtins._scene = scene
+        scene.build()
+        if k == 0:
+            record.data.update(dt=scene.dt, dt_critical=round_info["dt_critical"], particles=len(scene.particles))
+        radii = [p["radius"] for p in scene.particles]
+        outcome = escape_round(scene, out, e["time"])
+        rounds.append([dict(radius=r, outcome="escaped" if o > 0 else "adhered" if o < 0 else "undecided")
+                       for r, o in zip(radii, outcome)])
+        out.stage(scene, "round_%d" % k)
+        for r, o in zip(radii, outcome):
+            if o < 0:
+                lo = max(lo, r)
+            if o > 0:
+                hi = r if hi == 0.0 else min(hi, r)
+        record.data["escape"] = dict(rounds=rounds, bracket=[lo, hi])
+        record.write()
+        if not (lo > 0.0 and hi > lo):
+            sys.stderr.write("escape test: no bracket after round %d (all radii %s); refinement stops\n"
+                             % (k, "adhered" if lo > 0.0 else "escaped"))
+            break
+        if k == e["refine_rounds"]:
+            break
+        m = e["radii_per_round"]
+        radii = [lo + (hi - lo) * i / (m + 1) for i in range(1, m + 1)]
+    out.stage(scene, "final")
+    return scene
 
 
 class PaperPhysics:
@@ -420,11 +727,11 @@ class PaperPhysics:
         self.np = np
         n = len(scene.particles)
         self.radius = np.array([p["radius"] for p in scene.particles])
-        self.mass = np.array([4 / 3 * math.pi * p["radius"] ** 3 * p["density"] for p in scene.particles])
-        self.spec = [scene.species.index(p["species"]) for p in scene.particles]
+        self.mass = np.array([p["mass"] for p in scene.particles])
+        self.spec = [p["species"] for p in scene.particles]
         mats = scene.species_material
         self.pair_mix = [[mix(a, b) for b in mats] for a in mats]
-        self.wall_mix = [{name: mix(a, scene.materials[name]) for name in scene.material_names} for a in mats]
+        self.wall_mix = [[mix(a, w) for w in scene.wall_materials] for a in mats]
         self.vdw = scene.slots["adhesion"]
         self.rolling = scene.slots["rolling"]
         self.tangential = scene.slots["tangential"]
@@ -447,7 +754,7 @@ class PaperPhysics:
             self.period = np.array([scene.hi[a] - scene.lo[a] if scene.per[a] else 0.0 for a in range(3)])
             self.adhesive_planes = []
             for k, w in enumerate(scene.walls):
-                if w["type"] == "plane" and w["adhesion"] and w["active"]:
+                if w["type"] == "plane" and w["adhesion"]:
                     self.adhesive_planes.append((k, np.array([self.wall_mix[s][w["material"]]["hamaker"] for s in self.spec]),
                                                  np.array([self.wall_mix[s][w["material"]]["z0"] for s in self.spec])))
 
@@ -560,6 +867,8 @@ class PaperPhysics:
             O.forces.addF(int(self.bodies[self.iu[q]]), f)
             O.forces.addF(int(self.bodies[self.ju[q]]), -f)
         for k, A, Z in self.adhesive_planes:
+            if not self.s.walls[k]["active"]:
+                continue
             normal, gap = self.plane_gaps(x, k)
             for p in np.nonzero((gap > 0) & (gap <= 0.25 * self.radius))[0]:
                 F = vdw_force(A[p], self.radius[p], Z[p], gap[p])
@@ -573,6 +882,8 @@ class PaperPhysics:
         e = sum(vdw_potential(self.A[q], self.req[q], self.z0[q], gap[q]) for q in range(len(gap))
                 if gap[q] < 0.25 * self.req[q])
         for k, A, Z in self.adhesive_planes:
+            if not self.s.walls[k]["active"]:
+                continue
             _, g = self.plane_gaps(x, k)
             e += sum(vdw_potential(A[p], self.radius[p], Z[p], g[p]) for p in range(len(g))
                      if g[p] < 0.25 * self.radius[p])
@@ -595,28 +906,43 @@ def main(argv):
     case_file, out_dir = args
     os.makedirs(out_dir, exist_ok=True)
     record = RunRecord(out_dir, case_file)
+    import tempfile
+    work_dir = tempfile.mkdtemp(prefix="run_case_")
     try:
-        info = canonical_case(case_file, binary)
+        info = canonical_case(case_file, binary, os.path.join(work_dir, "initial_world.csv"))
         c = info["canonical"]
-        record.data.update(case_id=info["case_id"], case_type=info["case_type"], seed=c.get("seed", 0),
-                           model_profile=c["model"]["profile"], dt_critical=info.get("dt_critical"))
+        case_type = info["case_type"]
+        mode = c.get("mode") if case_type == "adhesion" else None
+        record.data.update(case_id=info["case_id"], case_type=case_type, seed=c.get("seed", 0),
+                           model_profile=c["model"]["profile"], dt=info["dt"], dt_critical=info.get("dt_critical"))
         with open(os.path.join(out_dir, "case.json"), "w") as f:
             json.dump(c, f, indent=2, sort_keys=True)
             f.write("\n")
         record.write()
-        if info["case_type"] != "scene":
-            raise CaseFailure("$.case_type: \"%s\" is not supported by the YADE runner yet (scene only)"
-                              % info["case_type"])
-        scene = Scene(info)
-        globals()["_scene"] = scene
-        import builtins
-        builtins._scene = scene  # PyRunner commands run in YADE's __main__ namespace
-        scene.build()
-        scene.run(out_dir, record)
+        out = Output(out_dir, record)
+        if mode == "escape":
+            scene = run_escape(info, case_file, binary, out, record, work_dir)
+        else:
+            scene = Scene(info, read_initial_world(info))
+            globals()["_scene"] = scene
+            import builtins
+            builtins._scene = scene  # PyRunner commands run in YADE's __main__ namespace
+            scene.build()
+            record.data.update(particles=len(scene.particles), walls_built=scene.wall_info)
+            record.write()
+            sys.stderr.write("run_case.py: %s case %s in YADE: %d particles, dt = %.3g s, profile %s\n"
+                             % (case_type, info["case_id"], len(scene.particles), scene.dt, scene.profile))
+            runner = dict(scene=lambda: run_scene(scene, out, record),
+                          spreading=lambda: run_spreading(scene, out, record, info),
+                          repose=lambda: run_repose(scene, out, record, info),
+                          adhesion=lambda: run_tapoff(scene, out, record, info))[case_type]
+            runner()
+        out.finish(scene)
         record.finish("completed")
-        sys.stdout.write("run_case.py: %s case %s completed in YADE: %d steps, %.4g particle-steps/s, run "
-                         "record %s\n" % (info["case_type"], info["case_id"], record.data["steps"],
-                                          record.data["particle_steps_per_second"], record.file))
+        sys.stdout.write("run_case.py: %s case %s completed in YADE: %d steps, %.4g particle-steps/s, stages %s, "
+                         "run record %s\n" % (case_type, info["case_id"], record.data["steps"],
+                                              record.data["particle_steps_per_second"], " ".join(out.stages),
+                                              record.file))
         return 0
     except CaseFailure as e:
         record.finish("failed", str(e))
@@ -626,6 +952,9 @@ def main(argv):
         record.finish("failed", "%s: %s" % (type(e).__name__, e))
         traceback.print_exc()
         return 2
+    finally:
+        import shutil
+        shutil.rmtree(work_dir, ignore_errors=True)
 
 
 if __name__ == "__main__":
