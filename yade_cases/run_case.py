@@ -784,7 +784,10 @@ class PaperPhysics:
         else:
             candidates = [O.interactions[a, b] for a, b in self.ended if O.interactions.has(a, b)]
         self.ended = []
+        walls = self.s.body_wall
         for i in candidates:
+            if i.id1 in walls and i.id2 in walls:
+                continue  # touching walls (the blade and the gap closure): never a contact
             if not i.isReal and i.phys is None:
                 i.phys = self.physics_of(i.id1, i.id2)
 
