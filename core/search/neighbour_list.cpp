@@ -96,7 +96,12 @@ void NeighbourList::build(const Particles& p, const PeriodicBox& box,
       for (int i = 0; i < n; ++i) members[fill[cell_of[i]]++] = i;
     }
     std::vector<std::vector<std::pair<int, int>>> stencil(total_cells);
-    std::vector<std::pair<int, int>> found;
+    struct Found {
+      double gap;
+      int j, code;
+      bool operator<(const Found& o) const { return gap != o.gap ? gap < o.gap : j != o.j ? j < o.j : code < o.code; }
+    };
+    std::vector<Found> found;
     for (int i = 0; i < n; ++i) {
       auto& cells = stencil[cell_of[i]];
       if (cells.empty()) cells = grid.neighbours(grid.coordinates(p.x[i]));
@@ -107,11 +112,14 @@ void NeighbourList::build(const Particles& p, const PeriodicBox& box,
           const int j = members[m];
           if (j <= i) continue;
           const double cut = pair_cutoff(slots, p.radius[i], p.radius[j], skin);
-          if ((p.x[j] + s - p.x[i]).squaredNorm() < cut * cut) found.emplace_back(j, code);
+          const double d2 = (p.x[j] + s - p.x[i]).squaredNorm();
+          if (d2 < cut * cut) found.push_back({std::sqrt(d2) - p.radius[i] - p.radius[j], j, code});
         }
       }
+      // Nearest first: a row's touching pairs, then the vdW-only ones, then the rest, so the
+      // force loop's branches on them run in long predictable stretches.
       std::sort(found.begin(), found.end());
-      for (const auto& [j, code] : found) {
+      for (const auto& [gap, j, code] : found) {
         partner.push_back(j);
         image.push_back(std::uint8_t(code));
       }
