@@ -10,7 +10,7 @@ from pathlib import Path
 # report, drift and compare load scipy and matplotlib: imported where used, so a study starts fast
 from .runner import Job, Options, Runner, read_json
 from .solvers import CommandError, Fineflow, source_code_version
-from .sweeps import STUDIES, SWEEPS
+from .sweeps import STUDIES, STUDY_SWEEPS
 
 
 def _only(values: list[str] | None) -> list[str] | None:
@@ -172,7 +172,9 @@ def main(argv=None) -> int:
     s.add_argument("--db", default="fineflow.db", help="results database (default fineflow.db)")
     s.add_argument("--runs", default="runs", help="run folders and case files (default runs/)")
     s.add_argument("--report", default="report", help="report directory (default report/)")
-    s.add_argument("--only", action="append", metavar="SWEEP", help=f"only these sweeps ({', '.join(SWEEPS)}); repeat or comma-separate")
+    sweeps_help = "; ".join(f"{study}: {', '.join(names)}" for study, names in STUDY_SWEEPS.items())
+    s.add_argument("--only", action="append", metavar="SWEEP",
+                   help=f"only these sweeps ({sweeps_help}); repeat or comma-separate")
     s.add_argument("--solver", default="core", choices=["core", "yade", "both"])
     s.add_argument("--fineflow", default=None, help="the fineflow binary (default build/release/fineflow)")
     s.add_argument("--yade", default="yade", help="the yade command (default yade)")

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 from . import paper_values as paper
 from . import quantities as q
 from .db import Run
+from .solvers import same_code_version
 from .stats import Estimate, estimate
 
 
@@ -53,7 +54,7 @@ def select_runs(runs: list[Run], solver: str = "core", code_version: str | None 
     for r in runs:
         if r.solver != solver or r.status != "completed":
             continue
-        if code_version is not None and r.code_version != code_version:
+        if code_version is not None and not same_code_version(code_version, r.code_version):
             continue
         best[r.case_id] = r
     return list(best.values())

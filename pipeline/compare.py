@@ -9,6 +9,7 @@ from pathlib import Path
 from . import db as results
 from .drift import load_tolerances
 from .points import point_key, point_label
+from .solvers import same_code_version
 from .stats import Estimate, difference, estimate
 
 
@@ -36,7 +37,7 @@ class Throughput:
 def compare(db_path: Path, code_version: str | None = None, tolerances: Path | None = None):
     rel_tol = load_tolerances(tolerances).get("compare_rel_tolerance", 0.01)
     runs = [r for r in results.load_runs(db_path, status="completed")
-            if code_version is None or r.code_version == code_version]
+            if code_version is None or same_code_version(code_version, r.code_version)]
     newest: dict[tuple, object] = {}
     for r in runs:
         newest[(r.case_id, r.solver)] = r

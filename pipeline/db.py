@@ -9,6 +9,7 @@ import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from .solvers import same_code_version
 from .sweeps import sweep_of_canonical
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "results_db" / "python"))
@@ -21,8 +22,8 @@ def completed_cases(path: Path, solver: str, code_version: str) -> set[str]:
     """Case ids with a completed run of `solver` under `code_version` that has metrics."""
     if not Path(path).exists():
         return set()
-    rows = fr.metrics(path, solver=solver, code_version=code_version, status="completed")
-    return {r["case_id"] for r in rows}
+    rows = fr.metrics(path, solver=solver, status="completed")
+    return {r["case_id"] for r in rows if same_code_version(code_version, r["code_version"])}
 
 
 @dataclass

@@ -11,6 +11,7 @@ from . import db as results
 from . import paper_values as paper
 from .analysis import comparison_table, select_runs, sweep_x
 from .figures import draw_all
+from .solvers import same_code_version
 
 
 def _yes_no(v) -> str:
@@ -47,7 +48,7 @@ def build(db_path: Path, out_dir: Path, study: str | None = None, solver: str = 
                         compilers.get((r.code_version, r.commit, int(r.dirty), r.build_type), "")) for r in chosen})
     hosts = sorted({r.host for r in chosen})
     solvers = sorted({(r.solver, r.solver_version) for r in chosen})
-    failed = [r for r in all_runs if r.status == "failed" and (code_version is None or r.code_version == code_version)]
+    failed = [r for r in all_runs if r.status == "failed" and (code_version is None or same_code_version(code_version, r.code_version))]
     failed_ids = {(r.case_id, r.solver) for r in failed}
     extra_failures = [f for f in (pipeline_failures or []) if (f.get("case_id"), f.get("solver")) not in failed_ids]
     cost = sorted(chosen, key=lambda r: (r.sweep or "", str(sweep_x(r)), r.seed or 0))

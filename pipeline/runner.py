@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from . import db as results
-from .solvers import CommandError, Fineflow, spawn, yade_run_argv
+from .solvers import CommandError, Fineflow, same_code_version, spawn, yade_run_argv
 from .sweeps import CaseSpec
 
 
@@ -124,7 +124,7 @@ class Runner:
     # -- what is already done -----------------------------------------------------------------
     def completed_here(self, job: Job) -> bool:
         run = read_json(job.run_dir / "run.json")
-        return bool(run and run.get("status") == "completed" and run.get("code_version") == self.o.code_version)
+        return bool(run and run.get("status") == "completed" and same_code_version(self.o.code_version, run.get("code_version")))
 
     def completed_in_db(self, job: Job) -> bool:
         if job.solver not in self._completed_in_db:  # read once: only runs ingested before this study count
@@ -201,7 +201,9 @@ class Runner:
             env = None
         else:
             argv = yade_run_argv(job.case_file, job.run_dir, self.o.yade)
-            env = dict(os.environ, OMP_NUM_THREADS=str(self.o.threads))
+            # run_case.py asks `fineflow case` for the case id and initial world: the same binary
+            # as the core runs, so both solvers' runs carry the same case id
+            env = dict(os.environ, OMP_NUM_THREADS=str(self.o.threads), FINEFLOW_BINARY=self.ff.path)
         job.log.unlink(missing_ok=True)
         with self.lock:
             if self.stopping:
@@ -219,7 +221,7 @@ class Runner:
 
     def _note_binary_version(self, run: dict) -> None:
         version = run.get("code_version")
-        if version and version != self.o.code_version and not self.stale_binary_warned:
+        if version and not same_code_version(self.o.code_version, version) and not self.stale_binary_warned:
             self.stale_binary_warned = True
             self._say(f"pipeline: warning: the solver wrote code_version {version!r} but the current code version "
                       f"is {self.o.code_version!r}: rebuild (cmake --build build/release), or resume will run "

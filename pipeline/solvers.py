@@ -7,6 +7,7 @@ from __future__ import annotations
 import ctypes
 import json
 import os
+import re
 import signal
 import subprocess
 from pathlib import Path
@@ -92,3 +93,20 @@ def source_code_version(root: Path = REPO_ROOT) -> str:
         return _check(["git", "-C", str(root), "describe", "--always", "--tags", "--dirty", "--abbrev=12"]).strip()
     except CommandError:
         return "unknown"
+
+
+_DESCRIBE = re.compile(r"^(?:(?P<tag>.+)-(?P<ahead>\d+)-g)?(?P<hash>[0-9a-f]{7,40})(?P<dirty>-dirty)?$")
+
+
+def same_code_version(expected: str | None, recorded: str | None) -> bool:
+    """Whether a run's recorded code_version is `expected`. `git describe` strings that differ
+    only in how far the commit hash is abbreviated name the same code: the core bakes in
+    `--abbrev=12`, yade_cases/run_case.py records git's default abbreviation (7+ digits)."""
+    if expected is None or recorded is None:
+        return expected == recorded
+    if expected == recorded:
+        return True
+    a, b = _DESCRIBE.match(expected), _DESCRIBE.match(recorded)
+    if not a or not b or (a["tag"], a["ahead"], a["dirty"]) != (b["tag"], b["ahead"], b["dirty"]):
+        return False
+    return a["hash"].startswith(b["hash"]) or b["hash"].startswith(a["hash"])

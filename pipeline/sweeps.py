@@ -117,13 +117,84 @@ def paper_study(scale: str = "quick", seeds: int = 3, only: list[str] | None = N
     return cases
 
 
-STUDIES = {"paper": paper_study}
+# The cross-code study (issue 5, "Outside CI, through the pipeline"): the same case files run by
+# the core and by YADE (yade_cases/run_case.py), compared by `pipeline compare`. Sized so that no
+# YADE run takes more than ~15 min here (yade_cases/README.md throughputs; docs/pipeline.md).
+CROSSCODE_SWEEPS = ("viscel_deposition", "viscel_spreading", "viscel_repose", "paper_spreading")
+CROSSCODE_NAME = "crosscode"  # the first word of every cross-code case's name: how the database tells them apart
+CROSSCODE_DEPOSITION_PSI = 4.0  # with fines, so the deposition is not the spreading case's own deposited stage
+VISCEL_MODEL = {"profile": "yade_viscel", "rolling": "none", "adhesion": "none"}
+# yade_viscel has no rolling resistance: a heap never comes to rest, so each settling phase runs
+# to max_time (0.3 s: ~1.3e6 steps each at quick scale, YADE about half an hour); 20 ms each
+# keeps a quick repose at ~0.8e6 steps (~6 min in YADE), as the hand-run comparison did
+VISCEL_REPOSE_SETTLE_CAP = "20 ms"
+# a deposition with fines (dt ~1e-7 s) that is not at rest by 50 ms stops there (settled: false
+# in run.json): at most ~5e5 steps, ~5 min in YADE for the ~300 particles at Psi = 4%
+VISCEL_DEPOSITION_CAP = "50 ms"
+# the paper profile costs YADE ~5e4 particle-steps/s (Python engines): the full smoke spreading
+# would take about an hour, so it is shortened as the CI spreading test (deposition 4 ms, 2 blade
+# stages 50 um apart, 150 um of travel: ~9e4 steps, ~2 min)
+PAPER_SPREADING_SHORT = {"deposition": {"max_time": "4 ms"},
+                         "spreading": {"stages": 2, "stage_spacing": "50 um", "max_travel": "150 um"}}
+
+
+def crosscode_study(scale: str = "quick", seeds: int = 3, only: list[str] | None = None) -> list[CaseSpec]:
+    """The cross-code cases: deposition (Psi = 4%, stopped after deposition), spreading
+    (Psi = 0) and repose in `yade_viscel` at `scale`, and the spreading in `paper` at smoke
+    scale whatever `scale` is (shortened); seeds 1..seeds each."""
+    if scale not in SCALES:
+        raise ValueError(f"--scale: is {scale!r}, allowed {', '.join(SCALES)}")
+    if seeds < 1:
+        raise ValueError(f"--seeds: is {seeds}, allowed >= 1")
+    chosen = list(only) if only else list(CROSSCODE_SWEEPS)
+    for name in chosen:
+        if name not in CROSSCODE_SWEEPS:
+            raise ValueError(f"--only: is {name!r}, allowed {', '.join(CROSSCODE_SWEEPS)}")
+    cases: list[CaseSpec] = []
+    for sweep in CROSSCODE_SWEEPS:
+        if sweep not in chosen:
+            continue
+        for seed in range(1, seeds + 1):
+            if sweep == "viscel_deposition":
+                psi, case_scale = CROSSCODE_DEPOSITION_PSI, scale
+                doc = {"case_type": "spreading", "fine_fraction": round(psi / 100.0, 12), "model": dict(VISCEL_MODEL),
+                       "deposition": {"max_time": VISCEL_DEPOSITION_CAP}, "spreading": {"stop_after_deposition": True}}
+            elif sweep == "viscel_spreading":
+                psi, case_scale = 0.0, scale
+                doc = {"case_type": "spreading", "fine_fraction": 0.0, "model": dict(VISCEL_MODEL)}
+            elif sweep == "viscel_repose":
+                psi, case_scale = None, scale
+                doc = {"case_type": "repose", "model": dict(VISCEL_MODEL),
+                       "deposition": {"max_time": VISCEL_REPOSE_SETTLE_CAP}}
+            else:
+                psi, case_scale = 0.0, "smoke"
+                doc = {"case_type": "spreading", "fine_fraction": 0.0, "model": {"profile": "paper"},
+                       **{k: dict(v) for k, v in PAPER_SPREADING_SHORT.items()}}
+            what = sweep.replace("_", " ") + ("" if psi is None else f" Psi={psi:g}%")
+            doc.update(name=f"{CROSSCODE_NAME} {what}", scale=case_scale, seed=seed)
+            psi_part = "" if psi is None else f"-psi{_psi_label(psi)}"
+            cases.append(CaseSpec(f"{CROSSCODE_NAME}-{sweep}{psi_part}-{case_scale}-s{seed}", sweep,
+                                  "profile", doc["model"]["profile"], seed, doc))
+    return cases
+
+
+STUDIES = {"paper": paper_study, "crosscode": crosscode_study}
+STUDY_SWEEPS = {"paper": SWEEPS, "crosscode": CROSSCODE_SWEEPS}
 
 
 def sweep_of_canonical(canonical: dict) -> str | None:
     """The sweep a canonical case belongs to, from its parameters alone (the database keeps the
-    canonical form, not our labels)."""
+    canonical form, not our labels). A cross-code case belongs to its own sweep, never to the
+    paper's (its yade_viscel physics or shortened run would pollute the paper's figures)."""
     kind = canonical.get("case_type")
+    if str(canonical.get("name", "")).split(" ")[0] == CROSSCODE_NAME:
+        if canonical.get("model", {}).get("profile") == "paper":
+            return "paper_spreading"
+        if kind == "spreading":
+            return "viscel_deposition" if canonical.get("spreading", {}).get("stop_after_deposition") else "viscel_spreading"
+        return "viscel_repose" if kind == "repose" else None
+    if canonical.get("model", {}).get("profile", "paper") != "paper":
+        return None  # not a paper-study case
     if kind == "spreading":
         return "force_ratios" if canonical.get("spreading", {}).get("stop_after_deposition") else "spreading"
     if kind == "repose":
