@@ -62,6 +62,12 @@ def plan(args, ff: Fineflow, out=sys.stderr) -> tuple[list[Job], str, str | None
     return jobs, f"{args.study}-{args.scale}", binary_version
 
 
+def compares_with_paper(study: str | None) -> bool:
+    """A report on the paper study (or on every run) compares with the paper and draws its
+    figures; one on another study (`crosscode-quick`: not the paper's cases) does not."""
+    return study is None or study.split("-")[0] == "paper"
+
+
 def cmd_study(args) -> int:
     ff = Fineflow(args.fineflow)
     try:
@@ -104,7 +110,8 @@ def cmd_study(args) -> int:
             failures = [{"label": j.spec.label, "case_id": j.case_id, "solver": j.solver, "error": j.error} for j in failed]
             solver = "yade" if args.solver == "yade" else "core"
             index = report_mod.build(Path(args.db), Path(args.report), study=study, solver=solver,
-                                     code_version=code_version, pipeline_failures=failures)
+                                     code_version=code_version, pipeline_failures=failures,
+                                     paper_comparison=compares_with_paper(study))
             print(f"pipeline: report {index} (and {Path(args.report) / 'report.md'})", file=sys.stderr)
             if args.solver == "both":
                 rows, speed = compare_mod.compare(Path(args.db), code_version=code_version)
@@ -117,7 +124,8 @@ def cmd_report(args) -> int:
     state = read_json(Path(args.runs) / "studies" / f"{args.study}.json") if args.study else None
     failures = [j for j in (state or {}).get("jobs", []) if j.get("status") == "failed"]
     index = report_mod.build(Path(args.db), Path(args.out), study=args.study, solver=args.solver,
-                             code_version=args.code_version, pipeline_failures=failures)
+                             code_version=args.code_version, pipeline_failures=failures,
+                             paper_comparison=compares_with_paper(args.study))
     print(index)
     return 0
 

@@ -10,7 +10,6 @@ from pathlib import Path
 from . import db as results
 from . import paper_values as paper
 from .analysis import comparison_table, select_runs, sweep_x
-from .figures import draw_all
 from .solvers import same_code_version
 
 
@@ -27,8 +26,11 @@ def _rate(r) -> str:
 
 
 def build(db_path: Path, out_dir: Path, study: str | None = None, solver: str = "core",
-          code_version: str | None = None, pipeline_failures: list[dict] | None = None) -> Path:
-    """Write the report from the database; returns the index.html path."""
+          code_version: str | None = None, pipeline_failures: list[dict] | None = None,
+          paper_comparison: bool = True) -> Path:
+    """Write the report from the database; returns the index.html path. Without
+    paper_comparison (the cross-code study: its cases are not the paper's) the comparison with
+    the paper and the figures are left out; the rest (provenance, failures, cost) is the same."""
     out_dir = Path(out_dir)
     all_runs = results.load_runs(db_path, study=study)
     chosen = select_runs(all_runs, solver=solver, code_version=code_version)
@@ -38,9 +40,11 @@ def build(db_path: Path, out_dir: Path, study: str | None = None, solver: str = 
         chosen = select_runs(all_runs, solver=solver)
         fallback = (f"No completed {solver} run of code version `{code_version}` in the database: the report shows "
                     f"the newest run of each case instead (code versions below).")
-    figure_dir = out_dir / "figures"
-    figures, figure_errors = draw_all(chosen, db_path, figure_dir)
-    rows = comparison_table(chosen)
+    figures, figure_errors, rows = {}, {}, []
+    if paper_comparison:
+        from .figures import draw_all  # matplotlib: loaded only when there are figures to draw
+        figures, figure_errors = draw_all(chosen, db_path, out_dir / "figures")
+        rows = comparison_table(chosen)
 
     compilers = {(v["code_version"], v["commit_sha"], v["dirty"], v["build_type"]): v["compiler"]
                  for v in results.fr.code_versions(db_path)}
@@ -66,21 +70,25 @@ def build(db_path: Path, out_dir: Path, study: str | None = None, solver: str = 
     scales = sorted({r.scale for r in chosen if r.scale})
     md.append(f"- scales: {', '.join(scales) or 'none'}; seeds per point: "
               f"{max([r.seed or 1 for r in chosen], default=0)}")
-    md += ["", "## Comparison with the paper", "",
-           f"Paper values: {paper.SOURCE}. Ours: mean of the seeds ± the 95% t-interval. "
-           "'Within seed noise': the paper's value lies inside our interval (for trends and optima: "
-           "whether our effect stands out of the noise, as noted).", "",
-           "| quantity | ours | paper | agree | within seed noise | note |", "|---|---|---|---|---|---|"]
-    for c in rows:
-        md.append(f"| {c.quantity} | {c.ours} | {c.paper} | {_yes_no(c.agree)} | {_yes_no(c.within_noise)} | {c.note} |")
-    md += ["", "## Figures", ""]
-    for name, paths in figures.items():
-        png = os.path.relpath(paths[0], out_dir)
-        svg = os.path.relpath(paths[1], out_dir)
-        md.append(f"![{name}]({png}) ([SVG]({svg}))")
-        md.append("")
-    for name, err in figure_errors.items():
-        md.append(f"- {name} could not be drawn: {err}")
+    if not paper_comparison:
+        md += ["", "No comparison with the paper and no figures: these cases are not the paper's "
+               "(the comparison of the two solvers is compare.md).", ""]
+    else:
+        md += ["", "## Comparison with the paper", "",
+               f"Paper values: {paper.SOURCE}. Ours: mean of the seeds ± the 95% t-interval. "
+               "'Within seed noise': the paper's value lies inside our interval (for trends and optima: "
+               "whether our effect stands out of the noise, as noted).", "",
+               "| quantity | ours | paper | agree | within seed noise | note |", "|---|---|---|---|---|---|"]
+        for c in rows:
+            md.append(f"| {c.quantity} | {c.ours} | {c.paper} | {_yes_no(c.agree)} | {_yes_no(c.within_noise)} | {c.note} |")
+        md += ["", "## Figures", ""]
+        for name, paths in figures.items():
+            png = os.path.relpath(paths[0], out_dir)
+            svg = os.path.relpath(paths[1], out_dir)
+            md.append(f"![{name}]({png}) ([SVG]({svg}))")
+            md.append("")
+        for name, err in figure_errors.items():
+            md.append(f"- {name} could not be drawn: {err}")
     md += ["", "## Failed cases", ""]
     if not failed and not extra_failures:
         md.append("None.")

@@ -1,0 +1,128 @@
+"""The cross-code study (`pipeline study crosscode`, docs/pipeline.md): which cases it expands
+to, and that `--solver both` on it runs every case in both solvers, ingests them and writes the
+comparison pairing each case's core and YADE runs (fake solvers: fake_fineflow.py, fake_yade.py)."""
+import json
+import re
+import sqlite3
+from collections import Counter
+
+import pytest
+
+from conftest import FAKE, FAKE_YADE, REPO, fake_env, pipeline, runs_logged
+from pipeline import sweeps
+from pipeline.db import load_runs
+from pipeline.solvers import Fineflow, same_code_version
+
+VISCEL = {"profile": "yade_viscel", "rolling": "none", "adhesion": "none"}
+
+
+def test_crosscode_expands_to_the_issue_cases():
+    cases = sweeps.crosscode_study("quick", seeds=2)
+    assert Counter(c.sweep for c in cases) == {s: 2 for s in sweeps.CROSSCODE_SWEEPS}
+    assert len({c.label for c in cases}) == len(cases)
+    paper_labels = {c.label for s in sweeps.SCALES for c in sweeps.paper_study(s, 2)}
+    assert not paper_labels & {c.label for c in cases}, "case files share RUNS/cases/ with the paper study"
+    for c in cases:
+        d = c.document
+        assert c.seed == d["seed"] and d["name"].split()[0] == "crosscode"
+        if c.sweep == "paper_spreading":
+            assert d["scale"] == "smoke" and d["model"] == {"profile": "paper"}
+            assert d["case_type"] == "spreading" and d["fine_fraction"] == 0.0
+            assert d["spreading"] == {"stages": 2, "stage_spacing": "50 um", "max_travel": "150 um"}
+            assert d["deposition"] == {"max_time": "4 ms"}
+        else:
+            assert d["scale"] == "quick" and d["model"] == VISCEL
+        if c.sweep == "viscel_deposition":
+            assert d["case_type"] == "spreading" and d["spreading"] == {"stop_after_deposition": True}
+            assert d["fine_fraction"] == pytest.approx(0.04, abs=1e-15) and d["deposition"] == {"max_time": "50 ms"}
+        if c.sweep == "viscel_spreading":
+            assert d["case_type"] == "spreading" and d["fine_fraction"] == 0.0
+            assert "spreading" not in d and "deposition" not in d, "the full quick spreading: no shortening"
+        if c.sweep == "viscel_repose":
+            assert d["case_type"] == "repose" and d["deposition"] == {"max_time": "20 ms"}
+    # the paper-profile spreading stays at smoke scale whatever --scale says
+    assert {c.document["scale"] for c in sweeps.crosscode_study("paper", 1)} == {"paper", "smoke"}
+    assert [c.sweep for c in sweeps.crosscode_study("smoke", 1, ["viscel_repose"])] == ["viscel_repose"]
+    with pytest.raises(ValueError, match=r"--only: is 'repose', allowed viscel_deposition"):
+        sweeps.crosscode_study("quick", 1, ["repose"])
+    with pytest.raises(ValueError, match="--seeds"):
+        sweeps.crosscode_study("quick", 0)
+
+
+def test_the_solver_accepts_every_case_and_its_canonical_form_names_the_sweep(fineflow, tmp_path):
+    """Each document is a valid case file (the real `fineflow case`); its canonical form (all the
+    database keeps) maps back to its cross-code sweep, never to a paper sweep; and the keys that
+    set each run's stages are as intended."""
+    ff = Fineflow(fineflow)
+    for c in sweeps.crosscode_study("quick", 1):
+        path = tmp_path / f"{c.label}.json"
+        path.write_text(json.dumps(c.document))
+        canon = ff.case_info(path)["canonical"]
+        assert sweeps.sweep_of_canonical(canon) == c.sweep
+        if c.sweep != "viscel_repose":
+            stages = canon["spreading"]
+            # stages: inserted, deposited (the deposition stops there), blade_1..N, final
+            assert stages["stop_after_deposition"] == (c.sweep == "viscel_deposition")
+            assert stages["stages"] == (2 if c.sweep == "paper_spreading" else 6)
+        expect_rolling = "spring_slider" if c.sweep == "paper_spreading" else "none"
+        assert canon["model"]["rolling"] == expect_rolling
+    # a yade_viscel case that is not a cross-code one belongs to no paper sweep either
+    assert sweeps.sweep_of_canonical({"case_type": "spreading", "model": {"profile": "yade_viscel"}}) is None
+    assert sweeps.sweep_of_canonical({"case_type": "spreading", "model": {"profile": "paper"}}) == "spreading"
+
+
+def test_code_versions_differing_in_hash_abbreviation_are_the_same():
+    assert same_code_version("25dadbcc016f", "25dadbc")
+    assert same_code_version("25dadbc", "25dadbcc016f-dirty") is False
+    assert same_code_version("v1.0-3-gabcdef123456-dirty", "v1.0-3-gabcdef1-dirty")
+    assert not same_code_version("v1.0-3-gabcdef123456", "v1.0-4-gabcdef1")
+    assert not same_code_version("25dadbcc016f", "25dadbd")
+    assert same_code_version("fake-v1", "fake-v1") and not same_code_version("fake-v1", "fake-v2")
+
+
+SEEDS = 1
+CORE_VERSION, YADE_VERSION = "0123456789ab", "0123456"  # run_case.py's `git describe` abbreviates less
+
+
+def _study(fineflow, tmp, report: bool):
+    args = ["study", "crosscode", "--seeds", SEEDS, "--solver", "both", "--fineflow", FAKE, "--yade", FAKE_YADE,
+            "--db", tmp / "study.db", "--runs", tmp / "runs", "--report", tmp / "report", "--code-version", CORE_VERSION,
+            "--progress-seconds", "0.5", "--threads", "1", "--workers", "2"] + ([] if report else ["--no-report"])
+    return pipeline(args, cwd=REPO, env=fake_env(fineflow, tmp, CORE_VERSION, FAKE_YADE_CODE_VERSION=YADE_VERSION))
+
+
+def test_both_solvers_run_every_case_and_the_report_pairs_them(fineflow, tmp_path):
+    done = _study(fineflow, tmp_path, report=True)
+    assert done.returncode == 0, done.stderr
+    assert "8 ran, 0 already complete, 0 failed" in done.stderr
+    assert "warning" not in done.stderr, "yade's shorter code version is the same version: no stale-binary warning"
+    runs = load_runs(tmp_path / "study.db")
+    assert Counter((r.sweep, r.solver) for r in runs) == {(s, v): SEEDS for s in sweeps.CROSSCODE_SWEEPS for v in ("core", "yade")}
+    assert {r.code_version for r in runs if r.solver == "yade"} == {YADE_VERSION}
+    con = sqlite3.connect(tmp_path / "study.db")
+    assert con.execute("SELECT count(DISTINCT case_id) FROM runs").fetchone()[0] == 4
+    con.close()
+
+    report = (tmp_path / "report" / "report.md").read_text()
+    assert "No comparison with the paper" in report and "## Figures" not in report, "not the paper's cases"
+    md = (tmp_path / "report" / "compare.md").read_text()
+    assert md.startswith("# Core against YADE\n\n4 points run by both solvers")
+    metrics_table, throughput = md.split("## Throughput")
+    points = {"crosscode viscel deposition Psi=4% (quick)", "crosscode viscel spreading Psi=0% (quick)",
+              "crosscode viscel repose (quick)", "crosscode paper spreading Psi=0% (smoke)"}
+    rows = [l.split(" | ") for l in metrics_table.splitlines() if l.startswith("| crosscode")]
+    assert {r[0][2:] for r in rows} == points
+    assert len(rows) == 4 * 9, "every metric of the fake, per point"
+    # the fake gives a case's core and YADE runs the same values: a pairing by case id shows a
+    # zero difference everywhere (a pairing across cases would not); one seed: agree within 1%
+    for r in rows:
+        if "undefined" not in r[-1]:
+            assert float(r[6]) == 0.0 and r[8] == "yes", r
+    speed = [l for l in throughput.splitlines() if l.startswith("| crosscode")]
+    assert len(speed) == 4 and all(re.search(r"\| 1 \|$", l) for l in speed), speed
+
+    # resume: every run is complete, YADE's included (its code version is the same one)
+    before = len(runs_logged(tmp_path))
+    again = _study(fineflow, tmp_path, report=False)
+    assert again.returncode == 0 and "0 ran, 8 already complete, 0 failed" in again.stderr, again.stderr
+    assert len(runs_logged(tmp_path)) == before
