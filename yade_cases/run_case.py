@@ -941,6 +941,12 @@ def main(argv):
                           adhesion=lambda: run_tapoff(scene, out, record, info))[case_type]
             runner()
         out.finish(scene)
+        if c["output"]["vtk"]:
+            # ParaView files from the snapshots, by the core's own writer (as `fineflow run` writes them)
+            record.write()
+            p = subprocess.run([binary, "vtk", out_dir], capture_output=True, text=True)
+            if p.returncode != 0:
+                raise CaseFailure("fineflow vtk %s: %s" % (out_dir, (p.stderr or p.stdout).strip()))
         record.finish("completed")
         sys.stdout.write("run_case.py: %s case %s completed in YADE: %d steps, %.4g particle-steps/s, stages %s, "
                          "run record %s\n" % (case_type, info["case_id"], record.data["steps"],

@@ -121,6 +121,33 @@ int timestep_command(const std::string& case_path) {
   return o.dt > b.dt_critical && !common.timestep.force ? 3 : 0;
 }
 
+// ParaView files of a run folder from its snapshots (a YADE run, or a core run made without
+// VTK): vtk/<stage>.vtp and vtk/<stage>_walls.vtp per stage of run.json, and vtk/run.pvd.
+int vtk_command(const std::string& run_dir) {
+  try {
+    const io::json run = io::load_json_file(run_dir + "/run.json");
+    if (!run.contains("stages") || !run["stages"].is_array())
+      throw io::CaseError(run_dir + "/run.json", "no 'stages' list: the run wrote no snapshot");
+    std::filesystem::create_directories(run_dir + "/vtk");
+    io::PvdCollection pvd(run_dir + "/vtk/run.pvd");
+    for (const auto& entry : run["stages"]) {
+      const std::string stage = entry.get<std::string>();
+      const std::string file = run_dir + "/snapshots/" + stage + ".csv";
+      const World world = io::snapshot_world(io::read_snapshot(file), file);
+      io::write_particles_vtp(run_dir + "/vtk/" + stage + ".vtp", world);
+      io::write_walls_vtp(run_dir + "/vtk/" + stage + "_walls.vtp", world);
+      pvd.add(world.time, 0, stage + ".vtp");
+      pvd.add(world.time, 1, stage + "_walls.vtp");
+    }
+    pvd.write();
+    std::printf("fineflow vtk: %zu stages written to %s/vtk\n", run["stages"].size(), run_dir.c_str());
+    return 0;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "fineflow vtk: error: %s\n", e.what());
+    return 2;
+  }
+}
+
 int metrics_command(const std::string& run_dir, const std::string& out_file) {
   try {
     const io::json doc = metrics::write_run_metrics(run_dir, out_file);
@@ -237,6 +264,8 @@ int main(int argc, char** argv) {
   auto* metrics = app.add_subcommand("metrics", "measure a run folder's snapshots into metrics.json (docs/metrics.md)");
   metrics->add_option("run_dir", run_dir, "run folder (case.json, run.json, snapshots/)")->required();
   metrics->add_option("--out", metrics_out, "file to write (default RUN_DIR/metrics.json)");
+  auto* vtk = app.add_subcommand("vtk", "write a run folder's ParaView files (vtk/) from its snapshots");
+  vtk->add_option("run_dir", run_dir, "run folder (run.json, snapshots/)")->required();
   auto* case_cmd = app.add_subcommand("case", "validate a case file; print its canonical form, case id and dt as JSON");
   case_cmd->add_option("case", case_path, "case file (JSON)")->required();
   std::string initial_world_file;
@@ -268,6 +297,7 @@ int main(int argc, char** argv) {
     }
     if (*timestep) return timestep_command(case_path);
     if (*metrics) return metrics_command(run_dir, metrics_out);
+    if (*vtk) return vtk_command(run_dir);
     if (*case_cmd) return case_command(case_path, initial_world_file);
     const double a = quantity(hamaker, io::Dimension::Energy, "--hamaker");
     const double rho = quantity(density, io::Dimension::Density, "--density");

@@ -1,6 +1,7 @@
 #include "core/io/snapshot.hpp"
 
 #include <algorithm>
+#include <numbers>
 #include <cstdio>
 #include <fstream>
 #include <numeric>
@@ -117,6 +118,57 @@ Snapshot read_snapshot(const std::string& file) {
     s.particles.push_back(p);
   }
   return s;
+}
+
+World snapshot_world(const Snapshot& snapshot, const std::string& file) {
+  const json& h = snapshot.header;
+  auto vec3 = [&](const json& j, const std::string& what) {
+    if (!j.is_array() || j.size() != 3) throw CaseError(file, what + " must be an array of 3 numbers");
+    return Vec3(j.at(0).get<double>(), j.at(1).get<double>(), j.at(2).get<double>());
+  };
+  World w;
+  try {
+    w.time = h.at("time").get<double>();
+    w.box.lo = vec3(h.at("box").at("lo"), "box.lo");
+    w.box.hi = vec3(h.at("box").at("hi"), "box.hi");
+    for (int k = 0; k < 3; ++k) w.box.periodic[k] = h.at("box").at("periodic").at(k).get<bool>();
+    for (const auto& name : h.at("species")) {
+      model::Material m;
+      m.name = name.get<std::string>();
+      w.species.push_back(m);
+    }
+    w.wall_materials = {model::Material{}};
+    for (const auto& j : h.at("walls")) {
+      Wall wall;
+      wall.name = j.at("name").get<std::string>();
+      wall.active = j.at("active").get<bool>();
+      const std::string type = j.at("type").get<std::string>();
+      if (type == wall_type_name(WallType::Plane)) {
+        wall.type = WallType::Plane;
+        wall.point = vec3(j.at("point"), "walls[].point");
+        wall.normal = vec3(j.at("normal"), "walls[].normal");
+      } else if (type == wall_type_name(WallType::Box)) {
+        wall.type = WallType::Box;
+        wall.center = vec3(j.at("center"), "walls[].center");
+        wall.half_extents = vec3(j.at("half_extents"), "walls[].half_extents");
+      } else if (type == wall_type_name(WallType::Cylinder)) {
+        wall.type = WallType::Cylinder;
+        wall.center = vec3(j.at("center"), "walls[].center");
+        wall.radius = j.at("radius").get<double>();
+        wall.height = j.at("height").get<double>();
+      } else {
+        throw CaseError(file, "wall '" + wall.name + "': unknown type '" + type + "'");
+      }
+      w.walls.push_back(wall);
+    }
+  } catch (const json::exception& e) {
+    throw CaseError(file, std::string("snapshot header: ") + e.what());
+  }
+  for (const SnapshotParticle& p : snapshot.particles) {
+    const double volume = 4.0 / 3.0 * std::numbers::pi * p.radius * p.radius * p.radius;
+    w.particles.add(p.id, p.species, p.radius, p.mass / volume, p.x, p.v, p.w);
+  }
+  return w;
 }
 
 }  // namespace ff::io

@@ -32,4 +32,8 @@ void write_snapshot(const std::string& file, const Snapshot& snapshot);
 // Reads and checks a snapshot; a corrupt file or unknown version is a CaseError naming it.
 Snapshot read_snapshot(const std::string& file);
 
+// The state a snapshot shows, as a World for output (VTK): particles, box, species names, and the
+// walls where they stand (motionless; materials are defaults). `file` names it in errors.
+World snapshot_world(const Snapshot& snapshot, const std::string& file);
+
 }  // namespace ff::io

@@ -117,3 +117,28 @@ TEST(Cli, CaseExportsTheInitialWorldARunStartsFrom) {
 }
 
 }  // namespace
+
+TEST(Cli, VtkFromSnapshotsEqualsWhatTheRunWrote) {
+  // `fineflow vtk` gives YADE's run folders (and core runs made without VTK) ParaView files:
+  // rebuilt from the snapshots, they must be the files the run itself wrote.
+  const fs::path dir = scratch("vtk_from_snapshots");
+  std::ofstream(dir / "case.json") << R"({"case_type": "spreading", "scale": "smoke", "seed": 5, "fine_fraction": 0.02,
+    "deposition": {"min_time": "0.01 ms", "max_time": "0.02 ms"}, "spreading": {"stop_after_deposition": true}})";
+  ASSERT_EQ(run("run " + (dir / "case.json").string() + " --out " + (dir / "run").string() + " --threads 1"), 0);
+  fs::copy(dir / "run", dir / "copy", fs::copy_options::recursive);
+  fs::remove_all(dir / "copy" / "vtk");
+  ASSERT_EQ(run("vtk " + (dir / "copy").string()), 0);
+  auto content = [](const fs::path& f) {
+    std::ifstream in(f);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  int files = 0;
+  for (const auto& entry : fs::directory_iterator(dir / "run" / "vtk")) {
+    const fs::path rebuilt = dir / "copy" / "vtk" / entry.path().filename();
+    ASSERT_TRUE(fs::exists(rebuilt)) << rebuilt;
+    EXPECT_EQ(content(entry.path()), content(rebuilt)) << entry.path().filename();
+    ++files;
+  }
+  EXPECT_EQ(files, 5);  // two stages x (particles, walls) + run.pvd
+  EXPECT_NE(run("vtk " + (dir / "no_such_run").string()), 0);
+}
