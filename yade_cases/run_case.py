@@ -47,7 +47,7 @@ class RunRecord:
         self.t0 = time.monotonic()
         status = git("status", "--porcelain", "--untracked-files=no")
         self.data = dict(solver="yade", solver_version=str(config.version),
-                         code_version=git("describe", "--always", "--dirty", "--tags") or "unknown",
+                         code_version=git("describe", "--always", "--dirty", "--tags", "--abbrev=12") or "unknown",  # as cmake/version.cmake
                          commit=git("rev-parse", "HEAD") or "unknown", dirty=bool(status),
                          build_type="yade " + str(config.version) + " (Debian package)",
                          compiler="python " + sys.version.split()[0], host=socket.gethostname(),
