@@ -90,16 +90,22 @@ def tapoff_cases(scale: str, seeds: int) -> list[CaseSpec]:
     return out
 
 
-def paper_study(scale: str = "quick", seeds: int = 3, only: list[str] | None = None) -> list[CaseSpec]:
-    """Every case of the paper study at one scale, seeds 1..seeds per point, in a stable order."""
+def _chosen_sweeps(scale: str, seeds: int, only: list[str] | None, sweeps) -> list[str]:
+    """A study's arguments checked: the sweeps --only picks (all when none), naming what is allowed."""
     if scale not in SCALES:
         raise ValueError(f"--scale: is {scale!r}, allowed {', '.join(SCALES)}")
     if seeds < 1:
         raise ValueError(f"--seeds: is {seeds}, allowed >= 1")
-    chosen = list(only) if only else list(SWEEPS)
+    chosen = list(only) if only else list(sweeps)
     for name in chosen:
-        if name not in SWEEPS:
-            raise ValueError(f"--only: is {name!r}, allowed {', '.join(SWEEPS)}")
+        if name not in sweeps:
+            raise ValueError(f"--only: is {name!r}, allowed {', '.join(sweeps)}")
+    return chosen
+
+
+def paper_study(scale: str = "quick", seeds: int = 3, only: list[str] | None = None) -> list[CaseSpec]:
+    """Every case of the paper study at one scale, seeds 1..seeds per point, in a stable order."""
+    chosen = _chosen_sweeps(scale, seeds, only, SWEEPS)
     cases: list[CaseSpec] = []
     for name in SWEEPS:  # the study's order, whatever order --only lists them in
         if name not in chosen:
@@ -142,14 +148,7 @@ def crosscode_study(scale: str = "quick", seeds: int = 3, only: list[str] | None
     """The cross-code cases: deposition (Psi = 4%, stopped after deposition), spreading
     (Psi = 0) and repose in `yade_viscel` at `scale`, and the spreading in `paper` at smoke
     scale whatever `scale` is (shortened); seeds 1..seeds each."""
-    if scale not in SCALES:
-        raise ValueError(f"--scale: is {scale!r}, allowed {', '.join(SCALES)}")
-    if seeds < 1:
-        raise ValueError(f"--seeds: is {seeds}, allowed >= 1")
-    chosen = list(only) if only else list(CROSSCODE_SWEEPS)
-    for name in chosen:
-        if name not in CROSSCODE_SWEEPS:
-            raise ValueError(f"--only: is {name!r}, allowed {', '.join(CROSSCODE_SWEEPS)}")
+    chosen = _chosen_sweeps(scale, seeds, only, CROSSCODE_SWEEPS)
     cases: list[CaseSpec] = []
     for sweep in CROSSCODE_SWEEPS:
         if sweep not in chosen:
