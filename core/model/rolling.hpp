@@ -19,15 +19,12 @@ FF_INLINE RollingResult rolling_spring_slider(Vec3& moment, const Vec3& n, const
                                            double kr, double mu_r, double req,
                                            double normal_elastic, double dt) {
   const Vec3 w_r = w_relative - n * n.dot(w_relative);
-  moment = rotate_into_tangent_plane(moment, n) - kr * dt * w_r;
+  const Vec3 trial = rotate_into_tangent_plane(moment, n) - kr * dt * w_r;
   const double limit = mu_r * req * (normal_elastic > 0.0 ? normal_elastic : 0.0);
-  const double squared = moment.squaredNorm();
-  if (squared > limit * limit) {  // compared squared: the root is only needed when slipping
-    const Vec3 trial = moment;
-    moment *= limit / std::sqrt(squared);
-    return {moment, true, (trial - moment).dot(moment) / kr};
-  }
-  return {moment, false, 0.0};
+  const double squared = trial.squaredNorm();
+  const bool slipping = squared > limit * limit;  // selected without a branch, as the shear cap
+  moment = trial * select(slipping, limit / std::sqrt(squared), 1.0);
+  return {moment, slipping, select(slipping, (trial - moment).dot(moment) / kr, 0.0)};
 }
 
 }  // namespace ff::model

@@ -33,15 +33,17 @@ FF_INLINE Vec3 rotate_into_tangent_plane(const Vec3& stored, const Vec3& n) {
 FF_INLINE TangentialResult incremental_coulomb(Vec3& spring, const Vec3& n, const Vec3& v_t,
                                             double ks, double eta_s, double mu,
                                             double normal_elastic, double dt) {
-  spring = rotate_into_tangent_plane(spring, n) - ks * dt * v_t;
+  const Vec3 trial = rotate_into_tangent_plane(spring, n) - ks * dt * v_t;
   const double limit = mu * (normal_elastic > 0.0 ? normal_elastic : 0.0);
-  const double squared = spring.squaredNorm();
-  if (squared > limit * limit) {  // compared squared: the root is only needed when sliding
-    const Vec3 trial = spring;
-    spring *= limit / std::sqrt(squared);
-    return {spring, true, (trial - spring).dot(spring) / ks};
-  }
-  return {spring - eta_s * v_t, false, 0.0};
+  const double squared = trial.squaredNorm();  // compared squared: no root to decide
+  // Both outcomes are computed and one selected, without a branch: in a bed about a quarter of
+  // the contacts slide, in an order no branch predictor learns, and each miss flushes the
+  // overlapped work of the next contacts.
+  const bool sliding = squared > limit * limit;
+  const double scale = select(sliding, limit / std::sqrt(squared), 1.0);
+  spring = trial * scale;
+  const Vec3 force = spring - select(sliding, 0.0, eta_s) * v_t;
+  return {force, sliding, select(sliding, (trial - spring).dot(spring) / ks, 0.0)};
 }
 
 }  // namespace ff::model
