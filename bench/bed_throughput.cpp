@@ -3,6 +3,7 @@
 // threads and, in the same run, YADE on the same bed with its built-in ViscEl law (its fastest,
 // no vdW), and the ratio. A benchmark, not a test: it asserts nothing.
 #include <omp.h>
+#include <sched.h>
 
 #include <CLI/CLI.hpp>
 #include <chrono>
@@ -62,6 +63,26 @@ World bed_world(std::size_t count, std::uint64_t seed) {
   return w;
 }
 
+// One-thread runs (core and YADE) share one pinned core: the cores of this VM differ in speed by
+// up to 30% (a busy sibling on the host), which would otherwise land in the ratio at random.
+class Pinning {
+ public:
+  explicit Pinning(int cpu) : cpu_(cpu) { sched_getaffinity(0, sizeof all_, &all_); }
+  // Returns false (and leaves the mask) if the core cannot be used.
+  bool pin() const {
+    if (cpu_ < 0) return true;
+    cpu_set_t one;
+    CPU_ZERO(&one);
+    CPU_SET(cpu_, &one);
+    return sched_setaffinity(0, sizeof one, &one) == 0;
+  }
+  void release() const { sched_setaffinity(0, sizeof all_, &all_); }
+
+ private:
+  int cpu_;
+  cpu_set_t all_;
+};
+
 struct Rate {
   double wall, cpu;  // particle-steps per second of wall time and of process CPU time per thread
 };
@@ -99,12 +120,15 @@ int main(int argc, char** argv) {
   int steps = 2000, yade_steps = 1000;
   std::string bed_file, yade_script = std::string(FINEFLOW_SOURCE_DIR) + "/bench/yade_bed.py";
   bool no_yade = false;
+  int cpu = 0;
   app.add_option("--particles", count, "particles in the bed");
   app.add_option("--steps", steps, "timed steps per core run");
   app.add_option("--yade-steps", yade_steps, "timed steps of the YADE run");
   app.add_option("--bed", bed_file, "settled bed snapshot (generated if missing)");
   app.add_option("--yade-script", yade_script, "YADE side of the benchmark");
   app.add_flag("--no-yade", no_yade, "skip YADE");
+  app.add_option("--cpu", cpu, "core the one-thread runs (core and YADE) are pinned to; -1: not pinned")
+      ->check(CLI::Range(-1, CPU_SETSIZE - 1));
   CLI11_PARSE(app, argc, argv);
   if (bed_file.empty()) bed_file = "bench_bed_baseline_" + std::to_string(count) + ".csv";
 
@@ -151,13 +175,17 @@ int main(int argc, char** argv) {
   model::Slots no_vdw = paper;
   no_vdw.adhesion = false;
   std::size_t pairs = 0;
+  const Pinning pinning(cpu);
+  if (!pinning.pin()) {
+    std::fprintf(stderr, "--cpu %d: cannot pin to that core (see nproc); pass another or -1\n", cpu);
+    return 2;
+  }
   const Rate core1 = run_timed(world, paper, dt, 1, steps, &pairs);
-  const Rate core2 = run_timed(world, paper, dt, 2, steps, nullptr);
   const Rate core1_novdw = run_timed(world, no_vdw, dt, 1, steps, nullptr);
 
   double yade = 0.0;
   std::string yade_line;
-  if (!no_yade) {
+  if (!no_yade) {  // YADE inherits the pinning
     char dt_text[32];
     std::snprintf(dt_text, sizeof dt_text, "%.17g", dt);
     const std::string cmd = "yade -j 1 -n -x " + yade_script + " " + bed_file + " " + std::to_string(yade_steps) +
@@ -171,10 +199,13 @@ int main(int argc, char** argv) {
     if (!yade_line.empty()) yade = io::json::parse(yade_line).value("particle_steps_per_second", 0.0);
     else std::fprintf(stderr, "YADE run failed or printed no YADE_BENCH line: %s\n", cmd.c_str());
   }
+  pinning.release();  // the two-thread run's threads are created now, on every core
+  const Rate core2 = run_timed(world, paper, dt, 2, steps, nullptr);
 
   const io::json prov = io::provenance();
   std::printf("\nbed throughput, %zu particles, %zu list pairs, dt = %.3g s, code %s (%s)\n", count, pairs, dt,
               prov["code_version"].get<std::string>().c_str(), prov["build_type"].get<std::string>().c_str());
+  if (cpu >= 0) std::printf("one-thread runs pinned to cpu %d\n", cpu);
   std::printf("  %-44s %12s %14s\n", "run", "p-steps/s", "per CPU-second");
   std::printf("  %-44s %12.3e %14.3e\n", "core, paper model with vdW, 1 thread", core1.wall, core1.cpu);
   std::printf("  %-44s %12.3e %14.3e  (wall x%.2f of 1 thread)\n", "core, paper model with vdW, 2 threads",
