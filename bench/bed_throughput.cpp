@@ -1,7 +1,8 @@
 // Whole-engine throughput on a settled bed (issue 2, section 6): 8000 particles of 45-150 um on
 // a floor, periodic in y, the paper model with vdW. Reports particle-steps per second at 1 and 2
-// threads and, in the same run, YADE on the same bed with its built-in ViscEl law (its fastest,
-// no vdW), and the ratio. A benchmark, not a test: it asserts nothing.
+// threads and, in the same run, two reference codes on the same bed: YADE with its built-in ViscEl
+// law (its fastest, no vdW) and LIGGGHTS with hooke/stiffness (linear spring-dashpot, friction,
+// rolling resistance, no vdW), and the ratios. A benchmark, not a test: it asserts nothing.
 #include <omp.h>
 #include <sched.h>
 
@@ -10,7 +11,6 @@
 #include <ctime>
 #include <cstdio>
 #include <filesystem>
-#include <memory>
 #include <random>
 #include <string>
 
@@ -63,8 +63,8 @@ World bed_world(std::size_t count, std::uint64_t seed) {
   return w;
 }
 
-// One-thread runs (core and YADE) share one pinned core: the cores of this VM differ in speed by
-// up to 30% (a busy sibling on the host), which would otherwise land in the ratio at random.
+// One-thread runs (core, YADE and LIGGGHTS) share one pinned core: the cores of this VM differ in
+// speed by up to 30% (a busy sibling on the host), which would otherwise land in the ratios at random.
 class Pinning {
  public:
   explicit Pinning(int cpu) : cpu_(cpu) { sched_getaffinity(0, sizeof all_, &all_); }
@@ -112,14 +112,38 @@ Rate run_timed(const World& world, const model::Slots& slots, double dt, int thr
   return {work / s, work / c};
 }
 
+// A reference code's run: `command` prints one line "<tag> {json}" on stdout. Returns that JSON,
+// or null (with a message on stderr) if the run failed or printed no such line.
+io::json run_reference(const std::string& command, const std::string& tag) {
+  FILE* pipe = popen(command.c_str(), "r");
+  std::string result;
+  if (pipe) {
+    char buffer[4096];
+    while (std::fgets(buffer, sizeof buffer, pipe)) {
+      const std::string line(buffer);
+      if (line.rfind(tag + " ", 0) == 0) result = line.substr(tag.size() + 1);
+    }
+  }
+  const int status = pipe ? pclose(pipe) : -1;
+  if (status == 0 && !result.empty()) {
+    io::json parsed = io::json::parse(result, nullptr, false);
+    const auto rate = parsed.is_object() ? parsed.find("particle_steps_per_second") : parsed.end();
+    if (rate != parsed.end() && rate->is_number() && rate->get<double>() > 0.0) return parsed;
+  }
+  std::fprintf(stderr, "run failed (status %d) or printed no valid %s line: %s\n", status, tag.c_str(),
+               command.c_str());
+  return nullptr;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"fineflow bed throughput benchmark (core vs YADE ViscEl)"};
+  CLI::App app{"fineflow bed throughput benchmark (core vs YADE ViscEl and LIGGGHTS hooke/stiffness)"};
   std::size_t count = 8000;
-  int steps = 2000, yade_steps = 1000;
-  std::string bed_file, yade_script = std::string(FINEFLOW_SOURCE_DIR) + "/bench/yade_bed.py";
-  bool no_yade = false;
+  int steps = 2000, yade_steps = 1000, liggghts_steps = 2000;
+  std::string bed_file, yade_script = std::string(FINEFLOW_SOURCE_DIR) + "/bench/yade_bed.py",
+                        liggghts_script = std::string(FINEFLOW_SOURCE_DIR) + "/bench/liggghts_bed.py";
+  bool no_yade = false, no_liggghts = false;
   int cpu = 0;
   app.add_option("--particles", count, "particles in the bed");
   app.add_option("--steps", steps, "timed steps per core run");
@@ -127,7 +151,10 @@ int main(int argc, char** argv) {
   app.add_option("--bed", bed_file, "settled bed snapshot (generated if missing)");
   app.add_option("--yade-script", yade_script, "YADE side of the benchmark");
   app.add_flag("--no-yade", no_yade, "skip YADE");
-  app.add_option("--cpu", cpu, "core the one-thread runs (core and YADE) are pinned to; -1: not pinned")
+  app.add_option("--liggghts-steps", liggghts_steps, "timed steps of the LIGGGHTS run");
+  app.add_option("--liggghts-script", liggghts_script, "LIGGGHTS side of the benchmark");
+  app.add_flag("--no-liggghts", no_liggghts, "skip LIGGGHTS");
+  app.add_option("--cpu", cpu, "core the one-thread runs (core, YADE, LIGGGHTS) are pinned to; -1: not pinned")
       ->check(CLI::Range(-1, CPU_SETSIZE - 1));
   CLI11_PARSE(app, argc, argv);
   if (bed_file.empty()) bed_file = "bench_bed_baseline_" + std::to_string(count) + ".csv";
@@ -183,22 +210,17 @@ int main(int argc, char** argv) {
   const Rate core1 = run_timed(world, paper, dt, 1, steps, &pairs);
   const Rate core1_novdw = run_timed(world, no_vdw, dt, 1, steps, nullptr);
 
-  double yade = 0.0;
-  std::string yade_line;
-  if (!no_yade) {  // YADE inherits the pinning
-    char dt_text[32];
-    std::snprintf(dt_text, sizeof dt_text, "%.17g", dt);
-    const std::string cmd = "yade -j 1 -n -x " + yade_script + " " + bed_file + " " + std::to_string(yade_steps) +
-                            " " + dt_text + " 2>/dev/null";
-    std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(cmd.c_str(), "r"), pclose);
-    char buffer[4096];
-    while (pipe && std::fgets(buffer, sizeof buffer, pipe.get())) {
-      const std::string line(buffer);
-      if (line.rfind("YADE_BENCH ", 0) == 0) yade_line = line.substr(11);
-    }
-    if (!yade_line.empty()) yade = io::json::parse(yade_line).value("particle_steps_per_second", 0.0);
-    else std::fprintf(stderr, "YADE run failed or printed no YADE_BENCH line: %s\n", cmd.c_str());
-  }
+  // The reference codes inherit the pinning; each takes SNAPSHOT STEPS DT.
+  char dt_text[32];
+  std::snprintf(dt_text, sizeof dt_text, "%.17g", dt);
+  const auto arguments = [&](int n) {
+    return " " + bed_file + " " + std::to_string(n) + " " + dt_text + " 2>/dev/null";
+  };
+  const io::json yade =
+      no_yade ? nullptr : run_reference("yade -j 1 -n -x " + yade_script + arguments(yade_steps), "YADE_BENCH");
+  const io::json liggghts =
+      no_liggghts ? nullptr
+                  : run_reference("/usr/bin/python3 " + liggghts_script + arguments(liggghts_steps), "LIGGGHTS_BENCH");
   pinning.release();  // the two-thread run's threads are created now, on every core
   const Rate core2 = run_timed(world, paper, dt, 2, steps, nullptr);
 
@@ -211,10 +233,19 @@ int main(int argc, char** argv) {
   std::printf("  %-44s %12.3e %14.3e  (wall x%.2f of 1 thread)\n", "core, paper model with vdW, 2 threads",
               core2.wall, core2.cpu, core2.wall / core1.wall);
   std::printf("  %-44s %12.3e %14.3e\n", "core, paper model without vdW, 1 thread", core1_novdw.wall, core1_novdw.cpu);
-  if (yade > 0.0) {
-    std::printf("  %-44s %12.3e\n", "YADE ViscEl (no vdW), 1 thread", yade);
-    std::printf("ratio core(paper, vdW, 1 thread) / YADE(ViscEl, 1 thread) = %.2f (wall time)\n", core1.wall / yade);
-    std::printf("YADE run: %s", yade_line.c_str());
-  }
+  const auto reference_row = [](const io::json& run, const char* label) {
+    if (!run.is_null()) std::printf("  %-44s %12.3e\n", label, run["particle_steps_per_second"].get<double>());
+  };
+  reference_row(yade, "YADE ViscEl (no vdW), 1 thread");
+  reference_row(liggghts, "LIGGGHTS (hooke/stiffness, no vdW), 1 thread");
+  const auto ratio = [&](const io::json& run, const char* label) {
+    if (!run.is_null())
+      std::printf("ratio core(paper, vdW, 1 thread) / %s = %.2f (wall time)\n", label,
+                  core1.wall / run["particle_steps_per_second"].get<double>());
+  };
+  ratio(yade, "YADE(ViscEl, 1 thread)");
+  ratio(liggghts, "LIGGGHTS(1 thread)");
+  if (!yade.is_null()) std::printf("YADE run: %s\n", yade.dump().c_str());
+  if (!liggghts.is_null()) std::printf("LIGGGHTS run: %s\n", liggghts.dump().c_str());
   return 0;
 }

@@ -2,8 +2,9 @@
 #
 # Usage (headless, single thread):
 #   yade -j 1 -n -x bench/yade_bed.py SNAPSHOT.csv STEPS DT
-# SNAPSHOT.csv is in the interchange format of docs/formats.md. After a warm-up of
-# min(200, STEPS//10) steps, exactly STEPS steps are timed and one line is printed last on stdout:
+# SNAPSHOT.csv is in the interchange format of docs/formats.md (read by bench/bed_snapshot.py).
+# After a warm-up of min(200, STEPS//10) steps, exactly STEPS steps are timed and one line is
+# printed last on stdout:
 #   YADE_BENCH {"particles", "steps", "dt", "wall_seconds", "particle_steps_per_second",
 #               "yade_version", "threads", "contacts", "max_z_drift"}
 # Diagnostics go to stderr; bad input exits with status 2.
@@ -32,58 +33,20 @@
 #  - the initial contact search walks along sortAxis only and misses pairs with a body whose bounds
 #    exceed the period along that axis, so sortAxis must be a non-periodic axis and the boxes finite
 #    along it (else particles resting on a wall at load time fall through it).
-import json, math, sys, time
+import json, math, os, sys, time
+
+# under `yade -x`, __file__ is the yade launcher and sys.argv[0] this script
+sys.path.insert(0, os.path.dirname(os.path.abspath(sys.argv[0])))
+from bed_snapshot import fail as _fail, read_bed  # noqa: E402
 
 E_C, POISSON, EN, MU, RHO = 10e6, 0.5, 0.6, 0.35, 5500.0
 WALL_YOUNG_FACTOR, WALL_MASS = 1e6, 1.0   # wall kn -> half space; reduced mass -> particle mass
 WALL_EXTENT = 100.0                       # wall box half extents along the plane, in cell sizes
-COLUMNS = "id,species,radius,mass,x,y,z,vx,vy,vz,wx,wy,wz".split(",")
+SCRIPT = "yade_bed.py"
 
 
 def fail(msg):
-    sys.stderr.write("yade_bed.py: error: %s\n" % msg)
-    sys.exit(2)
-
-
-def read_snapshot(path):
-    try:
-        f = open(path)
-    except OSError as e:
-        fail("cannot open snapshot %r: %s" % (path, e))
-    with f:
-        first = f.readline()
-        tag = "# fineflow-snapshot "
-        if not first.startswith(tag):
-            fail("%s: line 1 does not start with %r" % (path, tag))
-        try:
-            hdr = json.loads(first[len(tag):])
-        except ValueError as e:
-            fail("%s: header is not valid JSON: %s" % (path, e))
-        if hdr.get("format") != "fineflow-snapshot" or hdr.get("version") != 1:
-            fail("%s: unsupported format/version %r/%r (need fineflow-snapshot/1)"
-                 % (path, hdr.get("format"), hdr.get("version")))
-        box = hdr.get("box") or {}
-        if not all(len(box.get(k) or []) == 3 for k in ("lo", "hi", "periodic")):
-            fail("%s: header 'box' needs lo, hi and periodic with 3 entries each" % path)
-        cols = f.readline().strip().split(",")
-        if cols != COLUMNS:
-            fail("%s: line 2 columns are %r, expected %r" % (path, ",".join(cols), ",".join(COLUMNS)))
-        rows = []
-        for n, line in enumerate(f, start=3):
-            if not line.strip():
-                continue
-            v = line.split(",")
-            if len(v) != len(COLUMNS):
-                fail("%s:%d: %d fields, expected %d" % (path, n, len(v), len(COLUMNS)))
-            try:
-                rows.append([float(x) for x in v])
-            except ValueError:
-                fail("%s:%d: non-numeric field" % (path, n))
-            if rows[-1][2] <= 0 or rows[-1][3] <= 0:
-                fail("%s:%d: radius and mass must be positive" % (path, n))
-    if not rows:
-        fail("%s: no particles" % path)
-    return hdr, rows
+    _fail(SCRIPT, msg)
 
 
 def main(argv):
@@ -95,7 +58,7 @@ def main(argv):
         fail("STEPS must be an integer and DT a number, got %r %r" % (argv[2], argv[3]))
     if steps <= 0 or not dt > 0:
         fail("STEPS and DT must be positive")
-    hdr, rows = read_snapshot(argv[1])
+    hdr, rows, walls = read_bed(argv[1], SCRIPT)
     lo, hi, per = hdr["box"]["lo"], hdr["box"]["hi"], [bool(p) for p in hdr["box"]["periodic"]]
     rmax = max(r[2] for r in rows)
 
@@ -126,19 +89,8 @@ def main(argv):
         O.cell.setBox(*size)
 
     planes = []   # (axis, coordinate in the cell, sign of the inward normal)
-    for w in hdr.get("walls") or []:
-        if not w.get("active", True):
-            continue
-        if w.get("type") != "plane":
-            fail("wall %r: type %r not supported (plane only)" % (w.get("name"), w.get("type")))
-        nrm = w.get("normal") or []
-        axes = [a for a in range(3) if abs(nrm[a]) > 1e-12] if len(nrm) == 3 else []
-        if len(axes) != 1:
-            fail("wall %r: normal %r is not axis-aligned" % (w.get("name"), nrm))
-        a = axes[0]
-        if per[a]:
-            fail("wall %r: normal along periodic axis %d" % (w.get("name"), a))
-        sign, c0 = (1 if nrm[a] > 0 else -1), w["point"][a] + shift[a]
+    for _, a, coordinate, sign, velocity in walls:
+        c0 = coordinate + shift[a]
         planes.append((a, c0, sign))
         half = [WALL_EXTENT * size[k] if per[k] else 0.45 * size[k] for k in range(3)]
         center = [0.5 * size[k] for k in range(3)]
@@ -146,7 +98,7 @@ def main(argv):
         center[a] = c0 - sign * half[a]         # the face on the particles' side is the plane
         b = utils.box(tuple(center), tuple(half), fixed=True, material=wmat)
         b.state.mass = WALL_MASS
-        b.state.vel = tuple(w.get("velocity") or (0, 0, 0))
+        b.state.vel = tuple(velocity)
         O.bodies.append(b)
 
     z0 = {}
