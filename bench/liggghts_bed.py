@@ -185,6 +185,8 @@ def main(argv):
         fail("STEPS and DT must be positive and finite, got %r %r" % (argv[2], argv[3]))
     hdr, rows, planes = read_bed(argv[1], SCRIPT)
     lo, hi, per = hdr["box"]["lo"], hdr["box"]["hi"], [bool(p) for p in hdr["box"]["periodic"]]
+    if per != [False, True, False]:
+        fail("box periodic %r: this script writes boundary f p f (periodic in y only)" % per)
     for name, _, _, _, velocity in planes:
         if any(v != 0.0 for v in velocity):
             fail("wall %r: moving walls are not supported (velocity %r)" % (name, velocity))
@@ -200,8 +202,6 @@ def main(argv):
                      % (SCRIPT, params["d50"], params["m50"], params["kn"], params["kt"],
                         params["gamman"][0], params["gamman"][1], params["gammat"][0],
                         params["gammat"][1], skin, len(planes)))
-    if per != [False, True, False]:
-        fail("box periodic %r: this script writes boundary f p f (periodic in y only)" % per)
 
     with tempfile.TemporaryDirectory(prefix="liggghts_bed_") as tmp:
         write_data(os.path.join(tmp, "bed.data"), hdr, rows)
