@@ -38,7 +38,7 @@ std::uint64_t pair_key(std::int64_t a, std::int64_t b) {
 
 // Componentwise: a squared norm underflows to zero for springs of ~1e-160 N and below, which
 // would drop them at a rebuild (and make a resumed run differ from the uninterrupted one).
-bool has_history(const model::ContactHistory& h) {
+FF_INLINE bool has_history(const model::ContactHistory& h) {
   return (h.shear.array() != 0.0).any() || (h.rolling.array() != 0.0).any();
 }
 
