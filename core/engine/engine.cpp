@@ -318,37 +318,50 @@ void Engine::compute_forces(double history_dt, double kick) {
     // it sums the forces of rows whose pairs it computed, in its own cache. (Results do not
     // depend on the split: every block's sums are fixed.)
     const auto [block_begin, block_end] = thread_blocks(list, n, omp_get_thread_num(), omp_get_num_threads());
+    // Raw pointers: the compiler keeps them in registers instead of reloading each vector's
+    // data pointer after every store of the loop.
+    const Vec3* const x = p.x.data();
+    const Vec3* const v = p.v.data();
+    const Vec3* const w = p.w.data();
+    const double* const radius = p.radius.data();
+    const int* const species_of = p.species.data();
+    const int* const row_begin = list.row_begin.data();
+    const int* const partner = list.partner.data();
+    const std::uint8_t* const image = list.image.data();
+    const model::PairConstants* const pair_constants = list.constants.data();
+    model::ContactHistory* const pair_history = history.data();
+    PartnerLoad* const partner_load = partner_load_.data();
     for (int b = block_begin; b < block_end; ++b) {
       DissipationTally tally;
       const int end = std::min(n, (b + 1) * kBlock);
       for (int i = b * kBlock; i < end; ++i) {
-        const Vec3 xi = p.x[i];
-        const double ri = p.radius[i];
-        const model::MixedMaterial* mix_row = &pair_mix_[p.species[i] * species];
+        const Vec3 xi = x[i];
+        const double ri = radius[i];
+        const model::MixedMaterial* mix_row = &pair_mix_[species_of[i] * species];
         Vec3 row_force = Vec3::Zero(), row_torque = Vec3::Zero();
-        for (int q = list.row_begin[i]; q < list.row_begin[i + 1]; ++q) {
-          const int j = list.partner[q];
-          const Vec3 d = p.x[j] + list.shifts[list.image[q]] - xi;
-          const double rj = p.radius[j];
+        for (int q = row_begin[i]; q < row_begin[i + 1]; ++q) {
+          const int j = partner[q];
+          const Vec3 d = x[j] + list.shifts[image[q]] - xi;
+          const double rj = radius[j];
           const double sum = ri + rj;
-          const model::PairConstants& constants = list.constants[q];
+          const model::PairConstants& constants = pair_constants[q];
           const double reach = kA ? sum + model::vdw_range(constants.req) : sum;
           const double dist2 = d.squaredNorm();
           if (dist2 > reach * reach || (!kA && dist2 >= sum * sum)) {
-            if (has_history(history[q])) history[q] = model::ContactHistory{};
-            partner_load_[q] = PartnerLoad{};
+            if (has_history(pair_history[q])) pair_history[q] = model::ContactHistory{};
+            partner_load[q] = PartnerLoad{};
             continue;
           }
           const double dist = std::sqrt(dist2);
           const Vec3 nrm = d * (1.0 / dist);
           const double overlap = sum - dist;
-          const model::MixedMaterial& mix = mix_row[p.species[j]];
+          const model::MixedMaterial& mix = mix_row[species_of[j]];
           if (overlap <= 0.0) {
             // within the vdW range only (kA): a central force, no springs, no torques
-            model::ContactHistory& h = history[q];
+            model::ContactHistory& h = pair_history[q];
             if (has_history(h)) h = model::ContactHistory{};
             const Vec3 force_on_b = -model::vdw_force(mix.hamaker, constants.req, mix.z0, -overlap) * nrm;
-            partner_load_[q] = {force_on_b, Vec3::Zero()};
+            partner_load[q] = {force_on_b, Vec3::Zero()};
             row_force -= force_on_b;
             continue;
           }
@@ -358,12 +371,12 @@ void Engine::compute_forces(double history_dt, double kick) {
           g.n = nrm;
           g.overlap = overlap;
           // (vj + wj x (-lever_j n)) - (vi + wi x (lever_i n)), with one cross product
-          g.v_contact = p.v[j] - p.v[i] - (lever_j * p.w[j] + lever_i * p.w[i]).cross(nrm);
-          g.w_relative = p.w[i] - p.w[j];
+          g.v_contact = v[j] - v[i] - (lever_j * w[j] + lever_i * w[i]).cross(nrm);
+          g.w_relative = w[i] - w[j];
           const model::ContactForces out =
-              model::evaluate_contact<kN, kT, kR, kA, kC>(c, g, history[q], history_dt);
+              model::evaluate_contact<kN, kT, kR, kA, kC>(c, g, pair_history[q], history_dt);
           const Vec3 shear_moment = nrm.cross(out.shear);
-          partner_load_[q] = {out.force_on_b, -out.rolling_moment - lever_j * shear_moment};
+          partner_load[q] = {out.force_on_b, -out.rolling_moment - lever_j * shear_moment};
           row_force -= out.force_on_b;
           row_torque += out.rolling_moment - lever_i * shear_moment;
           if constexpr (kE) {
