@@ -1,6 +1,7 @@
 # The bed snapshot as the reference codes of the benchmark (yade_bed.py, liggghts_bed.py) need it:
 # pipeline/snapshots.py reads the interchange format (docs/formats.md); this adds the checks the
 # benchmarks rely on and turns the walls into axis-aligned planes. Errors exit with status 2.
+import math
 import os
 import sys
 
@@ -11,6 +12,20 @@ from pipeline.snapshots import COLUMNS, SnapshotError, read_snapshot  # noqa: E4
 def fail(script, msg):
     sys.stderr.write("%s: error: %s\n" % (script, msg))
     sys.exit(2)
+
+
+def read_arguments(argv, script, usage):
+    """The benchmark's arguments SNAPSHOT.csv STEPS DT (argv[0] is the script): returns
+    (steps, dt, header, rows, planes), see read_bed."""
+    if len(argv) != 4:
+        fail(script, "usage: " + usage)
+    try:
+        steps, dt = int(argv[2]), float(argv[3])
+    except ValueError:
+        fail(script, "STEPS must be an integer and DT a number, got %r %r" % (argv[2], argv[3]))
+    if steps <= 0 or not dt > 0 or not math.isfinite(dt):
+        fail(script, "STEPS and DT must be positive and finite, got %r %r" % (argv[2], argv[3]))
+    return (steps, dt) + read_bed(argv[1], script)
 
 
 def read_bed(path, script):

@@ -46,7 +46,7 @@
 # loading and the end (compute displace/atom), as in yade_bed.py.
 import json, math, os, re, subprocess, sys, tempfile
 
-from bed_snapshot import fail as _fail, read_bed
+from bed_snapshot import fail as _fail, read_arguments
 
 SCRIPT = "liggghts_bed.py"
 E_C, EN, KN_OVER_KT, MU, MU_ROLL = 10e6, 0.6, 2.0, 0.35, 0.2
@@ -175,15 +175,7 @@ def last_thermo_row(lines):
 
 
 def main(argv):
-    if len(argv) != 4:
-        fail("usage: /usr/bin/python3 liggghts_bed.py SNAPSHOT.csv STEPS DT")
-    try:
-        steps, dt = int(argv[2]), float(argv[3])
-    except ValueError:
-        fail("STEPS must be an integer and DT a number, got %r %r" % (argv[2], argv[3]))
-    if steps <= 0 or not dt > 0 or not math.isfinite(dt):
-        fail("STEPS and DT must be positive and finite, got %r %r" % (argv[2], argv[3]))
-    hdr, rows, planes = read_bed(argv[1], SCRIPT)
+    steps, dt, hdr, rows, planes = read_arguments(argv, SCRIPT, "/usr/bin/python3 liggghts_bed.py SNAPSHOT.csv STEPS DT")
     lo, hi, per = hdr["box"]["lo"], hdr["box"]["hi"], [bool(p) for p in hdr["box"]["periodic"]]
     if per != [False, True, False]:
         fail("box periodic %r: this script writes boundary f p f (periodic in y only)" % per)

@@ -37,7 +37,7 @@ import json, math, os, sys, time
 
 # under `yade -x`, __file__ is the yade launcher and sys.argv[0] this script
 sys.path.insert(0, os.path.dirname(os.path.abspath(sys.argv[0])))
-from bed_snapshot import fail as _fail, read_bed  # noqa: E402
+from bed_snapshot import fail as _fail, read_arguments  # noqa: E402
 
 E_C, POISSON, EN, MU, RHO = 10e6, 0.5, 0.6, 0.35, 5500.0
 WALL_YOUNG_FACTOR, WALL_MASS = 1e6, 1.0   # wall kn -> half space; reduced mass -> particle mass
@@ -50,15 +50,7 @@ def fail(msg):
 
 
 def main(argv):
-    if len(argv) != 4:
-        fail("usage: yade -j 1 -n -x yade_bed.py SNAPSHOT.csv STEPS DT")
-    try:
-        steps, dt = int(argv[2]), float(argv[3])
-    except ValueError:
-        fail("STEPS must be an integer and DT a number, got %r %r" % (argv[2], argv[3]))
-    if steps <= 0 or not dt > 0:
-        fail("STEPS and DT must be positive")
-    hdr, rows, walls = read_bed(argv[1], SCRIPT)
+    steps, dt, hdr, rows, walls = read_arguments(argv, SCRIPT, "yade -j 1 -n -x yade_bed.py SNAPSHOT.csv STEPS DT")
     lo, hi, per = hdr["box"]["lo"], hdr["box"]["hi"], [bool(p) for p in hdr["box"]["periodic"]]
     rmax = max(r[2] for r in rows)
 
