@@ -64,3 +64,18 @@ class RunFolder:
 
 def same_dt(core, yade):
     assert core.run["dt"] == yade.run["dt"], "both codes must run the same dt"
+
+
+def per_seed(tmp_path, name, case_of_seed, seeds, measure):
+    """Runs case_of_seed(seed) in both codes (same dt) for every seed and collects
+    measure(code, run) -> {quantity: value} as {code: {quantity: [value per seed]}}."""
+    m = {"core": {}, "yade": {}}
+    for seed in seeds:
+        f = str(write_case(tmp_path / ("%s%d.json" % (name, seed)), case_of_seed(seed)))
+        runs = {"core": run_core(f, str(tmp_path / ("%s_core%d" % (name, seed)))),
+                "yade": run_yade(f, str(tmp_path / ("%s_yade%d" % (name, seed))))}
+        same_dt(runs["core"], runs["yade"])
+        for code, run in runs.items():
+            for quantity, value in measure(code, run).items():
+                m[code].setdefault(quantity, []).append(value)
+    return m

@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 
-from crosscode import G, RHO, mass, run_core, run_yade, write_case
+from crosscode import G, RHO, mass, per_seed, run_core, run_yade, write_case
 from bedstats import agree, coordination, random_spheres
 
 A, Z0 = 1.6e-19, 0.7e-9
@@ -92,16 +92,12 @@ def cluster_case(seed):
 
 
 def test_cohesive_cluster_statistics(tmp_path):
-    m = {code: {"z": [], "height": [], "rate": [], "speed": []} for code in ("core", "yade")}
-    for seed in SEEDS:
-        f = write_case(tmp_path / ("cluster%d.json" % seed), cluster_case(seed))
-        for code, runner in (("core", run_core), ("yade", run_yade)):
-            run = runner(str(f), str(tmp_path / ("%s%d" % (code, seed))))
-            h, d = run.snapshot("final")
-            m[code]["z"].append(coordination(h, d))
-            m[code]["height"].append(float(np.mean(d["z"])) * 1e6)
-            m[code]["rate"].append(run.run["particle_steps_per_second"])
-            m[code]["speed"].append(float(np.sqrt(np.mean(d["vx"] ** 2 + d["vy"] ** 2 + d["vz"] ** 2))))
+    def measure(code, run):
+        h, d = run.snapshot("final")
+        return {"z": coordination(h, d), "height": float(np.mean(d["z"])) * 1e6,
+                "rate": run.run["particle_steps_per_second"],
+                "speed": float(np.sqrt(np.mean(d["vx"] ** 2 + d["vy"] ** 2 + d["vz"] ** 2)))}
+    m = per_seed(tmp_path, "cluster", cluster_case, SEEDS, measure)
     for code in m:
         print("%s: rms speed at the end %s m/s, throughput %s particle-steps/s"
               % (code, ["%.2e" % v for v in m[code]["speed"]], ["%.3g" % v for v in m[code]["rate"]]))

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from crosscode import E_C, G, RHO, mass, run_core, run_yade, same_dt, write_case
+from crosscode import E_C, G, mass, run_core, run_yade, same_dt, write_case
 
 MU, MU_R, E = 0.35, 0.2, 0.6
 BETA = -math.log(E) / math.sqrt(math.log(E) ** 2 + math.pi ** 2)

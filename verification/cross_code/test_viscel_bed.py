@@ -6,7 +6,7 @@
 # three seeds cannot resolve anything).
 import numpy as np
 
-from crosscode import run_core, run_yade, same_dt, write_case
+from crosscode import per_seed
 from bedstats import agree, coordination, random_spheres, solid_fraction
 
 SEEDS = (1, 2, 3)
@@ -26,19 +26,12 @@ def bed_case(seed):
 
 
 def test_settled_bed_statistics(tmp_path):
-    measures = {"core": {"phi": [], "z": [], "ke": [], "rate": []}, "yade": {"phi": [], "z": [], "ke": [], "rate": []}}
-    for seed in SEEDS:
-        f = write_case(tmp_path / ("bed%d.json" % seed), bed_case(seed))
-        runs = {"core": run_core(str(f), str(tmp_path / ("core%d" % seed))),
-                "yade": run_yade(str(f), str(tmp_path / ("yade%d" % seed)))}
-        same_dt(runs["core"], runs["yade"])
-        for code, run in runs.items():
-            h, d = run.snapshot("final")
-            v2 = d["vx"] ** 2 + d["vy"] ** 2 + d["vz"] ** 2
-            measures[code]["phi"].append(solid_fraction(h, d))
-            measures[code]["z"].append(coordination(h, d))
-            measures[code]["ke"].append(float(np.sqrt(v2.mean())))
-            measures[code]["rate"].append(run.run["particle_steps_per_second"])
+    def measure(code, run):
+        h, d = run.snapshot("final")
+        v2 = d["vx"] ** 2 + d["vy"] ** 2 + d["vz"] ** 2
+        return {"phi": solid_fraction(h, d), "z": coordination(h, d), "ke": float(np.sqrt(v2.mean())),
+                "rate": run.run["particle_steps_per_second"]}
+    measures = per_seed(tmp_path, "bed", bed_case, SEEDS, measure)
     for code in measures:
         print("%s: rms speed at the end %s m/s; throughput %s particle-steps/s"
               % (code, ["%.2e" % v for v in measures[code]["ke"]], ["%.3g" % v for v in measures[code]["rate"]]))

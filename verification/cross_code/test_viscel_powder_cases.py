@@ -5,7 +5,7 @@ import json
 import os
 import subprocess
 
-from crosscode import BINARY, run_core, run_yade, same_dt, write_case
+from crosscode import BINARY, per_seed, run_core, run_yade, same_dt, write_case
 from bedstats import agree
 
 
@@ -66,21 +66,18 @@ def repose_case(seed):
 
 
 def test_repose_heap_statistics(tmp_path):
-    m = {code: {"angle_2h_d": [], "angle_fit": [], "height_um": [], "rate": []} for code in ("core", "yade")}
-    for seed in SEEDS:
-        f = write_case(tmp_path / ("repose%d.json" % seed), repose_case(seed))
-        for code, runner in (("core", run_core), ("yade", run_yade)):
-            run = runner(str(f), str(tmp_path / ("%s%d" % (code, seed))))
-            assert run.stages() == ["inserted", "filled", "lifted", "final"]
-            _, values = metrics(run)
-            m[code]["angle_2h_d"].append(values[("repose_angle_2h_d", "final")])
-            m[code]["angle_fit"].append(values[("repose_angle_fit", "final")])
-            m[code]["height_um"].append(values[("heap_height", "final")] * 1e6)
-            m[code]["rate"].append(run.run["particle_steps_per_second"])
-            if code == "yade":
-                built = run.run["walls_built"]["cylinder"]
-                print("yade cylinder: %d segments, corners %.3g um outside the circle"
-                      % (built["facet_segments"], built["corner_deviation"] * 1e6))
+    def measure(code, run):
+        assert run.stages() == ["inserted", "filled", "lifted", "final"]
+        _, values = metrics(run)
+        if code == "yade":
+            built = run.run["walls_built"]["cylinder"]
+            print("yade cylinder: %d segments, corners %.3g um outside the circle"
+                  % (built["facet_segments"], built["corner_deviation"] * 1e6))
+        return {"angle_2h_d": values[("repose_angle_2h_d", "final")],
+                "angle_fit": values[("repose_angle_fit", "final")],
+                "height_um": values[("heap_height", "final")] * 1e6,
+                "rate": run.run["particle_steps_per_second"]}
+    m = per_seed(tmp_path, "repose", repose_case, SEEDS, measure)
     for code in m:
         print("%s: throughput %s particle-steps/s" % (code, ["%.3g" % v for v in m[code]["rate"]]))
     # difference of the means within 3 combined standard errors of the seed-to-seed spread;
