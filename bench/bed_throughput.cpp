@@ -1,4 +1,4 @@
-// Whole-engine throughput on a settled bed (issue 2, section 6): 8000 particles of 45-150 um on
+// Whole-engine throughput on a settled bed: 8000 particles of 45-150 um on
 // a floor, periodic in y, the paper model with vdW. Reports particle-steps per second at 1 and 2
 // threads and, in the same run, two reference codes on the same bed: YADE with its built-in ViscEl
 // law (its fastest, no vdW) and LIGGGHTS with hooke/stiffness (linear spring-dashpot, friction,

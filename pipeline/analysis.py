@@ -137,7 +137,7 @@ def _optimum_row(name: str, points: list[Point], target: float, maximum: bool) -
     if len(pts) < 3:
         return Comparison(name, "no data", paper_text, None, None)
     best = (max if maximum else min)(pts, key=lambda p: p.estimate.mean)
-    # does the optimum stand out of the noise against the baseline (STUDY.md asks this)?
+    # does the optimum stand out of the noise against the baseline (docs/study.md asks this)?
     base = _at(pts, 0.0)
     stands_out = None
     if base is not None and best is not base and best.estimate.half_width is not None and base.estimate.half_width is not None:
@@ -253,7 +253,7 @@ def _critical_radius_row(runs: list[Run]) -> Comparison:
 
 def _critical_radius_analytic_row(runs: list[Run]) -> Comparison:
     """Not the paper's number but its equation: the simulated escape radius against Eq. 12's
-    inverse (issue 5 asks for 2%)."""
+    inverse (docs/study.md asks for 2%)."""
     pts = sweep_points(runs, "escape", q.CRITICAL_RADIUS_ERROR)
     paper_text = f"Eq. 12 (the paper's calibration), inverted at our z0"
     if not pts or pts[0].estimate is None:

@@ -1,6 +1,6 @@
 """Core against YADE: for every case run by both solvers, each metric side by side (point =
 the case's seeds pooled), the difference with its 95% uncertainty, agree or not, and both
-solvers' throughput on the same cases (issue 5, section 3)."""
+solvers' throughput on the same cases (docs/pipeline.md, "compare")."""
 from __future__ import annotations
 
 from dataclasses import dataclass

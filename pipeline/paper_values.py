@@ -1,11 +1,10 @@
-"""What Ma et al. 2019 report, as STUDY.md's table "What the paper reports" reads it from the
-paper's text and figure axes (../shared/docs/STUDY.md; the paper:
-../shared/paper/ma2019_fine_fraction_flowability.txt). These are for comparison only, never
+"""What Ma et al. 2019 (Powder Technology) report, as docs/study.md's table "What the paper
+reports" reads it from the paper's text and figure axes. These are for comparison only, never
 for tuning. Axis ranges are the extent of the paper's plot axes, so "inside the range" is a weak
 check; point values are read from the text."""
 from __future__ import annotations
 
-SOURCE = "Ma et al. 2019, Powder Technology (as tabulated in STUDY.md, 'What the paper reports')"
+SOURCE = "Ma et al. 2019, Powder Technology (as tabulated in docs/study.md, 'What the paper reports')"
 
 # Figure 13a: psi against Psi (fraction, not percent)
 PSI_AXIS = (0.49, 0.53)
@@ -45,5 +44,5 @@ REPOSE_STATEMENT = "z0 = 0.5 nm: the heap clumps and fails to flow; z0 = 1.0 nm:
 # How close a point value must be to count as agreeing. The paper's numbers are single
 # realisations read from figures, so the tolerance is wide; it is stated, not fitted.
 POINT_TOLERANCE = 0.15               # relative
-ESCAPE_TOLERANCE = 0.02             # simulated escape radius vs Eq. 12 (issue 5)
+ESCAPE_TOLERANCE = 0.02             # simulated escape radius vs Eq. 12 (docs/study.md, Case 3a)
 OPTIMUM_TOLERANCE_PERCENT = 0.5      # the optimum's Psi within +-0.5 percentage points (one sweep step)

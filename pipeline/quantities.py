@@ -1,7 +1,7 @@
 """The metrics the figures and the comparison read, by (name, stage) in metrics.json
-(contracts.md). One place, so a renamed metric in `fineflow metrics` is one edit here.
+(docs/formats.md). One place, so a renamed metric in `fineflow metrics` is one edit here.
 
-Names as `fineflow metrics` writes them (docs/metrics.md of the metrics branch, issue 3);
+Names as `fineflow metrics` writes them (docs/metrics.md);
 stages are the case's snapshot stages (docs/case_files.md): `deposited` = start of spreading,
 `blade_k`, `final`."""
 

@@ -1,6 +1,6 @@
 """The local executor: runs a study's cases on a pool of workers, resumable.
 
-A job is one case run by one solver. Its run folder is RUNS/<case_id>/<solver>/ (contracts.md)
+A job is one case run by one solver. Its run folder is RUNS/<case_id>/<solver>/ (docs/formats.md)
 and the child's console output goes beside it, RUNS/<case_id>/<solver>.log. The study's own
 record (what was planned, what happened) is RUNS/studies/<study>.json."""
 from __future__ import annotations

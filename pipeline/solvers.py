@@ -1,4 +1,4 @@
-"""How the pipeline calls the solvers and the fineflow command (contracts.md, DESIGN.md).
+"""How the pipeline calls the solvers and the fineflow command (docs/formats.md, docs/architecture.md).
 
 The pipeline never computes what the C++ side owns: case ids and canonical forms come from
 `fineflow case`, metrics from `fineflow metrics`, database writes from `fineflow db ingest`."""

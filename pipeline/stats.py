@@ -1,5 +1,5 @@
 """Seed statistics: the mean of a point's seeds with a 95% confidence interval from the
-t-distribution (the paper ran one realisation per point; we run several, STUDY.md)."""
+t-distribution (the paper ran one realisation per point; we run several, docs/study.md)."""
 from __future__ import annotations
 
 import math

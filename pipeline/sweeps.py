@@ -1,4 +1,4 @@
-"""The paper study's sweeps (STUDY.md, "The sweeps") expanded into case-file documents.
+"""The paper study's sweeps (docs/study.md, "Sweeps") expanded into case-file documents.
 
 Only the parameters a sweep varies are written; everything else is the case type's default
 (docs/case_files.md), so the canonical form and the case id come from the solver, never from
@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 
 SCALES = ("smoke", "quick", "paper")
 
-# STUDY.md "The sweeps", Psi in percent
+# docs/study.md "Sweeps", Psi in percent
 SPREADING_PSI = (0.0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 3.8, 4.0)
 FORCE_RATIO_PSI = tuple(float(p) for p in range(0, 21, 2))
 REPOSE_Z0_NM = (0.5, 0.7, 1.0)
@@ -123,7 +123,7 @@ def paper_study(scale: str = "quick", seeds: int = 3, only: list[str] | None = N
     return cases
 
 
-# The cross-code study (issue 5, "Outside CI, through the pipeline"): the same case files run by
+# The cross-code study (outside CI, through the pipeline): the same case files run by
 # the core and by YADE (yade_cases/run_case.py), compared by `pipeline compare`. Sized so that no
 # YADE run takes more than ~15 min here (yade_cases/README.md throughputs; docs/pipeline.md).
 CROSSCODE_SWEEPS = ("viscel_deposition", "viscel_spreading", "viscel_repose", "paper_spreading")

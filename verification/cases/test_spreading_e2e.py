@@ -1,4 +1,4 @@
-"""Spreading at smoke scale end to end (issue 3 §5, §7): every stage is written, the blade
+"""Spreading at smoke scale end to end: every stage is written, the blade
 empties the pile, results are bit-identical for the same seed at 1 and 2 threads, and a run
 killed part-way and resumed from its checkpoint ends bit-identical to an uninterrupted one."""
 import json

@@ -1,7 +1,7 @@
 # Cross-code tests, profile `paper`: single contacts run by both codes from the same case file.
 # Both use velocity Verlet / leapfrog (the same trajectory at the steps), the same dt and the
 # same per-contact constants, so they agree far better than the tolerances asked for (0.5%
-# for collisions, 1% for decelerations); the tolerances are the issue's, stated per test.
+# for collisions, 1% for decelerations); the tolerances are stated per test.
 import math
 
 import numpy as np
@@ -78,7 +78,7 @@ def test_impact_agrees(tmp_path, wall, r, speed):
     for k in expected:
         print("%s %s: core %.6g, yade %.6g (%+.2e), closed form %.6g"
               % ("wall" if wall else "pair", k, mc_[k], my[k], my[k] / mc_[k] - 1, expected[k]))
-        # the tolerance: restitution, contact duration and peak force within 0.5%
+        # restitution, contact duration and peak force within 0.5% of each other
         assert my[k] == pytest.approx(mc_[k], rel=5e-3), k
         # and both on the closed form (200 steps per contact: discretisation well below 0.5%)
         assert mc_[k] == pytest.approx(expected[k], rel=5e-3), k
@@ -115,5 +115,5 @@ def test_sphere_on_wall_deceleration(tmp_path, rolling):
     ac, ay = deceleration(core, *window), deceleration(yade, *window)
     print("%s: deceleration core %.6g, yade %.6g (%+.2e), closed form %.6g m/s^2"
           % ("rolling" if rolling else "sliding", ac, ay, ay / ac - 1, expected))
-    assert ay == pytest.approx(ac, rel=1e-2)        # the tolerance: 1%
+    assert ay == pytest.approx(ac, rel=1e-2)        # within 1% of each other
     assert ac == pytest.approx(expected, rel=1e-2)  # and both on the closed form

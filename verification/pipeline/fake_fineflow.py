@@ -3,7 +3,7 @@
 
 This is a test double, not a stub of the product: `case` and `db` are passed to the real
 binary (FAKE_REAL_FINEFLOW), so case ids and database rows are the real ones; only `run` and
-`metrics` are faked, writing a run folder as contracts.md describes (run.json, case.json,
+`metrics` are faked, writing a run folder as docs/formats.md describes (run.json, case.json,
 snapshots/final.csv, metrics.json) in milliseconds. Metric values are synthetic: a smooth
 function of the swept parameter plus seed noise, so figures, drift and comparison have
 something to measure.

@@ -22,7 +22,7 @@ def _capability(fineflow, tmp_path, full: bool) -> str | None:
     # subcommand, so look for it in the list of subcommands
     commands = subprocess.run([str(fineflow), "--help"], capture_output=True, text=True).stdout
     if not any(line.split()[:1] == ["metrics"] for line in commands.split("Subcommands:")[-1].splitlines()):
-        return "`fineflow metrics` does not exist in this tree yet (issue 3)"
+        return "`fineflow metrics` does not exist in this tree"
     if not full:
         return None
     case = tmp_path / "probe.json"
@@ -34,7 +34,7 @@ def _capability(fineflow, tmp_path, full: bool) -> str | None:
     if done.returncode != 0:
         return f"`fineflow run` cannot run a smoke spreading case: {done.stderr.strip()[-300:]}"
     if not (out / "snapshots" / "deposited.csv").exists():
-        return "`fineflow run` completes a spreading case without solving it (no deposited snapshot): the case runners are not in this tree yet (issue 3)"
+        return "`fineflow run` completes a spreading case without solving it (no deposited snapshot): the case runners are not in this tree"
     return None
 
 

@@ -1,4 +1,4 @@
-"""Sweep expansion (STUDY.md "The sweeps") and case-id stability through `fineflow case`."""
+"""Sweep expansion (docs/study.md, "Sweeps") and case-id stability through `fineflow case`."""
 import json
 from collections import Counter
 
