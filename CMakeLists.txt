@@ -40,12 +40,14 @@ add_library(fineflow_core
   core/engine/engine.cpp
   core/io/units.cpp
   core/io/json_reader.cpp
-  core/io/case_file.cpp
+  core/io/canonical.cpp
   core/io/snapshot.cpp
   core/io/vtk.cpp
   core/io/provenance.cpp
   core/io/run_folder.cpp
   core/io/checkpoint.cpp
+  core/cases/common.cpp
+  core/cases/case_file.cpp
   core/cases/scene.cpp
   core/cases/psd.cpp
   core/cases/packing.cpp
@@ -78,10 +80,9 @@ target_compile_definitions(fineflow_core PUBLIC
 
 add_subdirectory(results_db)
 
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/core/app/main.cpp)
-  add_executable(fineflow core/app/main.cpp core/app/db_command.cpp)
-  target_link_libraries(fineflow PRIVATE fineflow_core fineflow_results_db CLI11::CLI11)
-endif()
+# The command sits above both libraries (app/ -> results_db/ -> core/).
+add_executable(fineflow app/main.cpp app/db_command.cpp)
+target_link_libraries(fineflow PRIVATE fineflow_core fineflow_results_db CLI11::CLI11)
 
 if(FINEFLOW_BUILD_TESTS)
   enable_testing()

@@ -5,7 +5,7 @@
 #include <regex>
 #include <set>
 
-#include "core/io/case_file.hpp"
+#include "core/io/canonical.hpp"
 #include "core/io/json_reader.hpp"
 #include "core/io/provenance.hpp"
 #include "results_db/results_db.hpp"
@@ -216,7 +216,7 @@ void ensure_case(sqlite3* db, const std::string& case_file, const RunFile& run, 
   existing.bind(1, run.case_id);
   if (existing.step()) {
     // Compared as the case id compares cases: canonical form, numbers to 15 digits.
-    if (io::hash_canonical(json::parse(existing.text(0))) != io::hash_canonical(c.document))
+    if (io::document_digest(json::parse(existing.text(0))) != io::document_digest(c.document))
       throw io::CaseError(case_file, "differs from the case " + run.case_id +
                                          " already in the database: one case id must have one case");
     return;
@@ -293,7 +293,7 @@ MetricsFile read_metrics_header(const std::string& file, const RunFile& run) {
   if (!f.find("metrics")) f.fail("$.metrics", "is required (an array, possibly empty)");
   f.optional_array("metrics");
   f.optional_array("series");
-  m.digest = io::hash_canonical(m.document);
+  m.digest = io::document_digest(m.document);
   return m;
 }
 

@@ -36,7 +36,7 @@ json round_json(const EscapeRound& r) {
 }
 }  // namespace
 
-World escape_world(const io::AdhesionCase& c, const std::vector<double>& radii) {
+World escape_world(const AdhesionCase& c, const std::vector<double>& radii) {
   const double r_max = *std::max_element(radii.begin(), radii.end());
   const double spacing = 4.0 * r_max;  // beyond the pair interaction range (2 r + r/4)
   PeriodicBox box;
@@ -55,7 +55,7 @@ World escape_world(const io::AdhesionCase& c, const std::vector<double>& radii) 
   return world;
 }
 
-EscapeRound run_escape_round(Engine& engine, const io::AdhesionCase& c, const std::vector<double>& radii) {
+EscapeRound run_escape_round(Engine& engine, const AdhesionCase& c, const std::vector<double>& radii) {
   EscapeRound round{radii, std::vector<int>(radii.size(), 0)};
   const std::int64_t limit = std::int64_t(std::ceil(c.escape_time / engine.dt()));
   std::size_t decided = 0;
@@ -77,7 +77,7 @@ EscapeRound run_escape_round(Engine& engine, const io::AdhesionCase& c, const st
 namespace {
 
 // Rounds last milliseconds of simulated time: no checkpoints; a resume runs it again.
-RunSummary run_escape(const io::AdhesionCase& c, io::RunFolder& folder, io::RunRecord& record,
+RunSummary run_escape(const AdhesionCase& c, io::RunFolder& folder, io::RunRecord& record,
                       const RunControl& control) {
   const auto start = Clock::now();
   RunControl fresh;
@@ -127,7 +127,7 @@ RunSummary run_escape(const io::AdhesionCase& c, io::RunFolder& folder, io::RunR
 
 }  // namespace
 
-World tapoff_world(const io::AdhesionCase& c) {
+World tapoff_world(const AdhesionCase& c) {
   std::mt19937_64 rng(std::uint64_t(c.common.seed));
   const PsdSampler sampler(c.powder.coarse);
   std::vector<double> diameters;
@@ -155,7 +155,7 @@ World tapoff_world(const io::AdhesionCase& c) {
 
 namespace {
 
-RunSummary run_tapoff(const io::AdhesionCase& c, io::RunFolder& folder, io::RunRecord& record,
+RunSummary run_tapoff(const AdhesionCase& c, io::RunFolder& folder, io::RunRecord& record,
                       const RunControl& control) {
   const auto start = Clock::now();
   Engine engine = start_engine(control.resume ? World{} : tapoff_world(c), c.common, control);
@@ -197,9 +197,61 @@ RunSummary run_tapoff(const io::AdhesionCase& c, io::RunFolder& folder, io::RunR
 
 }  // namespace
 
-RunSummary run_adhesion(const io::AdhesionCase& c, io::RunFolder& folder, io::RunRecord& record,
+RunSummary run_adhesion(const AdhesionCase& c, io::RunFolder& folder, io::RunRecord& record,
                         const RunControl& control) {
   return c.mode == "escape" ? run_escape(c, folder, record, control) : run_tapoff(c, folder, record, control);
+}
+
+namespace {
+}  // namespace
+
+AdhesionCase read_adhesion(ObjectReader& root) {
+  AdhesionCase c;
+  c.common = read_common(root, "adhesion");
+  c.scale = read_scale(root);
+  c.mode = root.text("mode", "escape", {"escape", "tapoff"});
+  // the escape test runs without gravity (STUDY.md Case 3a); W_g uses escape.reference_gravity
+  const bool escape = c.mode == "escape";
+  c.powder = read_powder(root, escape ? "fines" : "pda", false, escape ? Vec3::Zero() : Vec3(0.0, 0.0, -9.81));
+  // a sparse layer of particles down to 5 um: a threshold at their scale (1 mm/s at 5 um ~ 2e-19 J)
+  c.deposition = read_deposition(root, 1e-18);
+  {
+    SubObject o(root, "escape");
+    ObjectReader& r = o.reader;
+    json& canon = r.canonical_slot("radii");
+    canon = json::array();
+    if (const json* list = r.array("radii", false)) {
+      for (std::size_t i = 0; i < list->size(); ++i) {
+        json one;
+        const json wrapped = {{"r", (*list)[i]}};
+        ObjectReader item(wrapped, r.path_of("radii[" + std::to_string(i) + "]"), one);
+        c.escape_radii.push_back(item.number("r", Dimension::Length, {}, positive()));
+        canon.push_back(c.escape_radii.back());
+      }
+      if (c.escape_radii.size() < 2) throw CaseError(r.path_of("radii"), "must list at least 2 radii");
+    } else {
+      for (int i = 0; i < 12; ++i) {
+        c.escape_radii.push_back(4e-6 * std::pow(10.0, i / 11.0));  // 4-40 um, log-spaced
+        canon.push_back(c.escape_radii.back());
+      }
+    }
+    c.refine_rounds = int(r.integer("refine_rounds", 2, {0.0, 10.0}));
+    c.radii_per_round = int(r.integer("radii_per_round", 12, {2.0, 1000.0}));
+    c.reference_gravity = r.number("reference_gravity", Dimension::Acceleration, 9.81, positive());
+    c.escape_time = r.number("time", Dimension::Time, 0.05, positive());
+    r.finish();
+  }
+  {
+    SubObject o(root, "tapoff");
+    ObjectReader& r = o.reader;
+    const std::int64_t count = c.scale == "paper" ? 5000 : c.scale == "quick" ? 1000 : 100;
+    c.particle_count = r.integer("particle_count", count, {1.0, 1e8});
+    c.coverage = r.number("coverage", Dimension::Dimensionless, 0.15, {0.0, 0.5, true, false});
+    c.tap_speed = r.number("tap_speed", Dimension::Velocity, 7e-3, positive());
+    c.tap_time = r.number("tap_time", Dimension::Time, 2e-3, positive());
+    r.finish();
+  }
+  return c;
 }
 
 }  // namespace ff::cases

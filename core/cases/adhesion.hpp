@@ -3,10 +3,29 @@
 
 namespace ff::cases {
 
+// Case type `adhesion` (STUDY.md Case 3): (a) the escape test, (b) the tap-off twin.
+struct AdhesionCase {
+  CommonSpec common;
+  PowderSpec powder;
+  std::string scale;
+  std::string mode;  // "escape" or "tapoff"
+  // escape: particles at zero gap on the bed, gravity off, launched with W_g(r)
+  std::vector<double> escape_radii;
+  int refine_rounds = 2, radii_per_round = 12;
+  double reference_gravity = 9.81;
+  double escape_time = 0.05;  // s, the longest a round runs
+  // tapoff: a sparse layer settles on the plate, which then moves away at tap_speed
+  DepositionSpec deposition;
+  std::int64_t particle_count = 0;
+  double coverage = 0.15;  // projected area fraction of the layer
+  double tap_speed = 7e-3, tap_time = 2e-3;  // the tap runs without gravity (docs/case_files.md)
+};
+AdhesionCase read_adhesion(ObjectReader& root);
+
 // Case type `adhesion` (STUDY.md Case 3). `escape`: rounds of particles launched from the bed
 // with W_g(r), refined around the critical radius (stages round_0.., final). `tapoff`: a sparse
 // layer settles on the plate (`settled`), the plate moves away at the tap speed (`final`).
-RunSummary run_adhesion(const io::AdhesionCase& c, io::RunFolder& folder, io::RunRecord& record,
+RunSummary run_adhesion(const AdhesionCase& c, io::RunFolder& folder, io::RunRecord& record,
                         const RunControl& control);
 
 // Outcome of one escape round: per radius, +1 escaped, -1 adhered, 0 undecided at the time limit.
@@ -15,8 +34,8 @@ struct EscapeRound {
   std::vector<int> outcome;
 };
 // Runs one round of the escape test in `engine`'s world layout (see escape_world).
-World escape_world(const io::AdhesionCase& c, const std::vector<double>& radii);
-World tapoff_world(const io::AdhesionCase& c);
-EscapeRound run_escape_round(Engine& engine, const io::AdhesionCase& c, const std::vector<double>& radii);
+World escape_world(const AdhesionCase& c, const std::vector<double>& radii);
+World tapoff_world(const AdhesionCase& c);
+EscapeRound run_escape_round(Engine& engine, const AdhesionCase& c, const std::vector<double>& radii);
 
 }  // namespace ff::cases

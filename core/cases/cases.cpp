@@ -6,18 +6,18 @@
 
 namespace ff::cases {
 
-RunSummary run_case(const io::CaseFile& c, io::RunFolder& folder, io::RunRecord& record, const RunControl& control) {
+RunSummary run_case(const CaseFile& c, io::RunFolder& folder, io::RunRecord& record, const RunControl& control) {
   if (c.scene) return run_scene(*c.scene, folder, record);
   if (c.spreading) return run_spreading(*c.spreading, folder, record, control);
   if (c.repose) return run_repose(*c.repose, folder, record, control);
   return run_adhesion(*c.adhesion, folder, record, control);
 }
 
-bool supports_checkpoints(const io::CaseFile& c) {
+bool supports_checkpoints(const CaseFile& c) {
   return c.spreading || c.repose || (c.adhesion && c.adhesion->mode == "tapoff");
 }
 
-World initial_world(const io::CaseFile& c) {
+World initial_world(const CaseFile& c) {
   if (c.scene) return c.scene->world;
   if (c.spreading) return spreading_world(*c.spreading);
   if (c.repose) return repose_world(*c.repose);

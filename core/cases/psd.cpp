@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <numbers>
 #include <sstream>
@@ -17,6 +18,11 @@ double mean_cube(double a, double b) {
   return b > a ? (b * b * b * b - a * a * a * a) / (4.0 * (b - a)) : a * a * a;
 }
 }  // namespace
+
+std::string data_dir() {
+  if (const char* env = std::getenv("FINEFLOW_DATA")) return env;
+  return FINEFLOW_DATA_DIR;
+}
 
 double Psd::d50() const {
   // bins in increasing diameter, mass accumulated up to one half

@@ -7,6 +7,9 @@ namespace ff::cases {
 
 // A particle size distribution as a sieve table: bins [d_min, d_max) with their mass fraction;
 // diameters are uniform within a bin [STUDY.md choice]. Data files: data/psd/*.csv.
+// Where shipped data (data/psd/<name>.csv) is found: $FINEFLOW_DATA, else the source tree.
+std::string data_dir();
+
 struct PsdBin {
   double d_min, d_max, mass_fraction;
 };

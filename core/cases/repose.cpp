@@ -10,7 +10,7 @@
 
 namespace ff::cases {
 
-World repose_world(const io::ReposeCase& c) {
+World repose_world(const ReposeCase& c) {
   const double R = c.cylinder_radius, half = c.domain_half_width;
   PeriodicBox box;
   box.lo = Vec3(-half, -half, 0.0);
@@ -58,7 +58,7 @@ World repose_world(const io::ReposeCase& c) {
   return world;
 }
 
-RunSummary run_repose(const io::ReposeCase& c, io::RunFolder& folder, io::RunRecord& record,
+RunSummary run_repose(const ReposeCase& c, io::RunFolder& folder, io::RunRecord& record,
                       const RunControl& control) {
   const auto start = Clock::now();
   Engine engine = start_engine(control.resume ? World{} : repose_world(c), c.common, control);
@@ -111,5 +111,59 @@ RunSummary run_repose(const io::ReposeCase& c, io::RunFolder& folder, io::RunRec
   log.write(engine, "final");
   return summarise(engine, start, log);
 }
+
+namespace {
+// The repose cylinder's radius relative to the paper's 800 um (smoke has its own size).
+double repose_scale(const std::string& scale) { return scale == "paper" ? 1.0 : 0.5; }
+
+double sphere_volume(double d) { return std::numbers::pi / 6.0 * d * d * d; }
+
+}  // namespace
+
+ReposeCase read_repose(ObjectReader& root) {
+  ReposeCase c;
+  c.common = read_common(root, "repose");
+  c.scale = read_scale(root);
+  c.powder = read_powder(root, "baseline", true);
+  c.deposition = read_deposition(root, 1e-15);
+  const double f = repose_scale(c.scale);
+  SubObject o(root, "cylinder");
+  ObjectReader& r = o.reader;
+  // smoke: the narrowest cylinder that holds a few particles across, a shallow fill
+  const bool smoke = c.scale == "smoke";
+  c.cylinder_radius = r.number("radius", Dimension::Length, smoke ? 320e-6 : 800e-6 * f, positive());
+  // 9716 particles at the paper's radius (its Figure 5); the count scales with the volume
+  const double ratio = c.cylinder_radius / 800e-6;
+  c.particle_count = r.integer("particle_count", smoke ? 150 : std::llround(9716.0 * ratio * ratio * ratio), {1.0, 1e8});
+  c.lift_speed = r.number("lift_speed", Dimension::Velocity, 0.01, positive());
+  if (c.cylinder_radius < 2.0 * c.powder.d_max)
+    throw CaseError(r.path_of("radius"), "must be at least twice the largest diameter");
+  // expected solid volume from the tables' mean particle volume
+  double solid = 0.0;
+  {
+    PsdSampler sampler(c.powder.coarse);
+    std::mt19937_64 rng(12345);
+    for (int i = 0; i < 4000; ++i) solid += sphere_volume(sampler.draw(rng));
+    solid *= double(c.particle_count) / 4000.0 / (1.0 - c.powder.fine_fraction);
+  }
+  const double area = std::numbers::pi * c.cylinder_radius * c.cylinder_radius;
+  c.insertion_height = 1.2 * solid / (c.deposition.insertion_fraction * area);  // margin for sampling noise
+  c.cylinder_height = r.number("height", Dimension::Length, c.insertion_height + 2.0 * c.powder.d_max, positive());
+  if (c.cylinder_height <= c.insertion_height)
+    throw CaseError(r.path_of("height"), "must exceed the insertion height " + std::to_string(c.insertion_height) + " m");
+  r.finish();
+  {
+    SubObject a(root, "angle");
+    ObjectReader& q = a.reader;
+    c.bin_width = q.number("bin_width", Dimension::Length, c.powder.d50, positive());
+    c.fit_low = q.number("fit_low", Dimension::Dimensionless, 0.1, {0.0, 1.0});
+    c.fit_high = q.number("fit_high", Dimension::Dimensionless, 0.9, {0.0, 1.0});
+    if (c.fit_high <= c.fit_low) throw CaseError(q.path_of("fit_high"), "must exceed angle.fit_low");
+    q.finish();
+  }
+  c.domain_half_width = 6.0 * c.cylinder_radius;
+  return c;
+}
+
 
 }  // namespace ff::cases

@@ -2,24 +2,12 @@
 
 #include <cmath>
 #include <cstdio>
-#include <sstream>
+#include <algorithm>
+#include <map>
 
 #include "core/io/run_folder.hpp"
 
 namespace ff::cases {
-
-Engine make_engine(World world, const io::CommonSpec& common) {
-  const model::TimestepBound bound = ff::timestep_bound(world, common.slots);
-  const EngineOptions options = io::engine_options(common, bound);
-  if (options.dt > bound.dt_critical && !common.timestep.force) {
-    std::ostringstream s;
-    s << "dt = " << options.dt << " s is above the stability bound " << bound.dt_critical << " s ("
-      << bound.controlling << ", " << (bound.modes.empty() ? "" : "see `fineflow timestep`")
-      << "); lower it or set timestep.force = true";
-    throw io::CaseError("$.timestep.dt", s.str());
-  }
-  return Engine(std::move(world), common.slots, options);
-}
 
 namespace {
 std::string stage_name(int index) {
@@ -29,7 +17,7 @@ std::string stage_name(int index) {
 }
 }  // namespace
 
-RunSummary run_scene(const io::SceneCase& scene, io::RunFolder& folder, io::RunRecord& record) {
+RunSummary run_scene(const SceneCase& scene, io::RunFolder& folder, io::RunRecord& record) {
   Engine engine = make_engine(scene.world, scene.common);
   const double dt = engine.dt();
   const std::int64_t total = std::int64_t(std::ceil(scene.duration / dt - 1e-9));
@@ -44,22 +32,22 @@ RunSummary run_scene(const io::SceneCase& scene, io::RunFolder& folder, io::RunR
   RunSummary summary;
   int index = 0;
   summary.stages.push_back(stage_name(index));
-  folder.write_stage(engine, stage_name(index++));
-  folder.append_series(engine);
+  folder.write_stage(engine.world(), engine.steps(), stage_name(index++));
+  folder.append_series(engine.time(), engine.steps(), engine.energy());
   io::Progress progress("scene", total, engine.world().particles.size(), scene.common.output.progress_seconds);
   const double start = progress.elapsed();
   for (std::int64_t s = 1; s <= total; ++s) {
     engine.step();
     if (s % every == 0 && s != total) {
       summary.stages.push_back(stage_name(index));
-      folder.write_stage(engine, stage_name(index++));
-      folder.append_series(engine);
+      folder.write_stage(engine.world(), engine.steps(), stage_name(index++));
+      folder.append_series(engine.time(), engine.steps(), engine.energy());
     }
     progress.update(s, engine.time());
   }
-  folder.append_series(engine);
+  folder.append_series(engine.time(), engine.steps(), engine.energy());
   summary.stages.push_back("final");
-  folder.write_stage(engine, "final");
+  folder.write_stage(engine.world(), engine.steps(), "final");
   progress.finish(total, engine.time());
   summary.steps = total;
   summary.simulated_time = engine.time();
@@ -68,5 +56,103 @@ RunSummary run_scene(const io::SceneCase& scene, io::RunFolder& folder, io::RunR
       summary.wall_seconds > 0 ? double(total) * double(engine.world().particles.size()) / summary.wall_seconds : 0.0;
   return summary;
 }
+
+SceneCase read_scene(ObjectReader& root) {
+  SceneCase s;
+  s.common = read_common(root, "scene");
+  const auto materials = read_materials(root);
+  World& world = s.world;
+
+  // species: a list of {name, material}; default one species per material
+  std::map<std::string, int> species_index;
+  {
+    json& canon = root.canonical_slot("species");
+    canon = json::array();
+    const json* list = root.array("species", false);
+    std::vector<std::pair<std::string, std::string>> entries;
+    if (!list) {
+      for (const auto& [name, m] : materials) entries.emplace_back(name, name);
+      for (const auto& [name, m] : entries) canon.push_back({{"name", name}, {"material", m}});
+    } else {
+      if (list->empty()) throw CaseError(root.path_of("species"), "must list at least one species");
+      for (std::size_t i = 0; i < list->size(); ++i) {
+        json entry;
+        ObjectReader r((*list)[i], root.path_of("species[" + std::to_string(i) + "]"), entry);
+        const std::string name = r.text("name");
+        const std::string material = r.text("material", materials.begin()->first);
+        find_material(materials, material, r.path_of("material"));
+        if (species_index.count(name) || std::any_of(entries.begin(), entries.end(), [&](auto& e) { return e.first == name; }))
+          throw CaseError(r.path_of("name"), "species \"" + name + "\" is defined twice");
+        r.finish();
+        entries.emplace_back(name, material);
+        canon.push_back(entry);
+      }
+    }
+    for (const auto& [name, material] : entries) {
+      model::Material m = find_material(materials, material, root.path_of("species"));
+      m.name = name;
+      species_index[name] = int(world.species.size());
+      world.species.push_back(m);
+    }
+  }
+  std::map<std::string, int> wall_material_index;
+  for (const auto& [name, m] : materials) {
+    wall_material_index[name] = int(world.wall_materials.size());
+    world.wall_materials.push_back(m);
+  }
+
+  world.gravity = root.vector("gravity", Dimension::Acceleration, Vec3(0.0, 0.0, -9.81));
+  {
+    const json* object = root.object("domain", true);
+    ObjectReader r(*object, root.path_of("domain"), root.canonical_slot("domain"));
+    world.box.lo = r.vector("lo", Dimension::Length);
+    world.box.hi = r.vector("hi", Dimension::Length);
+    world.box.periodic = r.flags3("periodic", {false, false, false});
+    for (int k = 0; k < 3; ++k)
+      if (!(world.box.hi[k] > world.box.lo[k]))
+        throw CaseError(r.path_of("hi"), "must exceed domain.lo on every axis");
+    r.finish();
+  }
+  s.duration = root.number("duration", Dimension::Time, {}, positive());
+
+  {
+    json& canon = root.canonical_slot("particles");
+    canon = json::array();
+    const json* list = root.array("particles", true);
+    for (std::size_t i = 0; i < list->size(); ++i) {
+      json entry;
+      const std::string path = root.path_of("particles[" + std::to_string(i) + "]");
+      ObjectReader r((*list)[i], path, entry);
+      const double radius = r.number("radius", Dimension::Length, {}, positive());
+      const std::string sp = r.text("species", world.species.front().name);
+      const auto it = species_index.find(sp);
+      if (it == species_index.end()) throw CaseError(r.path_of("species"), "unknown species \"" + sp + "\"");
+      const double density = r.number("density", Dimension::Density, world.species[it->second].density, positive());
+      Vec3 x = r.vector("position", Dimension::Length);
+      const Vec3 v = r.vector("velocity", Dimension::Velocity, Vec3::Zero());
+      const Vec3 w = r.vector("angular_velocity", Dimension::AngularVelocity, Vec3::Zero());
+      for (int k = 0; k < 3; ++k)
+        if (world.box.periodic[k] && (x[k] < world.box.lo[k] || x[k] >= world.box.hi[k]))
+          throw CaseError(r.path_of("position"), "lies outside the periodic domain along axis " + std::to_string(k));
+      r.finish();
+      world.particles.add(std::int64_t(i), it->second, radius, density, x, v, w);
+      canon.push_back(entry);
+    }
+  }
+  {
+    json& canon = root.canonical_slot("walls");
+    canon = json::array();
+    const json* list = root.array("walls", false);
+    if (list)
+      for (std::size_t i = 0; i < list->size(); ++i) {
+        json entry;
+        world.walls.push_back(read_wall((*list)[i], root.path_of("walls[" + std::to_string(i) + "]"),
+                                        entry, int(i), wall_material_index));
+        canon.push_back(entry);
+      }
+  }
+  return s;
+}
+
 
 }  // namespace ff::cases

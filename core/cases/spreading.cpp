@@ -22,7 +22,7 @@ Wall box_wall(const std::string& name, const Vec3& lo, const Vec3& hi, int mater
 }
 }  // namespace
 
-World spreading_world(const io::SpreadingCase& c) {
+World spreading_world(const SpreadingCase& c) {
   const double L = c.pile_length, W = c.width, t = c.blade_thickness, margin = 2.0 * c.powder.d_max;
   PeriodicBox box;
   box.lo = Vec3(-t - margin, 0.0, 0.0);
@@ -61,7 +61,7 @@ World spreading_world(const io::SpreadingCase& c) {
   return world;
 }
 
-RunSummary run_spreading(const io::SpreadingCase& c, io::RunFolder& folder, io::RunRecord& record,
+RunSummary run_spreading(const SpreadingCase& c, io::RunFolder& folder, io::RunRecord& record,
                          const RunControl& control) {
   const auto start = Clock::now();
   Engine engine = start_engine(control.resume ? World{} : spreading_world(c), c.common, control);
@@ -137,6 +137,78 @@ RunSummary run_spreading(const io::SpreadingCase& c, io::RunFolder& folder, io::
   log.write(engine, "final");
   std::fprintf(stderr, "spreading: ended (%s) at blade travel %.4g m\n", end_reason.c_str(), travel);
   return summarise(engine, start, log);
+}
+
+namespace {
+// STUDY.md: a smaller scale shrinks the domain, never the physics. The spreading pile's side
+// relative to the paper's L = W = 1400 um; the cost grows about as its fifth power (particles
+// ~ L^3, blade travel ~ L^2 at a fixed gap), so quick is sized for the whole quick study to run
+// in about half an hour on 2 cores (docs/case_files.md).
+double spreading_scale(const std::string& scale) {
+  return scale == "paper" ? 1.0 : scale == "quick" ? 0.35 : 0.25;
+}
+}  // namespace
+
+SpreadingCase read_spreading(ObjectReader& root) {
+  SpreadingCase s;
+  s.common = read_common(root, "spreading");
+  s.scale = read_scale(root);
+  s.powder = read_powder(root, "baseline", true);
+  s.deposition = read_deposition(root, 1e-15);
+  const double f = spreading_scale(s.scale);
+  {
+    SubObject o(root, "geometry");
+    ObjectReader& r = o.reader;
+    s.pile_length = r.number("pile_length", Dimension::Length, 1400e-6 * f, positive());
+    s.width = r.number("width", Dimension::Length, 1400e-6 * f, positive());
+    s.pile_volume_factor = r.number("pile_volume_factor", Dimension::Dimensionless, 0.40, {0.0, 0.6, true, false});
+    if (s.width < 2.0 * s.powder.d_max)
+      throw CaseError(r.path_of("width"), "must be at least twice the largest diameter (" + std::to_string(s.powder.d_max) + " m)");
+    // the settled pile fits in the container only below random close packing
+    s.insertion_height = s.pile_volume_factor * s.pile_length * s.pile_length * s.pile_length /
+                         (s.deposition.insertion_fraction * s.pile_length * s.width);
+    r.finish();
+  }
+  const double pile_volume = s.pile_volume_factor * std::pow(s.pile_length, 3);
+  {
+    SubObject o(root, "blade");
+    ObjectReader& r = o.reader;
+    s.blade_thickness = r.number("thickness", Dimension::Length, 100e-6, positive());
+    s.blade_gap = r.number("gap", Dimension::Length, 3.0 * s.powder.d50, positive());
+    s.blade_speed = r.number("speed", Dimension::Velocity, 0.025, positive());
+    // tall enough never to be overtopped: above the insertion region
+    s.blade_height = r.number("height", Dimension::Length, s.insertion_height + 2.0 * s.powder.d_max, positive());
+    if (s.blade_height <= s.insertion_height)
+      throw CaseError(r.path_of("height"), "must exceed the insertion height " + std::to_string(s.insertion_height) + " m, or the pile overtops the blade");
+    r.finish();
+  }
+  // travel that lays the whole pile as a layer of mean solid fraction 0.25 over the gap height
+  // (measured: a quick-scale pile at Psi = 0 is used up after 2.3x the travel at 0.5)
+  const double expected_travel = pile_volume / (0.25 * s.blade_gap * s.width);
+  {
+    SubObject o(root, "spreading");
+    ObjectReader& r = o.reader;
+    s.stages = int(r.integer("stages", 6, {1.0, 99.0}));
+    s.stage_spacing = r.number("stage_spacing", Dimension::Length, expected_travel / (s.stages + 1), positive());
+    s.max_travel = r.number("max_travel", Dimension::Length, 2.0 * expected_travel + s.pile_length, positive());
+    if (s.max_travel < s.stages * s.stage_spacing)
+      throw CaseError(r.path_of("max_travel"), "must reach the last stage (stages x stage_spacing = " +
+                                                   std::to_string(s.stages * s.stage_spacing) + " m)");
+    s.stop_after_deposition = r.boolean("stop_after_deposition", false);
+    s.comoving_threshold = r.number("comoving_threshold", Dimension::Dimensionless, 0.9, {0.0, 1.0, true, true});
+    // a particle thrown far ahead rolls on by itself; the pile is what the blade pushes
+    s.ahead_window = r.number("ahead_window", Dimension::Length, 2.0 * s.powder.d_max, positive());
+    r.finish();
+  }
+  s.bed_length = s.pile_length + s.max_travel + 2.0 * s.powder.d_max;
+  {
+    SubObject o(root, "sampling");
+    ObjectReader& r = o.reader;
+    s.sampling_trailing_margin = r.number("trailing_margin", Dimension::Length, s.pile_length, non_negative());
+    s.sampling_height = r.number("height", Dimension::Length, 2.0 * s.powder.d50, positive());
+    r.finish();
+  }
+  return s;
 }
 
 }  // namespace ff::cases

@@ -3,15 +3,38 @@
 
 namespace ff::cases {
 
+// Case type `spreading` (STUDY.md Case 1). Lengths in m; x = 0 is the blade's front face at
+// the start, the pile fills x in [0, pile_length], y is periodic over `width`, the bed is z = 0.
+struct SpreadingCase {
+  CommonSpec common;
+  PowderSpec powder;
+  std::string scale;
+  DepositionSpec deposition;
+  double pile_length = 0.0, width = 0.0;
+  double pile_volume_factor = 0.40;  // pile solid volume = factor * pile_length^3
+  double blade_thickness = 100e-6, blade_gap = 0.0, blade_speed = 0.025, blade_height = 0.0;
+  int stages = 6;
+  double stage_spacing = 0.0;  // blade travel between stages blade_1..blade_N
+  double max_travel = 0.0;
+  bool stop_after_deposition = false;  // the force-ratio sweep: deposition only
+  double sampling_trailing_margin = 0.0;  // sampling ends this far behind the final blade back
+  double sampling_height = 0.0;           // hb
+  double comoving_threshold = 0.9;        // moving with the blade: vx > threshold * speed
+  double ahead_window = 0.0;  // spreading ends when no particle is within this of the blade's front
+  double bed_length = 0.0;  // the domain's x extent ahead of the blade's front face
+  double insertion_height = 0.0;
+};
+SpreadingCase read_spreading(ObjectReader& root);
+
 // Case type `spreading` (STUDY.md Case 1, docs/case_files.md): pile inserted and settled in the
 // container (stages `inserted`, `deposited`), container walls removed, blade moving at V with
 // gap dg (stages `blade_1`..`blade_N`, `final`) until no particle is ahead of the blade or the
 // maximum travel; run.json records which (`end_reason`).
-RunSummary run_spreading(const io::SpreadingCase& c, io::RunFolder& folder, io::RunRecord& record,
+RunSummary run_spreading(const SpreadingCase& c, io::RunFolder& folder, io::RunRecord& record,
                          const RunControl& control);
 
 // The world at insertion: particles of the mixture placed without overlap in the container,
 // bed, blade, gap closure and front wall.
-World spreading_world(const io::SpreadingCase& c);
+World spreading_world(const SpreadingCase& c);
 
 }  // namespace ff::cases

@@ -4,10 +4,10 @@
 #include <string>
 #include <vector>
 
-#include "core/engine/energy.hpp"
 #include "core/model/calibration.hpp"
 #include "core/model/contact_model.hpp"
 #include "core/search/neighbour_list.hpp"
+#include "core/world/engine_state.hpp"
 #include "core/world/world.hpp"
 
 namespace ff {
@@ -24,17 +24,6 @@ struct EngineOptions {
 // Radius range of each species present, for the timestep bound.
 std::vector<model::SpeciesRange> species_ranges(const World& world);
 model::TimestepBound timestep_bound(const World& world, const model::Slots& slots);
-
-// What the next step depends on beyond the World (particles incl. forces, walls, time): the
-// contact history keyed by particle ids, the dissipation tallies and the counters. Taken right
-// after a list rebuild, it restores an engine that continues bit-identically (the rebuilt list
-// depends only on the positions and the particle order, which the World carries).
-struct EngineCheckpoint {
-  std::vector<std::pair<std::uint64_t, model::ContactHistory>> pair_history;  // oriented by id
-  std::vector<std::pair<std::uint64_t, model::ContactHistory>> wall_history;  // id << 16 | wall
-  DissipationTally dissipated;
-  std::int64_t steps = 0, rebuilds = 0;
-};
 
 // The step: forces over the Verlet list, velocity Verlet for translation and rotation, the
 // energy ledger. Deterministic at any thread count: each pair's force is computed once into its

@@ -141,14 +141,14 @@ Checkpoint read_checkpoint(const std::string& file, const std::string& expected_
 Checkpointer::Checkpointer(std::string file, std::string case_id, double interval_seconds, std::int64_t every_steps)
     : file_(std::move(file)), case_id_(std::move(case_id)), interval_(interval_seconds), every_steps_(every_steps) {}
 
-bool Checkpointer::due(const Engine& engine) const {
-  if (!enabled() || !engine.rebuilt_last_step()) return false;
-  const bool by_steps = every_steps_ > 0 && (last_step_ < 0 || engine.steps() - last_step_ >= every_steps_);
+bool Checkpointer::due(bool at_rebuild, std::int64_t step) const {
+  if (!enabled() || !at_rebuild) return false;
+  const bool by_steps = every_steps_ > 0 && (last_step_ < 0 || step - last_step_ >= every_steps_);
   return by_steps || (interval_ > 0.0 && std::chrono::duration<double>(std::chrono::steady_clock::now() - last_).count() >= interval_);
 }
 
-void Checkpointer::write(const Engine& engine, const json& runner, const std::vector<std::string>& stages,
-                         const json& record) {
+void Checkpointer::write(const World& world, const EngineCheckpoint& engine, const json& runner,
+                         const std::vector<std::string>& stages, const json& record) {
   const auto now = std::chrono::steady_clock::now();
   Checkpoint c;
   c.case_id = case_id_;
@@ -156,11 +156,11 @@ void Checkpointer::write(const Engine& engine, const json& runner, const std::ve
   c.runner = runner;
   c.stages = stages;
   c.record = record;
-  c.world = engine.world();
-  c.engine = engine.checkpoint();
+  c.world = world;
+  c.engine = engine;
   write_checkpoint(file_, c);
   last_ = now;
-  last_step_ = engine.steps();
+  last_step_ = engine.steps;
   ++written_;
 }
 

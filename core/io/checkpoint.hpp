@@ -3,8 +3,9 @@
 #include <optional>
 #include <string>
 
-#include "core/engine/engine.hpp"
 #include "core/io/json_reader.hpp"
+#include "core/world/engine_state.hpp"
+#include "core/world/world.hpp"
 
 namespace ff::io {
 
@@ -38,10 +39,11 @@ class Checkpointer {
  public:
   Checkpointer(std::string file, std::string case_id, double interval_seconds, std::int64_t every_steps);
   bool enabled() const { return !file_.empty(); }
-  // Whether a checkpoint should be written now (call after every step; cheap).
-  bool due(const Engine& engine) const;
-  void write(const Engine& engine, const json& runner, const std::vector<std::string>& stages,
-             const json& record);
+  // Whether a checkpoint should be written now (call after every step; cheap): only right after
+  // a neighbour-list rebuild (`at_rebuild`), the one moment a restore is exact.
+  bool due(bool at_rebuild, std::int64_t step) const;
+  void write(const World& world, const EngineCheckpoint& engine, const json& runner,
+             const std::vector<std::string>& stages, const json& record);
   int written() const { return written_; }
 
  private:

@@ -51,9 +51,8 @@ RunFolder::~RunFolder() {
   if (series_) std::fclose(series_);
 }
 
-std::string RunFolder::write_stage(const Engine& engine, const std::string& stage) {
-  const World& world = engine.world();
-  Snapshot s{snapshot_header(world, stage, engine.steps(), "core"), snapshot_rows(world)};
+std::string RunFolder::write_stage(const World& world, std::int64_t step, const std::string& stage) {
+  Snapshot s{snapshot_header(world, stage, step, "core"), snapshot_rows(world)};
   const std::string relative = "snapshots/" + stage + ".csv";
   write_snapshot(dir_ + "/" + relative, s);
   if (vtk_) {
@@ -66,10 +65,9 @@ std::string RunFolder::write_stage(const Engine& engine, const std::string& stag
   return relative;
 }
 
-void RunFolder::append_series(const Engine& engine) {
-  const EnergyLedger e = engine.energy();
+void RunFolder::append_series(double time, std::int64_t step, const EnergyLedger& e) {
   std::fprintf(series_, "%.17g,%lld,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n",
-               engine.time(), static_cast<long long>(engine.steps()), e.kinetic_translational,
+               time, static_cast<long long>(step), e.kinetic_translational,
                e.kinetic_rotational, e.gravitational, e.elastic_normal, e.elastic_shear, e.elastic_rolling,
                e.vdw_potential, e.dissipated_normal_dashpot, e.dissipated_shear_dashpot, e.dissipated_sliding,
                e.dissipated_rolling, e.wall_work, e.balance());

@@ -3,12 +3,13 @@
 #include <string>
 #include <vector>
 
-#include "core/engine/engine.hpp"
 #include "core/io/vtk.hpp"
+#include "core/world/engine_state.hpp"
+#include "core/world/world.hpp"
 
 namespace ff::io {
 
-// The run folder every case type writes (DESIGN.md): snapshots/<stage>.csv, vtk/<stage>.vtp
+// The run folder every case type writes (docs/formats.md): snapshots/<stage>.csv, vtk/<stage>.vtp
 // with the walls in vtk/<stage>_walls.vtp and vtk/run.pvd, series.csv (energy ledger).
 class RunFolder {
  public:
@@ -21,8 +22,8 @@ class RunFolder {
 
   const std::string& dir() const { return dir_; }
   // Writes the stage's snapshot (and VTK); returns the snapshot path relative to dir.
-  std::string write_stage(const Engine& engine, const std::string& stage);
-  void append_series(const Engine& engine);
+  std::string write_stage(const World& world, std::int64_t step, const std::string& stage);
+  void append_series(double time, std::int64_t step, const EnergyLedger& energy);
 
  private:
   std::string dir_;

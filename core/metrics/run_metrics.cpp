@@ -8,7 +8,7 @@
 #include <fstream>
 #include <set>
 
-#include "core/io/case_file.hpp"
+#include "core/cases/case_file.hpp"
 #include "core/io/provenance.hpp"
 #include "core/io/snapshot.hpp"
 #include "core/metrics/adhesion.hpp"
@@ -169,7 +169,7 @@ void bed_undefined(Document& doc, const std::string& st, const std::string& note
   for (const char* name : {"psi", "alpha", "xi", "coverage", "pi", "pi_uncorrected"}) doc.undefined(name, st, "1", note);
 }
 
-std::vector<std::string> expected_stages(const io::CaseFile& c, const fs::path& snapshots) {
+std::vector<std::string> expected_stages(const cases::CaseFile& c, const fs::path& snapshots) {
   std::vector<std::string> out;
   if (c.spreading) {
     out.push_back("deposited");
@@ -191,7 +191,7 @@ std::vector<std::string> expected_stages(const io::CaseFile& c, const fs::path& 
   return out;
 }
 
-void spreading_stage(Document& doc, const io::SpreadingCase& c, const Stage& s, const fs::path& file) {
+void spreading_stage(Document& doc, const cases::SpreadingCase& c, const Stage& s, const fs::path& file) {
   const Wall& bed = required_wall(s, "bed", file);
   const Wall& blade = required_wall(s, "blade", file);
   const double bed_z = bed_height(bed, file);
@@ -224,7 +224,7 @@ void spreading_stage(Document& doc, const io::SpreadingCase& c, const Stage& s, 
     bed_metrics(doc, s, pairs, region, c.powder.d50);
 }
 
-void repose_final(Document& doc, const io::ReposeCase& c, const Stage& s, const fs::path& file) {
+void repose_final(Document& doc, const cases::ReposeCase& c, const Stage& s, const fs::path& file) {
   const double bed_z = bed_height(required_wall(s, "bed", file), file);
   const Wall* cylinder = find_wall(s.walls, "cylinder");
   const Vec3 axis = cylinder ? cylinder->center : Vec3::Zero();
@@ -241,7 +241,7 @@ void repose_final(Document& doc, const io::ReposeCase& c, const Stage& s, const 
   doc.series("heap_profile", s.name, "m", "m", a.bin_centre, a.bin_top);
 }
 
-void escape_results(Document& doc, const io::AdhesionCase& c, const std::vector<Stage>& stages,
+void escape_results(Document& doc, const cases::AdhesionCase& c, const std::vector<Stage>& stages,
                     const fs::path& snapshots) {
   std::vector<double> radii;
   std::vector<char> adhered;
@@ -270,7 +270,7 @@ void escape_results(Document& doc, const io::AdhesionCase& c, const std::vector<
              "needs both the simulated and the analytic critical radius");
 }
 
-void tapoff_results(Document& doc, const io::AdhesionCase& c, const Stage& s, const fs::path& file) {
+void tapoff_results(Document& doc, const cases::AdhesionCase& c, const Stage& s, const fs::path& file) {
   const auto flags = adhered_to(s.particles, required_wall(s, "bed", file));
   std::vector<double> edges;
   for (const auto& bin : c.powder.coarse.bins) {
@@ -290,7 +290,7 @@ void tapoff_results(Document& doc, const io::AdhesionCase& c, const Stage& s, co
   doc.series("adhered_fraction_by_size", s.name, "m", "1", t.bin_centre, share);
 }
 
-void scene_stage(Document& doc, const io::SceneCase& c, const Stage& s, const fs::path& file) {
+void scene_stage(Document& doc, const cases::SceneCase& c, const Stage& s, const fs::path& file) {
   const Particles& p = s.particles;
   const auto pairs = close_pairs(p, s.box);
   // the first active plane is the bed, with the material and vdW flag the case gives it
@@ -316,7 +316,7 @@ void scene_stage(Document& doc, const io::SceneCase& c, const Stage& s, const fs
 json run_metrics(const std::string& run_dir) {
   const fs::path dir(run_dir);
   if (!fs::is_directory(dir)) throw io::CaseError(run_dir, "is not a run folder");
-  const io::CaseFile c = io::parse_case(io::load_json_file((dir / "case.json").string()));
+  const cases::CaseFile c = cases::parse_case(io::load_json_file((dir / "case.json").string()));
   const json record = io::load_json_file((dir / "run.json").string());
   if (!record.contains("solver") || !record["solver"].is_string())
     throw io::CaseError((dir / "run.json").string() + ": $.solver", "must be a string (\"core\" or \"yade\")");

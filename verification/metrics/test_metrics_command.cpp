@@ -7,7 +7,7 @@
 #include <fstream>
 #include <numbers>
 
-#include "core/io/case_file.hpp"
+#include "core/cases/case_file.hpp"
 #include "core/io/snapshot.hpp"
 #include "core/metrics/run_metrics.hpp"
 #include "core/model/calibration.hpp"
@@ -44,7 +44,7 @@ double mass(double r) { return 4.0 / 3.0 * kPi * r * r * r * 5500.0; }
 
 struct Folder {
   fs::path dir;
-  ff::io::CaseFile c;
+  ff::cases::CaseFile c;
   std::vector<ff::io::SnapshotParticle> rows;
 
   void add(double r, const Vec3& x, int species = 0, const Vec3& v = Vec3::Zero()) {
@@ -77,7 +77,7 @@ double value(const json& doc, const std::string& name, const std::string& stage)
   return (*m)["value"].get<double>();
 }
 
-json blade_wall(const ff::io::SpreadingCase& s, double front_x) {
+json blade_wall(const ff::cases::SpreadingCase& s, double front_x) {
   return {{"name", "blade"}, {"type", "box"},
           {"center", vec(Vec3(front_x - 0.5 * s.blade_thickness, 0.5 * s.width, 0.5 * (s.blade_gap + s.blade_height)))},
           {"half_extents", vec(Vec3(0.5 * s.blade_thickness, 0.5 * s.width, 0.5 * (s.blade_height - s.blade_gap)))},
@@ -95,12 +95,12 @@ Folder spreading_folder(const std::string& name) {
   Folder f;
   f.dir = scratch(name);
   json doc = {{"case_type", "spreading"}, {"scale", "smoke"}};
-  const double d50 = ff::io::parse_case(doc).spreading->powder.d50;
+  const double d50 = ff::cases::parse_case(doc).spreading->powder.d50;
   const double p = 2.0 * d50;
   doc["geometry"] = {{"width", 3.0 * p}};
-  f.c = ff::io::parse_case(doc);
+  f.c = ff::cases::parse_case(doc);
   f.write_case();
-  const ff::io::SpreadingCase& s = *f.c.spreading;
+  const ff::cases::SpreadingCase& s = *f.c.spreading;
   const Vec3 lo(-s.blade_thickness, 0.0, 0.0), hi(s.bed_length, s.width, s.blade_height);
 
   // deposited: a pair 1 nm apart, one coarse particle on the bed (1 nm overlap), one fine alone,
@@ -226,7 +226,7 @@ TEST(MetricsCommand, SceneGammaAndContacts) {
                     {"duration", "0.01 ms"},
                     {"particles", {{{"radius", "20 um"}, {"position", {"100 um", "100 um", "20 um"}}}}},
                     {"walls", {{{"type", "plane"}, {"name", "floor"}, {"point", {0, 0, 0}}, {"normal", {0, 0, 1}}}}}};
-  f.c = ff::io::parse_case(doc);
+  f.c = ff::cases::parse_case(doc);
   f.write_case();
   const double r = 20e-6;
   f.add(r, Vec3(100e-6, 100e-6, r - 1e-9));  // on the floor, touching the second
@@ -243,7 +243,7 @@ TEST(MetricsCommand, SceneGammaAndContacts) {
 TEST(MetricsCommand, ReposeFolderAngle) {
   Folder f;
   f.dir = scratch("repose");
-  f.c = ff::io::parse_case({{"case_type", "repose"}, {"scale", "quick"}});
+  f.c = ff::cases::parse_case({{"case_type", "repose"}, {"scale", "quick"}});
   f.write_case();
   // a 30 degree cone of base radius 600 um (tops on its surface), the cylinder lifted above it
   const double base = 600e-6, r = 20e-6, t = std::tan(30.0 / 180.0 * kPi);
@@ -268,7 +268,7 @@ TEST(MetricsCommand, ReposeFolderAngle) {
 TEST(MetricsCommand, EscapeFolderBracketAgainstEq12) {
   Folder f;
   f.dir = scratch("escape");
-  f.c = ff::io::parse_case({{"case_type", "adhesion"}, {"mode", "escape"}, {"scale", "smoke"},
+  f.c = ff::cases::parse_case({{"case_type", "adhesion"}, {"mode", "escape"}, {"scale", "smoke"},
                             {"escape", {{"radii", {"5 um", "10 um", "15 um", "20 um"}}, {"refine_rounds", 1}}}});
   f.write_case();
   const double rc = ff::model::critical_radius_from_cutoff(0.7e-9, 1.6e-19, 5500.0, 9.81);  // about 10 um
@@ -303,7 +303,7 @@ TEST(MetricsCommand, EscapeFolderBracketAgainstEq12) {
 TEST(MetricsCommand, TapOffFolderOfAFailedRun) {
   Folder f;
   f.dir = scratch("tapoff");
-  f.c = ff::io::parse_case({{"case_type", "adhesion"}, {"mode", "tapoff"}, {"scale", "smoke"}});
+  f.c = ff::cases::parse_case({{"case_type", "adhesion"}, {"mode", "tapoff"}, {"scale", "smoke"}});
   f.write_case("failed");  // measured all the same, on the stages it wrote
   const double plate = -14e-6;  // moved away by 14 um
   // diameters 10 and 22 um adhere (gap 0.1 R), 15 and 60 um have left (gap 0.5 R)

@@ -4,9 +4,9 @@
 
 #include <string>
 
-#include "core/io/case_file.hpp"
+#include "core/cases/case_file.hpp"
 
-namespace ff::io::testing {
+namespace ff::cases::testing {
 
 // The error message of parsing `doc`, or "" if it parsed.
 inline std::string error_of(const json& doc) {
@@ -26,4 +26,4 @@ inline void expect_error(const json& doc, const std::string& path, const std::st
   EXPECT_NE(message.find(words), std::string::npos) << message;
 }
 
-}  // namespace ff::io::testing
+}  // namespace ff::cases::testing

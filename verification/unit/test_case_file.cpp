@@ -7,11 +7,11 @@
 #include <fstream>
 
 #include "core/cases/scene.hpp"
-#include "core/io/case_file.hpp"
+#include "core/cases/case_file.hpp"
 #include "verification/unit/case_errors.hpp"
 #include "core/io/snapshot.hpp"
 
-namespace ff::io {
+namespace ff::cases {
 namespace {
 
 json minimal_scene() {
@@ -27,6 +27,11 @@ json minimal_scene() {
 
 using testing::error_of;
 using testing::expect_error;
+using io::read_snapshot;
+using io::Snapshot;
+using io::snapshot_header;
+using io::snapshot_rows;
+using io::write_snapshot;
 
 TEST(CaseFile, MinimalSceneParsesWithDefaults) {
   const CaseFile c = parse_case(minimal_scene());
@@ -187,4 +192,4 @@ TEST(Snapshot, CorruptOrNewerFilesAreRefused) {
 }
 
 }  // namespace
-}  // namespace ff::io
+}  // namespace ff::cases

@@ -5,10 +5,10 @@
 #include <cmath>
 
 #include "core/cases/cases.hpp"
-#include "core/io/case_file.hpp"
+#include "core/cases/case_file.hpp"
 #include "verification/unit/case_errors.hpp"
 
-namespace ff::io {
+namespace ff::cases {
 namespace {
 
 using testing::error_of;
@@ -142,4 +142,4 @@ TEST(PowderCases, InitialWorldsAreOverlapFreeAndInsideTheirContainers) {
 }
 
 }  // namespace
-}  // namespace ff::io
+}  // namespace ff::cases

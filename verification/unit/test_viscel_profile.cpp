@@ -6,7 +6,7 @@
 #include <cmath>
 #include <numbers>
 
-#include "core/io/case_file.hpp"
+#include "core/cases/case_file.hpp"
 #include "core/model/contact_model.hpp"
 
 namespace ff {
@@ -151,22 +151,22 @@ TEST(ViscelProfile, CaseFileProfileTurnsRollingAndVdwOff) {
                   {"domain", {{"lo", {0, 0, 0}}, {"hi", {1e-3, 1e-3, 1e-3}}}},
                   {"particles", {{{"radius", 1e-5}, {"position", {5e-4, 5e-4, 5e-4}}}}},
                   {"model", {{"profile", "yade_viscel"}}}};
-  const io::CaseFile c = io::parse_case(doc);
+  const cases::CaseFile c = cases::parse_case(doc);
   EXPECT_EQ(c.canonical["model"]["profile"], "yade_viscel");
   EXPECT_EQ(c.canonical["model"]["rolling"], "none");
   EXPECT_EQ(c.canonical["model"]["adhesion"], "none");
   EXPECT_TRUE(c.scene->common.slots.profile == Profile::yade_viscel);
   doc["model"]["adhesion"] = "vdw_ramp";
   try {
-    io::parse_case(doc);
+    cases::parse_case(doc);
     FAIL() << "vdW with yade_viscel must be refused";
   } catch (const io::CaseError& e) {
     EXPECT_EQ(e.path(), "$.model.adhesion");
   }
   doc["model"] = {{"profile", "pfc"}};
-  EXPECT_THROW(io::parse_case(doc), io::CaseError);
+  EXPECT_THROW(cases::parse_case(doc), io::CaseError);
   doc.erase("model");
-  EXPECT_EQ(io::parse_case(doc).canonical["model"]["profile"], "paper");
+  EXPECT_EQ(cases::parse_case(doc).canonical["model"]["profile"], "paper");
 }
 
 }  // namespace

@@ -1,4 +1,4 @@
-#include "core/app/db_command.hpp"
+#include "app/db_command.hpp"
 
 #include <cstdio>
 #include <exception>

@@ -1,6 +1,15 @@
 #pragma once
+#include <cstdint>
+#include <utility>
+#include <vector>
+
+#include "core/model/contact_model.hpp"
 
 namespace ff {
+
+// What the engine carries beyond the World, as plain data: the energies it reports, the
+// dissipation it tallies and its checkpoint. Kept here, below the engine, so the file formats
+// (io) can write them without depending on the engine.
 
 // The energy ledger: what is stored now and what has been dissipated or put in since the
 // start. Balance: stored() + dissipated() - wall_work is constant (up to integration error).
@@ -33,6 +42,17 @@ struct DissipationTally {
     rolling += o.rolling;
     wall_work += o.wall_work;
   }
+};
+
+// What the next step depends on beyond the World (particles incl. forces, walls, time): the
+// contact history keyed by particle ids, the dissipation tallies and the counters. Taken right
+// after a list rebuild, it restores an engine that continues bit-identically (the rebuilt list
+// depends only on the positions and the particle order, which the World carries).
+struct EngineCheckpoint {
+  std::vector<std::pair<std::uint64_t, model::ContactHistory>> pair_history;  // oriented by id
+  std::vector<std::pair<std::uint64_t, model::ContactHistory>> wall_history;  // id << 16 | wall
+  DissipationTally dissipated;
+  std::int64_t steps = 0, rebuilds = 0;
 };
 
 }  // namespace ff

@@ -10,9 +10,9 @@
 #include <iostream>
 #include <optional>
 
-#include "core/app/db_command.hpp"
+#include "app/db_command.hpp"
 #include "core/cases/cases.hpp"
-#include "core/io/case_file.hpp"
+#include "core/cases/case_file.hpp"
 #include "core/io/checkpoint.hpp"
 #include "core/io/provenance.hpp"
 #include "core/io/run_folder.hpp"
@@ -40,10 +40,10 @@ int run_command(std::string case_path, std::string out_dir, int threads, const s
   std::filesystem::create_directories(out_dir);
   const std::string checkpoint_file = out_dir + "/checkpoint.json";
   std::optional<io::Checkpoint> checkpoint;
-  std::optional<io::CaseFile> loaded;
+  std::optional<cases::CaseFile> loaded;
   io::json initial = {{"case_file", case_path}};
   try {
-    loaded = io::load_case(case_path);
+    loaded = cases::load_case(case_path);
     if (resuming && cases::supports_checkpoints(*loaded)) {
       if (!std::filesystem::exists(checkpoint_file))
         throw io::CaseError(checkpoint_file, "no checkpoint to resume from (run the case again)");
@@ -62,7 +62,7 @@ int run_command(std::string case_path, std::string out_dir, int threads, const s
   }
   io::RunRecord record(out_dir, initial);
   try {
-    const io::CaseFile& c = *loaded;
+    const cases::CaseFile& c = *loaded;
     record.data()["case_id"] = c.case_id;
     record.data()["case_type"] = c.case_type;
     record.data()["seed"] = c.canonical.value("seed", 0);
@@ -103,15 +103,15 @@ int run_command(std::string case_path, std::string out_dir, int threads, const s
 }
 
 int timestep_command(const std::string& case_path) {
-  const io::CaseFile c = io::load_case(case_path);
+  const cases::CaseFile c = cases::load_case(case_path);
   const World world = cases::initial_world(c);
-  const io::CommonSpec& common = c.common();
+  const cases::CommonSpec& common = c.common();
   const model::TimestepBound b = ff::timestep_bound(world, common.slots);
   std::printf("timestep bound (Eq. 13, dt_c = 2/omega) per mode:\n");
   for (const auto& m : b.modes)
     std::printf("  %-26s omega = %.4e rad/s  dt_c = %.4e s  (%s)\n", m.mode.c_str(), m.omega,
                 m.dt_critical, m.where.c_str());
-  const EngineOptions o = io::engine_options(common, b);
+  const EngineOptions o = cases::engine_options(common, b);
   std::printf("bound: dt_c = %.4e s (%s)\n", b.dt_critical, b.controlling.c_str());
   if (common.timestep.dt)
     std::printf("dt used: %.4e s (explicit, %.3f x bound)%s\n", o.dt, o.dt / b.dt_critical,
@@ -202,19 +202,19 @@ io::json world_json(const World& w) {
 // (particles generated and placed) is written there as a snapshot (stage `initial`) and the
 // rest of it (materials, walls' materials, vdW flags and motion) goes into `initial_world`.
 int case_command(const std::string& case_path, const std::string& initial_world_file) {
-  const io::CaseFile c = io::load_case(case_path);
+  const cases::CaseFile c = cases::load_case(case_path);
   io::json out = {{"case_id", c.case_id}, {"case_type", c.case_type}, {"canonical", c.canonical},
               {"code_version", io::code_version()}};
   const World world = cases::initial_world(c);
-  const io::CommonSpec& common = c.common();
+  const cases::CommonSpec& common = c.common();
   const model::TimestepBound b = ff::timestep_bound(world, common.slots);
-  const EngineOptions o = io::engine_options(common, b);
+  const EngineOptions o = cases::engine_options(common, b);
   if (o.dt > b.dt_critical && !common.timestep.force)
     throw io::CaseError("$.timestep", "dt = " + std::to_string(o.dt) + " s is above the stability bound " +
                                           std::to_string(b.dt_critical) + " s; lower it or set timestep.force = true");
   out["dt"] = o.dt;
   out["dt_critical"] = b.dt_critical;
-  const io::PowderSpec* powder = c.spreading ? &c.spreading->powder
+  const cases::PowderSpec* powder = c.spreading ? &c.spreading->powder
                                  : c.repose  ? &c.repose->powder
                                  : c.adhesion ? &c.adhesion->powder
                                               : nullptr;

@@ -1,0 +1,85 @@
+#pragma once
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/engine/engine.hpp"
+#include "core/io/json_reader.hpp"
+#include "core/world/world.hpp"
+
+namespace ff::cases {
+
+using io::CaseError;
+using io::Dimension;
+using io::json;
+using io::non_negative;
+using io::ObjectReader;
+using io::positive;
+
+// Settings every case type shares (docs/case_files.md).
+struct TimestepSpec {
+  std::optional<double> dt;  // explicit dt, s
+  double safety = 0.2;       // else dt = safety * bound
+  bool force = false;        // allow dt above the bound
+};
+
+struct OutputSpec {
+  double interval = 0.0;  // snapshot interval, s (0 = only first and last)
+  bool vtk = true;
+  double progress_seconds = 2.0;  // wall-clock interval of progress lines
+};
+
+struct CommonSpec {
+  std::string case_type;
+  std::string name;
+  std::int64_t seed = 1;
+  model::Slots slots;
+  TimestepSpec timestep;
+  OutputSpec output;
+  double skin = 0.0;  // 0 = engine default
+  bool energy_ledger = true;
+  double overlap_tolerance = 0.01;
+};
+
+// What a finished run reports (run.json).
+struct RunSummary {
+  std::int64_t steps = 0;
+  double simulated_time = 0.0;
+  double wall_seconds = 0.0;
+  double particle_steps_per_second = 0.0;
+  std::vector<std::string> stages;
+};
+
+// The keys every case type shares: name, seed, model, timestep, output, engine.
+CommonSpec read_common(ObjectReader& root, const std::string& case_type);
+
+// The case's `materials` by name (default: one "steel" with the default properties).
+std::map<std::string, model::Material> read_materials(ObjectReader& root);
+const model::Material& find_material(const std::map<std::string, model::Material>& materials,
+                                     const std::string& name, const std::string& path);
+
+// One wall of a case file; its material is named and resolved through `wall_material_index`.
+Wall read_wall(const json& object, const std::string& path, json& canon, int index,
+               const std::map<std::string, int>& wall_material_index);
+
+
+// A sub-object read with its own reader; absent means all defaults.
+struct SubObject {
+  const json empty = json::object();
+  const json* object;
+  ObjectReader reader;
+  SubObject(ObjectReader& parent, const std::string& key)
+      : object(parent.object(key, false)),
+        reader(object ? *object : empty, parent.path_of(key), parent.canonical_slot(key)) {}
+};
+
+// The dt a case will use, and the engine options, given the engine's bound.
+EngineOptions engine_options(const CommonSpec& common, const model::TimestepBound& bound);
+
+// The engine for a case's world, with its dt (explicit or safety x bound), checked against
+// the bound with an error naming the case field.
+Engine make_engine(World world, const CommonSpec& common);
+
+}  // namespace ff::cases
