@@ -170,13 +170,59 @@ io::json material_json(const model::Material& m) {
 
 io::json vec_json(const Vec3& v) { return {v.x(), v.y(), v.z()}; }
 
+io::json mixed_json(const model::MixedMaterial& m) {
+  return {{"modulus", m.modulus},   {"modulus_b", m.modulus_b},   {"beta", m.beta},
+          {"stiffness_ratio", m.stiffness_ratio}, {"friction", m.friction}, {"rolling_friction", m.rolling_friction},
+          {"hamaker", m.hamaker},   {"z0", m.z0},                 {"shear_per_normal", m.shear_per_normal},
+          {"shear_damping", m.shear_damping}};
+}
+
+// Every contact's coefficients as the engine computes them (model::pair_coefficients and
+// wall_coefficients of the profile's mixed materials), one CSV row per particle pair and per
+// particle and wall, so another solver needs no copy of the mixing rules or Eq. 1-7 and 5.
+// N (N - 1) / 2 rows: for the small cases the YADE paper profile runs.
+void write_contact_coefficients(const std::string& file, const World& w, model::Profile profile) {
+  std::ofstream out(file);
+  if (!out) throw std::invalid_argument("--contact-coefficients: cannot write " + file);
+  out << "# fineflow-contact-coefficients {\"format\":\"fineflow-contact-coefficients\",\"version\":1}\n"
+         "i,j,wall,kn,ks,eta_n,eta_s,kr,friction,rolling_friction,req,hamaker,z0,vdw_range\n";
+  char line[512];
+  auto row = [&](long i, long j, long wall, const model::ContactCoefficients& c) {
+    std::snprintf(line, sizeof line, "%ld,%ld,%ld,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", i,
+                  j, wall, c.kn, c.ks, c.eta_n, c.eta_s, c.kr, c.friction, c.rolling_friction, c.req, c.hamaker, c.z0,
+                  model::vdw_range(c.req));
+    out << line;
+  };
+  const Particles& p = w.particles;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    for (std::size_t j = i + 1; j < p.size(); ++j)
+      row(long(i), long(j), -1,
+          model::pair_coefficients(model::mix(w.species[p.species[i]], w.species[p.species[j]], profile), p.radius[i],
+                                   p.radius[j], p.mass[i], p.mass[j]));
+    for (std::size_t k = 0; k < w.walls.size(); ++k)
+      row(long(i), -1, long(k),
+          model::wall_coefficients(model::mix(w.species[p.species[i]], w.wall_materials[w.walls[k].material], profile),
+                                   p.radius[i], p.mass[i]));
+  }
+  if (!out.flush()) throw std::invalid_argument("--contact-coefficients: cannot write " + file);
+}
+
 // What a snapshot header leaves out of a world: the materials, and per wall its material, vdW
 // flag and motion (times in s; `end` null = never stops).
-io::json world_json(const World& w) {
+io::json world_json(const World& w, model::Profile profile) {
   io::json out = {{"species", io::json::array()}, {"wall_materials", io::json::array()}, {"walls", io::json::array()},
                   {"gravity", vec_json(w.gravity)}, {"particles", w.particles.size()}};
   for (const auto& m : w.species) out["species"].push_back(material_json(m));
   for (const auto& m : w.wall_materials) out["wall_materials"].push_back(material_json(m));
+  // the mixed materials the engine uses (model::mix for the case's profile): species x species
+  // and species x wall material
+  out["mixed_materials"] = io::json::array(), out["wall_mixed_materials"] = io::json::array();
+  for (const auto& a : w.species) {
+    io::json pairs = io::json::array(), walls = io::json::array();
+    for (const auto& b : w.species) pairs.push_back(mixed_json(model::mix(a, b, profile)));
+    for (const auto& b : w.wall_materials) walls.push_back(mixed_json(model::mix(a, b, profile)));
+    out["mixed_materials"].push_back(pairs), out["wall_mixed_materials"].push_back(walls);
+  }
   for (const Wall& wall : w.walls) {
     io::json j = {{"name", wall.name}, {"type", wall_type_name(wall.type)}, {"material", wall.material},
                   {"adhesion", wall.adhesion}, {"active", wall.active}};
@@ -200,8 +246,10 @@ io::json world_json(const World& w) {
 // the powder cases, the diameters the runners derive lengths from, so no other code
 // re-implements validation or generation. With `initial_world_file`, the world a run starts from
 // (particles generated and placed) is written there as a snapshot (stage `initial`) and the
-// rest of it (materials, walls' materials, vdW flags and motion) goes into `initial_world`.
-int case_command(const std::string& case_path, const std::string& initial_world_file) {
+// rest of it (materials, mixed materials, walls' materials, vdW flags and motion) goes into
+// `initial_world`; with `coefficients_file`, every contact's coefficients are written there.
+int case_command(const std::string& case_path, const std::string& initial_world_file,
+                 const std::string& coefficients_file) {
   const io::CaseFile c = io::load_case(case_path);
   io::json out = {{"case_id", c.case_id}, {"case_type", c.case_type}, {"canonical", c.canonical},
               {"code_version", io::code_version()}};
@@ -221,8 +269,12 @@ int case_command(const std::string& case_path, const std::string& initial_world_
   if (powder) out["powder"] = {{"d50", powder->d50}, {"d_max", powder->d_max}};
   if (!initial_world_file.empty()) {
     io::write_snapshot(initial_world_file, {io::snapshot_header(world, "initial", 0, "core"), io::snapshot_rows(world)});
-    out["initial_world"] = world_json(world);
+    out["initial_world"] = world_json(world, common.slots.profile);
     out["initial_world"]["file"] = initial_world_file;
+  }
+  if (!coefficients_file.empty()) {
+    write_contact_coefficients(coefficients_file, world, common.slots.profile);
+    out["contact_coefficients"] = coefficients_file;
   }
   std::printf("%s\n", out.dump().c_str());
   return 0;
@@ -271,6 +323,9 @@ int main(int argc, char** argv) {
   std::string initial_world_file;
   case_cmd->add_option("--initial-world", initial_world_file,
                        "write the world the case starts from (generated particles, walls) to this snapshot file");
+  std::string coefficients_file;
+  case_cmd->add_option("--contact-coefficients", coefficients_file,
+                       "write every particle pair's and particle-wall pair's contact coefficients to this CSV file");
 
   std::string radius = "10 um", z0 = "0.7 nm", hamaker = "1.6e-19 J", density = "5500", gravity = "9.81";
   auto* calibrate = app.add_subcommand("calibrate", "Eq. 12: cut-off z0 from the adhering radius, and back");
@@ -298,7 +353,7 @@ int main(int argc, char** argv) {
     if (*timestep) return timestep_command(case_path);
     if (*metrics) return metrics_command(run_dir, metrics_out);
     if (*vtk) return vtk_command(run_dir);
-    if (*case_cmd) return case_command(case_path, initial_world_file);
+    if (*case_cmd) return case_command(case_path, initial_world_file, coefficients_file);
     const double a = quantity(hamaker, io::Dimension::Energy, "--hamaker");
     const double rho = quantity(density, io::Dimension::Density, "--density");
     const double g = quantity(gravity, io::Dimension::Acceleration, "--gravity");

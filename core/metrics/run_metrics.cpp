@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <set>
 
 #include "core/io/case_file.hpp"
@@ -309,6 +310,20 @@ void scene_stage(Document& doc, const io::SceneCase& c, const Stage& s, const fs
   flowability_metrics(doc, s, pairs, all, c.world.species, bed, bed_adhesion, bed_material, c.world.gravity.norm());
   doc.metric("mean_contact_count", s.name, p.size() ? mean_contact_count(contact_counts(p, pairs, s.walls)) : std::nan(""),
              "1", "no particles");
+  // a settled bed's packing away from its floor and its surface: psi (Eq. 14) in the slab from
+  // 0.2 to 0.7 of its height (the highest particle top above the bed), the domain's full width
+  if (p.size() && bed) {
+    double top = -std::numeric_limits<double>::infinity();
+    for (std::size_t k = 0; k < p.size(); ++k) top = std::max(top, p.x[k].z() + p.radius[k]);
+    const double base = bed->point.z(), height = top - base;
+    Region slab;
+    slab.lo = Vec3(s.box.lo.x(), s.box.lo.y(), base + 0.2 * height);
+    slab.hi = Vec3(s.box.hi.x(), s.box.hi.y(), base + 0.7 * height);
+    if (height > 0.0) doc.metric("slab_solid_fraction", s.name, volume_fraction(p, s.box, pairs, slab).psi, "1");
+    else doc.undefined("slab_solid_fraction", s.name, "1", "no particle above the bed");
+  } else {
+    doc.undefined("slab_solid_fraction", s.name, "1", p.size() ? "no plane wall as the bed" : "no particles");
+  }
 }
 
 }  // namespace

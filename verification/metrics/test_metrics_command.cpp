@@ -240,6 +240,27 @@ TEST(MetricsCommand, SceneGammaAndContacts) {
   EXPECT_NEAR(value(out, "mean_contact_count", "final"), 4.0 / 3.0, 1e-15);  // (2 + 2 + 0) / 3
 }
 
+TEST(MetricsCommand, SceneSlabSolidFraction) {
+  Folder f;
+  f.dir = scratch("scene_slab");
+  const json doc = {{"case_type", "scene"},
+                    {"domain", {{"lo", {0, 0, 0}}, {"hi", {"400 um", "400 um", "400 um"}}, {"periodic", {false, true, false}}}},
+                    {"duration", "0.01 ms"},
+                    {"particles", {{{"radius", "20 um"}, {"position", {"200 um", "200 um", "20 um"}}}}},
+                    {"walls", {{{"type", "plane"}, {"name", "floor"}, {"point", {0, 0, 0}}, {"normal", {0, 0, 1}}}}}};
+  f.c = ff::io::parse_case(doc);
+  f.write_case();
+  const double r = 20e-6, side = 400e-6;
+  f.add(r, Vec3(200e-6, 200e-6, r));  // on the floor: the bed is 2r high, the slab 0.4r..1.4r
+  const json floor = {{"name", "floor"}, {"type", "plane"}, {"point", {0, 0, 0}}, {"normal", {0, 0, 1}}, {"velocity", {0, 0, 0}}, {"active", true}};
+  f.snapshot("final", json::array({floor}), Vec3(0, 0, 0), Vec3(side, side, side), {false, true, false});
+  const json out = ff::metrics::run_metrics(f.dir.string());
+  // the sphere between -0.6r and +0.4r of its centre: pi (r^2 z - z^3 / 3) over that range
+  auto below = [&](double z) { return kPi * (r * r * z - z * z * z / 3.0); };
+  const double expected = (below(0.4 * r) - below(-0.6 * r)) / (side * side * r);
+  EXPECT_NEAR(value(out, "slab_solid_fraction", "final") / expected, 1.0, 1e-9);
+}
+
 TEST(MetricsCommand, ReposeFolderAngle) {
   Folder f;
   f.dir = scratch("repose");

@@ -2,9 +2,13 @@
 // with status "failed" and the message, and a non-zero exit.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
 
 #include "core/io/json_reader.hpp"
 #include "core/io/snapshot.hpp"
@@ -114,6 +118,72 @@ TEST(Cli, CaseExportsTheInitialWorldARunStartsFrom) {
   EXPECT_EQ(walls[1]["adhesion"], false);
   EXPECT_TRUE(walls[1]["motion"]["end"].is_null());
   EXPECT_EQ(info["initial_world"]["species"].size(), 2u);
+}
+
+// `fineflow case --contact-coefficients` gives other solvers every contact's coefficients (the
+// YADE paper profile, the LIGGGHTS benchmark): checked against Eq. 1-7 and Eq. 5 written out
+// here for two particles of the default material and a plane.
+TEST(Cli, CaseExportsEveryContactsCoefficients) {
+  const fs::path dir = scratch("coefficients");
+  std::ofstream(dir / "case.json") << R"({"case_type": "scene", "duration": "1 us", "output": {"vtk": false},
+    "domain": {"lo": [-1e-3, -1e-3, -1e-3], "hi": [1e-3, 1e-3, 1e-3]},
+    "walls": [{"name": "floor", "type": "plane", "point": [0, 0, -5e-4], "normal": [0, 0, 1]}],
+    "particles": [{"radius": "10 um", "position": [-1e-4, 0, 0]}, {"radius": "30 um", "position": [1e-4, 0, 0]}]})";
+  const std::string table = (dir / "coefficients.csv").string();
+  ASSERT_EQ(run_to("case " + (dir / "case.json").string() + " --initial-world " + (dir / "w.csv").string() +
+                       " --contact-coefficients " + table,
+                   dir / "case_out.json"),
+            0);
+  const json info = json::parse(std::ifstream(dir / "case_out.json"));
+  EXPECT_EQ(info["contact_coefficients"], table);
+  std::ifstream in(table);
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line, "# fineflow-contact-coefficients {\"format\":\"fineflow-contact-coefficients\",\"version\":1}");
+  std::getline(in, line);
+  EXPECT_EQ(line, "i,j,wall,kn,ks,eta_n,eta_s,kr,friction,rolling_friction,req,hamaker,z0,vdw_range");
+  std::vector<std::vector<double>> rows;
+  while (std::getline(in, line)) {
+    std::vector<double> row;
+    std::stringstream ss(line);
+    for (std::string cell; std::getline(ss, cell, ',');) row.push_back(std::stod(cell));
+    ASSERT_EQ(row.size(), 14u) << line;
+    rows.push_back(row);
+  }
+  ASSERT_EQ(rows.size(), 3u);  // particle 0 with 1, particle 0 with the floor, particle 1 with the floor
+  const double pi = std::acos(-1.0), e = 0.6, E = 10e6, ra = 10e-6, rb = 30e-6, rho = 5500.0;
+  const double beta = -std::log(e) / std::sqrt(std::log(e) * std::log(e) + pi * pi);
+  const double ma = 4.0 / 3.0 * pi * ra * ra * ra * rho, mb = 4.0 / 3.0 * pi * rb * rb * rb * rho;
+  auto check = [&](const std::vector<double>& r, double kn, double mc, double req) {
+    const double ks = kn / 2.0;
+    EXPECT_NEAR(r[3] / kn, 1.0, 1e-14);
+    EXPECT_NEAR(r[4] / ks, 1.0, 1e-14);
+    EXPECT_NEAR(r[5] / (2 * beta * std::sqrt(mc * kn)), 1.0, 1e-12);
+    EXPECT_NEAR(r[6] / (2 * beta * std::sqrt(mc * ks)), 1.0, 1e-12);
+    EXPECT_NEAR(r[7] / (ks * req * req), 1.0, 1e-12);
+    EXPECT_EQ(r[8], 0.35);
+    EXPECT_EQ(r[9], 0.2);
+    EXPECT_NEAR(r[10] / req, 1.0, 1e-14);
+    EXPECT_EQ(r[11], 1.6e-19);
+    EXPECT_EQ(r[12], 0.7e-9);
+    EXPECT_NEAR(r[13] / (req / 4), 1.0, 1e-14);
+  };
+  EXPECT_EQ(rows[0][0], 0);
+  EXPECT_EQ(rows[0][1], 1);
+  EXPECT_EQ(rows[0][2], -1);
+  check(rows[0], 2 * E * (ra + rb), ma * mb / (ma + mb), ra * rb / (ra + rb));
+  EXPECT_EQ(rows[1][0], 0);
+  EXPECT_EQ(rows[1][1], -1);
+  EXPECT_EQ(rows[1][2], 0);
+  check(rows[1], 4 * E * ra, ma, ra);
+  EXPECT_EQ(rows[2][0], 1);
+  EXPECT_EQ(rows[2][2], 0);
+  check(rows[2], 4 * E * rb, mb, rb);
+  // the mixed material beside the world: Eq. 5's beta of the default restitution
+  const json& mixed = info["initial_world"]["mixed_materials"];
+  ASSERT_EQ(mixed.size(), 1u);
+  EXPECT_NEAR(mixed[0][0]["beta"].get<double>(), beta, 1e-15);
+  EXPECT_NEAR(info["initial_world"]["wall_mixed_materials"][0][0]["modulus"].get<double>(), E, 1e-6);
 }
 
 }  // namespace
