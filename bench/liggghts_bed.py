@@ -11,24 +11,26 @@
 # wall_seconds is LIGGGHTS' own "Loop time" of the timed run (setup and output excluded).
 # Diagnostics go to stderr; bad input exits with status 2, a failed LIGGGHTS run with status 1.
 #
-# Contact law: the closest LIGGGHTS 3.8 has to the paper model without vdW (MODEL.md):
+# Contact law: the closest LIGGGHTS 3.8 has to the paper model without vdW (docs/model.md):
 #   pair_style gran model hooke/stiffness tangential history rolling_friction epsd2
 # - normal: linear spring-dashpot Fn = kn delta_n - gamman m_eff v_n (absolute_damping off: gamman
 #   is per unit effective mass; limitForce off, so the dashpot may pull near separation, as the
 #   paper model's "full" dashpot does);
 # - tangential history: incremental shear spring kt, projected into the tangent plane each step,
-#   Coulomb cap mu |Fn| with mu = 0.35, shear dashpot gammat m_eff v_t only while sticking (the
-#   paper model's PFC convention);
+#   Coulomb cap mu |Fn|, shear dashpot gammat m_eff v_t only while sticking (the paper model's
+#   PFC convention);
 # - rolling_friction epsd2: incremental rolling spring kr = kt Reff^2 capped at mu_r Reff |Fn|,
-#   mu_r = 0.2, no rolling dashpot: the paper model's rrlinear law.
+#   no rolling dashpot: the paper model's rrlinear law.
 # LIGGGHTS takes one kn per pair of atom types, whereas the paper model's kn = 2 E_c (Ra + Rb)
-# grows with size. All particles are type 1, with the kn and kt of a pair of two particles of the
-# snapshot's mass median diameter d50 (89 um for the baseline powder): kn = 4 E_c R50 with
-# E_c = 10 MPa, kt = kn / 2. The walls are atom type 2, so that wall contacts get their own
-# values: the paper model's wall kn = 4 E_c R is, for R = R50, the same kn; the dashpots give
-# e = 0.6 at the d50 reduced mass of each kind of contact (m_c = m50/2 between particles, m50 on a
-# wall), per unit mass as hooke/stiffness takes them: gamman = 2 beta sqrt(kn / m_c),
-# gammat = 2 beta sqrt(kt / m_c), beta = -ln e / sqrt(ln^2 e + pi^2) (MODEL.md's eta / m_c).
+# grows with size. All particles are type 1, with the constants of a pair of two particles of the
+# snapshot's mass median diameter d50 (89 um for the baseline powder). The walls are atom type 2,
+# so that wall contacts get their own values; the paper model's wall kn = 4 E_c R is, for R = R50,
+# the same kn. Every constant is the core's: `fineflow case --contact-coefficients` of a scene with
+# two d50 particles (default material) and a plane gives kn, ks, eta_n, eta_s, mu and mu_r of the
+# pair and of a particle on the plane (the core's mixing, Eq. 1-7 and Eq. 5's damping ratio), and
+# hooke/stiffness takes the dashpots per unit mass: gamman = eta_n / m_c, gammat = eta_s / m_c
+# (m_c = m50/2 between particles, m50 on a wall). The binary is $FINEFLOW_BINARY, else
+# build/release/fineflow.
 # Other sizes differ from the core: a pair's spring is stiffer (small) or softer (large) and its
 # restitution differs (the damping ratio scales as sqrt(m_eff / m_c)); the work per contact, which
 # is what the benchmark times, does not. Each particle keeps the snapshot's mass (density
@@ -47,11 +49,13 @@
 import json, math, os, re, subprocess, sys, tempfile
 
 from bed_snapshot import fail as _fail, read_arguments
+from pipeline.snapshots import read_snapshot
 
 SCRIPT = "liggghts_bed.py"
-E_C, EN, KN_OVER_KT, MU, MU_ROLL = 10e6, 0.6, 2.0, 0.35, 0.2
 GRAVITY = 9.81
 BINARY = "liggghts"
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+FINEFLOW = os.environ.get("FINEFLOW_BINARY", os.path.join(REPO, "build", "release", "fineflow"))
 THERMO = ["step", "atoms", "c_contact_sum", "c_wall_contact_sum", "c_dz_max", "c_dz_min"]
 
 
@@ -70,19 +74,50 @@ def mass_median(rows):
     return by_size[-1][2], by_size[-1][3]
 
 
+def core_coefficients(r50, m50):
+    """The core's contact coefficients (`fineflow case --contact-coefficients`, the engine's own
+    mixing and Eq. 1-7 with Eq. 5's damping ratio) of two particles of radius r50 and of one of
+    them on a plane, for the default material of a case: no copy of the model here."""
+    with tempfile.TemporaryDirectory(prefix="liggghts_bed_core_") as tmp:
+        case = {"case_type": "scene", "duration": 1e-6, "output": {"vtk": False},
+                "domain": {"lo": [-10 * r50] * 3, "hi": [10 * r50] * 3},
+                "walls": [{"name": "floor", "type": "plane", "point": [0, 0, -5 * r50], "normal": [0, 0, 1]}],
+                "particles": [{"radius": r50, "position": [-1.5 * r50, 0, 0]},
+                              {"radius": r50, "position": [1.5 * r50, 0, 0]}]}
+        with open(os.path.join(tmp, "case.json"), "w") as f:
+            json.dump(case, f)
+        world, table = os.path.join(tmp, "world.csv"), os.path.join(tmp, "coefficients.csv")
+        try:
+            p = subprocess.run([FINEFLOW, "case", os.path.join(tmp, "case.json"), "--initial-world", world,
+                                "--contact-coefficients", table], capture_output=True, text=True)
+        except OSError as e:
+            fail("cannot run %s (set FINEFLOW_BINARY): %s" % (FINEFLOW, e))
+        if p.returncode != 0:
+            fail("fineflow case: %s" % (p.stderr or p.stdout).strip())
+        mass = read_snapshot(world).data["mass"][0]
+        with open(table) as f:
+            f.readline()
+            columns = f.readline().strip().split(",")
+            rows = [dict(zip(columns, map(float, line.split(",")))) for line in f if line.strip()]
+    pair = next(r for r in rows if r["wall"] < 0)
+    wall = next(r for r in rows if r["wall"] >= 0)
+    if abs(mass / m50 - 1) > 1e-6:
+        sys.stderr.write("%s: the snapshot's d50 particle has mass %.6g kg, the core's material %.6g kg; "
+                         "the dashpots are those of the core's\n" % (SCRIPT, m50, mass))
+    return pair, wall, mass
+
+
 def contact_parameters(rows):
     r50, m50 = mass_median(rows)
-    kn = 4.0 * E_C * r50              # 2 E_c (R50 + R50); a wall: 4 E_c R50, the same
-    kt = kn / KN_OVER_KT
-    beta = -math.log(EN) / math.sqrt(math.log(EN) ** 2 + math.pi ** 2)
-
-    def per_mass(k, m_c):             # dashpot / m_c for restitution EN at reduced mass m_c
-        return 2.0 * beta * math.sqrt(k / m_c)
-
-    pair, wall = 0.5 * m50, m50       # d50 reduced masses: two particles; a particle on a wall
-    return dict(d50=2 * r50, m50=m50, kn=kn, kt=kt, beta=beta,
-                gamman=(per_mass(kn, pair), per_mass(kn, wall)),
-                gammat=(per_mass(kt, pair), per_mass(kt, wall)))
+    pair, wall, mass = core_coefficients(r50, m50)
+    if pair["kn"] != wall["kn"] or pair["ks"] != wall["ks"]:
+        fail("the core gives a d50 pair kn %r, ks %r and a d50 particle on a wall kn %r, ks %r: this script "
+             "needs them equal (one type-pair stiffness)" % (pair["kn"], pair["ks"], wall["kn"], wall["ks"]))
+    m_pair, m_wall = 0.5 * mass, mass  # reduced masses: two d50 particles; one on a wall
+    return dict(d50=2 * r50, m50=m50, kn=pair["kn"], kt=pair["ks"],
+                gamman=(pair["eta_n"] / m_pair, wall["eta_n"] / m_wall),
+                gammat=(pair["eta_s"] / m_pair, wall["eta_s"] / m_wall),
+                friction=pair["friction"], rolling_friction=pair["rolling_friction"])
 
 
 def num(x):
@@ -117,7 +152,8 @@ def input_script(data_file, planes, params, skin, dt, warm, steps):
                      % (re.sub(r"\W", "_", str(name)), law, "xyz"[axis], num(coordinate)))
     mats = [("kn", params["kn"], params["kn"]), ("kt", params["kt"], params["kt"]),
             ("gamman",) + params["gamman"], ("gammat",) + params["gammat"],
-            ("coefficientFriction", MU, MU), ("coefficientRollingFriction", MU_ROLL, MU_ROLL)]
+            ("coefficientFriction", params["friction"], params["friction"]),
+            ("coefficientRollingFriction", params["rolling_friction"], params["rolling_friction"])]
     lines = [
         "atom_style granular",
         "atom_modify map array",

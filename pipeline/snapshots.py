@@ -1,7 +1,9 @@
-"""Reading interchange snapshots (docs/formats.md, version 1) for the figures' views."""
+"""The Python reader and writer of interchange snapshots (docs/formats.md, version 1): the
+figures' views, the cross-code tests, the benchmarks and the YADE runner (yade_cases/) use them."""
 from __future__ import annotations
 
 import json
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -55,3 +57,18 @@ def read_snapshot(path: Path) -> Snapshot:
 
 def snapshot_path(run_dir: str | Path, stage: str) -> Path:
     return Path(run_dir) / "snapshots" / f"{stage}.csv"
+
+
+def write_snapshot(path: str | Path, header: dict, rows) -> None:
+    """Writes an interchange snapshot (docs/formats.md, version 1) atomically: `header` is the
+    JSON of line 1 (its format and version are set here), `rows` one sequence per particle in
+    COLUMNS order (id and species integers, the rest written to round-trip exactly)."""
+    path = str(path)
+    header = {"format": "fineflow-snapshot", "version": 1,
+              **{k: v for k, v in header.items() if k not in ("format", "version")}}
+    lines = ["%d,%d,%s" % (r[0], r[1], ",".join("%.17g" % v for v in r[2:])) for r in rows]
+    partial = path + ".partial"
+    with open(partial, "w") as f:
+        f.write(MAGIC + json.dumps(header, separators=(",", ":")) + "\n")
+        f.write(",".join(COLUMNS) + "\n" + "\n".join(lines) + "\n")
+    os.replace(partial, path)

@@ -72,7 +72,8 @@ if(FINEFLOW_YADE AND TARGET fineflow)
       "paper_cluster|test_paper_adhesion.py::test_cohesive_cluster_statistics"
       "viscel_bed|test_viscel_bed.py::test_settled_bed_statistics"
       "viscel_spreading_stages|test_viscel_powder_cases.py::test_spreading_runs_every_stage"
-      "viscel_repose|test_viscel_powder_cases.py::test_repose_heap_statistics")
+      "viscel_repose|test_viscel_powder_cases.py::test_repose_heap_statistics"
+      "yade_resume|test_yade_resume.py")
     string(REPLACE "|" ";" parts "${entry}")
     list(GET parts 0 name)
     list(GET parts 1 node)

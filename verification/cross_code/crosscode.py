@@ -1,10 +1,12 @@
 # Helpers of the cross-code tests: run one case file through `fineflow run` and through
-# yade_cases/run_case.py, and read both run folders back (interchange format v1).
-import json, math, os, subprocess
-
-import numpy as np
+# yade_cases/run_case.py, read both run folders back (pipeline/snapshots.py, the one Python
+# reader of the interchange format) and measure them with `fineflow metrics`.
+import json, math, os, subprocess, sys
 
 SOURCE = os.environ.get("FINEFLOW_SOURCE_DIR", os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
+sys.path.insert(0, SOURCE)
+from pipeline.snapshots import read_snapshot, snapshot_path  # noqa: E402
+
 BINARY = os.environ.get("FINEFLOW_BINARY", os.path.join(SOURCE, "build", "release", "fineflow"))
 RUN_CASE = os.path.join(SOURCE, "yade_cases", "run_case.py")
 
@@ -28,10 +30,17 @@ def run_core(case_file, out_dir):
     return RunFolder(out_dir)
 
 
-def run_yade(case_file, out_dir):
-    env = dict(os.environ, FINEFLOW_BINARY=BINARY, OMP_NUM_THREADS="1")
-    p = subprocess.run(["yade", "-n", "-j", "1", "-x", RUN_CASE, case_file, out_dir], capture_output=True,
-                       text=True, timeout=900, env=env)
+def yade_command(*args):
+    return ["yade", "-n", "-j", "1", "-x", RUN_CASE] + list(args)
+
+
+def yade_env():
+    return dict(os.environ, FINEFLOW_BINARY=BINARY, OMP_NUM_THREADS="1")
+
+
+def run_yade(case_file, out_dir, *options):
+    p = subprocess.run(yade_command(case_file, out_dir, *options), capture_output=True, text=True, timeout=900,
+                       env=yade_env())
     run = json.load(open(os.path.join(out_dir, "run.json")))
     assert run["status"] == "completed", "run_case.py failed: %s\n%s" % (run.get("error"), p.stderr[-3000:])
     return RunFolder(out_dir)
@@ -43,12 +52,15 @@ class RunFolder:
         self.run = json.load(open(os.path.join(path, "run.json")))
 
     def snapshot(self, stage):
-        with open(os.path.join(self.path, "snapshots", stage + ".csv")) as f:
-            header = json.loads(f.readline()[len("# fineflow-snapshot "):])
-            columns = f.readline().strip().split(",")
-            data = np.loadtxt(f, delimiter=",", ndmin=2)
-        assert header["format"] == "fineflow-snapshot" and header["version"] == 1
-        return header, {c: data[:, k] for k, c in enumerate(columns)}
+        s = read_snapshot(snapshot_path(self.path, stage))
+        return s.header, s.data
+
+    def metrics(self):
+        """`fineflow metrics` of the folder: (metrics.json, {(name, stage): value})."""
+        p = subprocess.run([BINARY, "metrics", self.path], capture_output=True, text=True, timeout=300)
+        assert p.returncode == 0, "fineflow metrics refused the run folder: " + p.stderr[-2000:]
+        doc = json.load(open(os.path.join(self.path, "metrics.json")))
+        return doc, {(m["name"], m["stage"]): m["value"] for m in doc["metrics"]}
 
     def stages(self):
         return self.run["stages"]

@@ -1,4 +1,4 @@
-# Cross-code tests, profile `paper` with vdW: the escape test (STUDY.md Case 3(a)) and a small
+# Cross-code tests, profile `paper` with vdW: the escape test (docs/study.md, Case 3a) and a small
 # cohesive cluster settling on the floor. In YADE the vdW force is a Python engine (pairs and
 # the bed, across the periodic boundary), so these cases are kept small.
 import math
@@ -6,7 +6,7 @@ import math
 import numpy as np
 
 from crosscode import G, RHO, mass, per_seed, run_core, run_yade, write_case
-from bedstats import agree, coordination, random_spheres
+from bedstats import agree, random_spheres
 
 A, Z0 = 1.6e-19, 0.7e-9
 
@@ -69,7 +69,7 @@ def test_escape_critical_radius(tmp_path):
     yade = bisect(run_yade, tmp_path, "yade", lo, hi, 5)
     print("critical radius: core %.4f um, yade %.4f um (%+.2f%%), Eq. 12 %.4f um (core %+.2f%%)"
           % (core * 1e6, yade * 1e6, 100 * (yade / core - 1), rc * 1e6, 100 * (core / rc - 1)))
-    assert abs(yade / core - 1) <= 0.02  # the tolerance: critical radius within 2%
+    assert abs(yade / core - 1) <= 0.02  # critical radius within 2% (docs/study.md, Case 3a)
     assert abs(core / rc - 1) <= 0.02    # and on Eq. 12 (the core's own test, finer dt: 2%)
 
 
@@ -93,8 +93,9 @@ def cluster_case(seed):
 
 def test_cohesive_cluster_statistics(tmp_path):
     def measure(code, run):
-        h, d = run.snapshot("final")
-        return {"z": coordination(h, d), "height": float(np.mean(d["z"])) * 1e6,
+        _, d = run.snapshot("final")
+        _, values = run.metrics()
+        return {"z": values[("mean_contact_count", "final")], "height": float(np.mean(d["z"])) * 1e6,
                 "rate": run.run["particle_steps_per_second"],
                 "speed": float(np.sqrt(np.mean(d["vx"] ** 2 + d["vy"] ** 2 + d["vz"] ** 2)))}
     m = per_seed(tmp_path, "cluster", cluster_case, SEEDS, measure)
@@ -103,6 +104,7 @@ def test_cohesive_cluster_statistics(tmp_path):
               % (code, ["%.2e" % v for v in m[code]["speed"]], ["%.3g" % v for v in m[code]["rate"]]))
         assert max(m[code]["speed"]) < 5e-3, "at rest: a tenth of the throw speed"
     # difference of means within 3 combined standard errors of the seed-to-seed spread; floors
-    # (0.2 contacts per particle, 1 um) below which three seeds resolve nothing
-    assert agree("coordination number", m["core"]["z"], m["yade"]["z"], floor=0.2)
+    # (0.2 contacts per particle, 1 um) below which three seeds resolve nothing; contacts as
+    # `fineflow metrics` counts them (the bed included)
+    assert agree("mean contact count", m["core"]["z"], m["yade"]["z"], floor=0.2)
     assert agree("mean centre height (um)", m["core"]["height"], m["yade"]["height"], floor=1.0)

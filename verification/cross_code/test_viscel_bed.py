@@ -1,13 +1,14 @@
 # Cross-code test, profile `yade_viscel`: a bed of 300 particles (radii 20-30 um) poured on a
 # floor between two side walls, periodic in y, settled in both codes from the same case files
 # (three seeds). The trajectories are chaotic, so the comparison is statistical: the difference
-# of the mean solid fraction and coordination number must lie within 3 combined standard errors
+# of the mean solid fraction (`slab_solid_fraction`, 0.2-0.7 of the bed height) and mean contact
+# count (walls included) of `fineflow metrics` must lie within 3 combined standard errors
 # of the seed-to-seed spread (floors: 0.01 in solid fraction, 0.1 in coordination, below which
 # three seeds cannot resolve anything).
 import numpy as np
 
 from crosscode import per_seed
-from bedstats import agree, coordination, random_spheres, solid_fraction
+from bedstats import agree, random_spheres
 
 SEEDS = (1, 2, 3)
 N, R_LO, R_HI = 300, 20e-6, 30e-6
@@ -27,9 +28,11 @@ def bed_case(seed):
 
 def test_settled_bed_statistics(tmp_path):
     def measure(code, run):
-        h, d = run.snapshot("final")
+        _, d = run.snapshot("final")
         v2 = d["vx"] ** 2 + d["vy"] ** 2 + d["vz"] ** 2
-        return {"phi": solid_fraction(h, d), "z": coordination(h, d), "ke": float(np.sqrt(v2.mean())),
+        _, values = run.metrics()
+        return {"phi": values[("slab_solid_fraction", "final")], "z": values[("mean_contact_count", "final")],
+                "ke": float(np.sqrt(v2.mean())),
                 "rate": run.run["particle_steps_per_second"]}
     measures = per_seed(tmp_path, "bed", bed_case, SEEDS, measure)
     for code in measures:
@@ -38,4 +41,4 @@ def test_settled_bed_statistics(tmp_path):
         # settled: the rms speed is far below the free-fall speed over a particle size (~0.02 m/s)
         assert max(measures[code]["ke"]) < 2e-3
     assert agree("solid fraction", measures["core"]["phi"], measures["yade"]["phi"], floor=0.01)
-    assert agree("coordination number", measures["core"]["z"], measures["yade"]["z"], floor=0.1)
+    assert agree("mean contact count", measures["core"]["z"], measures["yade"]["z"], floor=0.1)

@@ -1,19 +1,12 @@
 # Cross-code tests of the powder case types in YADE (yade_cases/run_case.py), profile
 # `yade_viscel`: the same case files as `fineflow run`, started from the world the core exports
 # (`fineflow case --initial-world`), measured by `fineflow metrics` unchanged.
-import json
-import os
-import subprocess
-
-from crosscode import BINARY, per_seed, run_core, run_yade, same_dt, write_case
+from crosscode import per_seed, run_core, run_yade, same_dt, write_case
 from bedstats import agree
 
 
 def metrics(run):
-    p = subprocess.run([BINARY, "metrics", run.path], capture_output=True, text=True, timeout=300)
-    assert p.returncode == 0, "fineflow metrics refused the run folder: " + p.stderr[-2000:]
-    doc = json.load(open(os.path.join(run.path, "metrics.json")))
-    return doc, {(m["name"], m["stage"]): m["value"] for m in doc["metrics"]}
+    return run.metrics()
 
 
 def test_spreading_runs_every_stage(tmp_path):
