@@ -140,12 +140,21 @@ RunSummary run_spreading(const SpreadingCase& c, io::RunFolder& folder, io::RunR
 }
 
 namespace {
-// STUDY.md: a smaller scale shrinks the domain, never the physics. The spreading pile's side
-// relative to the paper's L = W = 1400 um; the cost grows about as its fifth power (particles
-// ~ L^3, blade travel ~ L^2 at a fixed gap), so quick is sized for the whole quick study to run
-// in about half an hour on 2 cores (docs/case_files.md).
-double spreading_scale(const std::string& scale) {
-  return scale == "paper" ? 1.0 : scale == "quick" ? 0.35 : 0.25;
+// A smaller scale shrinks the domain, never the experiment (docs/case_files.md, "Scales"): the
+// pile keeps the paper's height over the gap, and the gap, blade speed and bed thickness stay the
+// paper's. `quick` narrows the periodic width to just over two largest diameters and halves the
+// pile's length along x at the paper's height (a quarter-width, half-length slice of the paper's
+// pile). `smoke` shrinks every side (a pile ~1.6 gaps tall: an unfaithful layer, for tests only).
+constexpr double kPaperPileSide = 1400e-6;  // L = W of the paper's pile
+struct SpreadingScale {
+  double pile_length, width;
+  bool paper_height;  // pile volume set so that the pile stands as tall as the paper's
+  bool paper_trailing_margin;  // sampling ends the paper's 1400 um behind the blade, not pile_length
+};
+SpreadingScale spreading_scale(const std::string& scale) {
+  if (scale == "paper") return {kPaperPileSide, kPaperPileSide, true, true};
+  if (scale == "quick") return {0.5 * kPaperPileSide, 0.25 * kPaperPileSide, true, true};
+  return {0.25 * kPaperPileSide, 0.25 * kPaperPileSide, false, false};
 }
 }  // namespace
 
@@ -155,13 +164,19 @@ SpreadingCase read_spreading(ObjectReader& root) {
   s.scale = read_scale(root);
   s.powder = read_powder(root, "baseline", true);
   s.deposition = read_deposition(root, 1e-15);
-  const double f = spreading_scale(s.scale);
+  const SpreadingScale scale = spreading_scale(s.scale);
   {
     SubObject o(root, "geometry");
     ObjectReader& r = o.reader;
-    s.pile_length = r.number("pile_length", Dimension::Length, 1400e-6 * f, positive());
-    s.width = r.number("width", Dimension::Length, 1400e-6 * f, positive());
-    s.pile_volume_factor = r.number("pile_volume_factor", Dimension::Dimensionless, 0.40, {0.0, 0.6, true, false});
+    s.pile_length = r.number("pile_length", Dimension::Length, scale.pile_length, positive());
+    s.width = r.number("width", Dimension::Length, scale.width, positive());
+    // The paper's pile: solid volume 0.40 L^3 over an L x L footprint. At the paper's height the
+    // volume over a pile_length x width footprint is 0.40 L^2 (pile_length x width) / pile_length^3
+    // in units of pile_length^3 (exactly 0.40 for quick's half length and quarter width).
+    const double paper_height_factor =
+        0.40 * (kPaperPileSide / s.pile_length) * (s.width / s.pile_length);
+    s.pile_volume_factor = r.number("pile_volume_factor", Dimension::Dimensionless,
+                                    scale.paper_height ? paper_height_factor : 0.40, {0.0, 0.6, true, false});
     if (s.width < 2.0 * s.powder.d_max)
       throw CaseError(r.path_of("width"), "must be at least twice the largest diameter (" + std::to_string(s.powder.d_max) + " m)");
     // the settled pile fits in the container only below random close packing
@@ -204,7 +219,8 @@ SpreadingCase read_spreading(ObjectReader& root) {
   {
     SubObject o(root, "sampling");
     ObjectReader& r = o.reader;
-    s.sampling_trailing_margin = r.number("trailing_margin", Dimension::Length, s.pile_length, non_negative());
+    s.sampling_trailing_margin = r.number("trailing_margin", Dimension::Length,
+                                          scale.paper_trailing_margin ? kPaperPileSide : s.pile_length, non_negative());
     s.sampling_height = r.number("height", Dimension::Length, 2.0 * s.powder.d50, positive());
     r.finish();
   }
