@@ -214,6 +214,12 @@ int case_command(const std::string& case_path, const std::string& initial_world_
                                           std::to_string(b.dt_critical) + " s; lower it or set timestep.force = true");
   out["dt"] = o.dt;
   out["dt_critical"] = b.dt_critical;
+  const cases::PlannedSteps plan = cases::planned_steps(c, world, o.dt);
+  out["particles"] = world.particles.size();
+  out["planned_steps"] = plan.total();
+  out["planned_steps_by_phase"] = io::json::object();
+  for (const auto& [phase, steps] : plan.phases) out["planned_steps_by_phase"][phase] = steps;
+  out["particle_steps"] = plan.particle_steps;
   const io::PowderSpec* powder = c.spreading ? &c.spreading->powder
                                  : c.repose  ? &c.repose->powder
                                  : c.adhesion ? &c.adhesion->powder

@@ -1,5 +1,7 @@
 #include "core/cases/cases.hpp"
 
+#include <cmath>
+
 #include "core/cases/adhesion.hpp"
 #include "core/cases/repose.hpp"
 #include "core/cases/spreading.hpp"
@@ -23,6 +25,46 @@ World initial_world(const io::CaseFile& c) {
   if (c.repose) return repose_world(*c.repose);
   if (c.adhesion->mode == "escape") return escape_world(*c.adhesion, c.adhesion->escape_radii);
   return tapoff_world(*c.adhesion);
+}
+
+std::int64_t PlannedSteps::total() const {
+  std::int64_t n = 0;
+  for (const auto& phase : phases) n += phase.second;
+  return n;
+}
+
+PlannedSteps planned_steps(const io::CaseFile& c, const World& initial, double dt) {
+  const auto steps = [dt](double seconds) { return std::int64_t(std::ceil(seconds / dt - 1e-9)); };
+  PlannedSteps plan;
+  const double particles = double(initial.particles.size());
+  const auto add = [&](const std::string& phase, std::int64_t n, double moved) {
+    plan.phases.emplace_back(phase, n);
+    plan.particle_steps += double(n) * moved;
+  };
+  if (c.scene) {
+    add("scene", steps(c.scene->duration), particles);
+  } else if (c.spreading) {
+    const io::SpreadingCase& s = *c.spreading;
+    add("deposition", steps(s.deposition.max_time), particles);
+    if (!s.stop_after_deposition) add("spreading", steps(s.max_travel / s.blade_speed), particles);
+  } else if (c.repose) {
+    const io::ReposeCase& r = *c.repose;
+    add("fill", steps(r.deposition.max_time), particles);
+    // the lift clears the column's top by d_max; the column is no taller than its insertion
+    add("lift", steps((r.insertion_height + r.powder.d_max) / r.lift_speed), particles);
+    add("heap", steps(r.deposition.max_time), particles);
+  } else if (c.adhesion->mode == "escape") {
+    // round 0 launches the listed radii, each refinement round radii_per_round new ones (each
+    // round's dt is taken as round 0's: the refined radii lie inside round 0's bracket)
+    const io::AdhesionCase& a = *c.adhesion;
+    for (int k = 0; k <= a.refine_rounds; ++k)
+      add("round_" + std::to_string(k), steps(a.escape_time), k == 0 ? particles : double(a.radii_per_round));
+  } else {
+    const io::AdhesionCase& a = *c.adhesion;
+    add("layer", steps(a.deposition.max_time), particles);
+    add("tap", steps(a.tap_time), particles);
+  }
+  return plan;
 }
 
 }  // namespace ff::cases

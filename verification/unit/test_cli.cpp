@@ -53,6 +53,13 @@ TEST(Cli, RunWritesACompleteRunFolder) {
   EXPECT_TRUE(fs::exists(dir / "out" / "snapshots" / "t0000.csv"));
   EXPECT_TRUE(fs::exists(dir / "out" / "series.csv"));
   EXPECT_TRUE(fs::exists(dir / "out" / "vtk" / "run.pvd"));
+  // a scene runs exactly its duration: `fineflow case` plans the steps the run takes
+  ASSERT_EQ(run_to("case " + (dir / "case.json").string(), dir / "case_out.json"), 0);
+  const json info = json::parse(std::ifstream(dir / "case_out.json"));
+  EXPECT_EQ(info["planned_steps"].get<std::int64_t>(), record["steps"].get<std::int64_t>());
+  EXPECT_EQ(info["planned_steps_by_phase"], (json{{"scene", record["steps"]}}));
+  EXPECT_EQ(info["particles"], 1);
+  EXPECT_DOUBLE_EQ(info["particle_steps"].get<double>(), record["steps"].get<double>());
 }
 
 TEST(Cli, BadCaseLeavesAFailedRunRecord) {

@@ -141,5 +141,50 @@ TEST(PowderCases, InitialWorldsAreOverlapFreeAndInsideTheirContainers) {
     EXPECT_DOUBLE_EQ(wt.particles.x[i].z(), wt.particles.radius[i]) << "on the plate at zero gap";
 }
 
+// `fineflow case` reports these budgets (particle-steps) so a cluster job can size its time:
+// each phase's step count is its longest duration over dt, rounded up.
+TEST(PlannedSteps, EachPhaseIsItsLongestDurationOverDt) {
+  const double dt = 1e-7;
+  const CaseFile s = parse_case(json{{"case_type", "spreading"}, {"scale", "smoke"},
+                                     {"deposition", {{"max_time", "5 ms"}}},
+                                     {"spreading", {{"max_travel", "100 um"}, {"stages", 2}, {"stage_spacing", "50 um"}}}});
+  const World ws = cases::initial_world(s);
+  const cases::PlannedSteps ps = cases::planned_steps(s, ws, dt);
+  ASSERT_EQ(ps.phases.size(), 2u);
+  EXPECT_EQ(ps.phases[0], (std::pair<std::string, std::int64_t>{"deposition", 50000}));  // 5 ms / 0.1 us
+  EXPECT_EQ(ps.phases[1], (std::pair<std::string, std::int64_t>{"spreading", 40000}));   // 100 um at 25 mm/s = 4 ms
+  EXPECT_EQ(ps.total(), 90000);
+  EXPECT_DOUBLE_EQ(ps.particle_steps, 90000.0 * double(ws.particles.size()));
+
+  const CaseFile f = parse_case(json{{"case_type", "spreading"}, {"scale", "smoke"},
+                                     {"deposition", {{"max_time", "5 ms"}}}, {"spreading", {{"stop_after_deposition", true}}}});
+  EXPECT_EQ(cases::planned_steps(f, cases::initial_world(f), dt).total(), 50000) << "the force-ratio case only deposits";
+
+  const CaseFile r = parse_case(json{{"case_type", "repose"}, {"scale", "smoke"}, {"deposition", {{"max_time", "2.5 ms"}}}});
+  const cases::PlannedSteps pr = cases::planned_steps(r, cases::initial_world(r), dt);
+  ASSERT_EQ(pr.phases.size(), 3u);
+  EXPECT_EQ(pr.phases[0].second, 25000);
+  EXPECT_EQ(pr.phases[2].second, 25000);
+  // the lift clears at most the insertion height plus d_max, at 10 mm/s
+  EXPECT_EQ(pr.phases[1].second,
+            std::int64_t(std::ceil((r.repose->insertion_height + r.repose->powder.d_max) / 0.01 / dt - 1e-9)));
+  EXPECT_DOUBLE_EQ(pr.particle_steps, double(pr.total()) * 150.0);
+
+  const CaseFile t = parse_case(json{{"case_type", "adhesion"}, {"mode", "tapoff"}, {"scale", "smoke"},
+                                     {"deposition", {{"max_time", "3 ms"}}}});
+  const World wt = cases::initial_world(t);
+  const cases::PlannedSteps pt = cases::planned_steps(t, wt, dt);
+  EXPECT_EQ(pt.total(), 30000 + 20000);  // the layer's 3 ms, the tap's 2 ms (default tap_time)
+  EXPECT_DOUBLE_EQ(pt.particle_steps, 50000.0 * double(wt.particles.size()));
+
+  // escape: round 0 moves the 12 listed radii, each of the 2 refinement rounds 12 new ones
+  const CaseFile e = parse_case(json{{"case_type", "adhesion"}, {"mode", "escape"}, {"scale", "smoke"},
+                                     {"escape", {{"time", "1 ms"}}}});
+  const cases::PlannedSteps pe = cases::planned_steps(e, cases::initial_world(e), dt);
+  ASSERT_EQ(pe.phases.size(), 3u);
+  EXPECT_EQ(pe.total(), 30000);
+  EXPECT_DOUBLE_EQ(pe.particle_steps, 30000.0 * 12.0);
+}
+
 }  // namespace
 }  // namespace ff::io
