@@ -4,10 +4,12 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shlex
 import sys
 from pathlib import Path
 
 # report, drift and compare load scipy and matplotlib: imported where used, so a study starts fast
+from . import cost
 from .runner import Job, Options, Runner, read_json
 from .solvers import CommandError, Fineflow, source_code_version
 from .sweeps import STUDIES, STUDY_SWEEPS
@@ -50,10 +52,13 @@ def plan(args, ff: Fineflow, out=sys.stderr) -> tuple[list[Job], str, str | None
             binary_version = answer.get("code_version", binary_version)
         except CommandError as e:
             invalid.append((spec, str(e)))
-            case_id = None
+            case_id, answer = None, {}
         for solver in solvers:
             run_dir = runs / (case_id or f"invalid-{spec.label}") / solver
-            job = Job(spec, solver, files[spec.label], case_id or "", run_dir, run_dir.with_name(solver + ".log"))
+            job = Job(spec, solver, files[spec.label], case_id or "", run_dir, run_dir.with_name(solver + ".log"),
+                      particles=answer.get("particles"), planned_steps=answer.get("planned_steps"),
+                      particle_steps=answer.get("particle_steps"),
+                      profile=answer.get("canonical", {}).get("model", {}).get("profile"))
             if case_id is None:
                 job.status, job.error = "failed", f"invalid case file: {dict(invalid)[spec]}"
             jobs.append(job)
@@ -68,6 +73,50 @@ def compares_with_paper(study: str | None) -> bool:
     return study is None or study.split("-")[0] == "paper"
 
 
+def _slurm_options(args):
+    from .slurm import SlurmOptions
+    extra = []
+    for text in args.sbatch_arg or []:
+        extra += shlex.split(text)
+    return SlurmOptions(partition=args.partition, account=args.account, time=args.time,
+                        cpus_per_task=args.cpus_per_task, sbatch_args=extra, throughput=args.throughput,
+                        poll_seconds=args.poll_seconds, checkpoint_interval=args.checkpoint_interval)
+
+
+def cost_table(jobs: list[Job], args, threads: int, runner) -> str:
+    """Every run with its estimated particle-steps and wall time on the chosen executor, and the
+    total in core-hours (pipeline/cost.py); the last line is the total."""
+    slurm = args.executor == "slurm"
+    cores = args.cpus_per_task if slurm else threads
+    where = f"{'slurm' if slurm else 'local'}, {cores} cpu(s)"
+    header = (f"{'case id':16}  {'solver':6}  {'label':34}  {'particles':>9}  {'planned steps':>13}  "
+              f"{'particle-steps':>14}  {'wall (' + where + ')':>22}" + ("  time limit" if slurm else ""))
+    lines = [header]
+    total_ps, core_seconds, wall_total, unknown = 0.0, 0.0, 0.0, 0
+    for j in jobs:
+        wall = None
+        if j.particle_steps is not None:
+            wall = cost.wall_seconds(j.particle_steps, cost.throughput(j.solver, j.profile, args.throughput), cores)
+            total_ps += j.particle_steps
+            core_seconds += wall * cores
+            wall_total += wall
+        else:
+            unknown += 1
+        limit = ""
+        if slurm and j.status != "failed":
+            limit = runner.time_limit(j)
+        lines.append(f"{j.case_id or '-':16}  {j.solver:6}  {j.spec.label:34}  {j.particles if j.particles is not None else '?':>9}  "
+                     f"{j.planned_steps if j.planned_steps is not None else '?':>13}  "
+                     f"{f'{j.particle_steps:.3g}' if j.particle_steps is not None else '?':>14}  "
+                     f"{cost.format_duration(wall):>22}" + (f"  {limit}" if slurm else ""))
+    wall_text = ("" if slurm else
+                 f", about {cost.format_duration(wall_total / max(1, args.workers))} of wall time on {args.workers} worker(s)")
+    lines.append(f"total: {len(jobs)} runs, {total_ps:.3g} particle-steps, {core_seconds / 3600:.3g} core-hours"
+                 f"{wall_text}" + (f" ({unknown} runs without an estimate)" if unknown else "")
+                 + " (upper bounds: every phase at its step budget)")
+    return "\n".join(lines)
+
+
 def cmd_study(args) -> int:
     ff = Fineflow(args.fineflow)
     try:
@@ -80,18 +129,40 @@ def cmd_study(args) -> int:
     if not args.code_version and binary_version and binary_version != source_version:
         print(f"pipeline: warning: {ff.path} was built from {binary_version}, the source tree is {source_version}: "
               f"the runs will be of {binary_version} (rebuild to run the current code)", file=sys.stderr)
-    if args.dry_run:
-        for j in jobs:
-            print(f"{j.case_id or '-':16}  {j.solver:4}  {j.spec.label}  {j.case_file}")
-        return 0
     threads = args.threads or max(1, (os.cpu_count() or 1) // args.workers)
+    slurm_options = _slurm_options(args) if args.executor == "slurm" else None
+    if slurm_options and not args.dry_run:
+        from .slurm import check_available
+        reason = check_available()
+        if reason:
+            print(f"pipeline: error: --executor slurm: {reason}", file=sys.stderr)
+            return 2
     options = Options(runs=Path(args.runs), db=Path(args.db), study=study, workers=args.workers, threads=threads,
                       code_version=code_version, retry_failed=not args.skip_failed,
                       progress_seconds=args.progress_seconds, yade=args.yade)
-    print(f"pipeline: study {study}: {len(jobs)} runs ({args.solver}), {args.workers} worker(s) x {threads} thread(s), "
+    if slurm_options:
+        from .slurm import SlurmRunner
+        runner = SlurmRunner(ff, options, slurm_options)
+    else:
+        runner = Runner(ff, options)
+    try:
+        table = cost_table(jobs, args, threads, runner)
+    except ValueError as e:
+        print(f"pipeline: error: {e}", file=sys.stderr)
+        return 2
+    if args.dry_run:
+        print(table)
+        return 0
+    how = (f"Slurm job arrays of {slurm_options.cpus_per_task} cpu(s) per run" if slurm_options
+           else f"{args.workers} worker(s) x {threads} thread(s)")
+    print(f"pipeline: study {study}: {len(jobs)} runs ({args.solver}), {how}, "
           f"code version {code_version}, database {args.db}, run folders under {args.runs}", file=sys.stderr)
-    runner = Runner(ff, options)
-    runner.run([j for j in jobs])
+    print(table.splitlines()[-1], file=sys.stderr)
+    try:
+        runner.run([j for j in jobs])
+    except CommandError as e:  # the Slurm executor refuses to start (pipeline/slurm.py)
+        print(f"pipeline: error: {e}", file=sys.stderr)
+        return 2
     if runner.stopping:
         print("pipeline: interrupted; run the same command again to resume", file=sys.stderr)
         return 130
@@ -190,7 +261,23 @@ def main(argv=None) -> int:
     s.add_argument("--skip-failed", action="store_true", help="do not retry cases that failed in an earlier invocation")
     s.add_argument("--progress-seconds", type=float, default=10.0)
     s.add_argument("--no-report", action="store_true")
-    s.add_argument("--dry-run", action="store_true", help="write the case files, print their ids, run nothing")
+    s.add_argument("--dry-run", action="store_true",
+                   help="write the case files; print each run's id and estimated cost, and the total; run nothing")
+    s.add_argument("--executor", default="local", choices=["local", "slurm"],
+                   help="local: a pool of workers here (default); slurm: Slurm job arrays (docs/cluster.md)")
+    s.add_argument("--throughput", type=float, default=None,
+                   help="particle-steps/s per core the cost estimate uses (default: pipeline/cost.py's, per solver)")
+    s.add_argument("--checkpoint-interval", type=float, default=600.0,
+                   help="slurm: wall-clock seconds between a run's checkpoints (default 600)")
+    slurm = s.add_argument_group("--executor slurm")
+    slurm.add_argument("--partition", default=None, help="sbatch --partition")
+    slurm.add_argument("--account", default=None, help="sbatch --account")
+    slurm.add_argument("--time", default=None,
+                       help="sbatch --time for every job (default: each case's estimate times 1.5, at least 10 min)")
+    slurm.add_argument("--cpus-per-task", type=int, default=1, help="cores (threads) per run (default 1)")
+    slurm.add_argument("--sbatch-arg", action="append", metavar="ARGS",
+                       help="more sbatch arguments, e.g. --sbatch-arg='--qos=long --mem=4G' (repeatable)")
+    slurm.add_argument("--poll-seconds", type=float, default=30.0, help="how often squeue is asked (default 30)")
     s.set_defaults(func=cmd_study)
 
     r = sub.add_parser("report", help="(re)write the report from the database")
@@ -220,6 +307,20 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     if getattr(args, "workers", 1) < 1:
         p.error("--workers: must be >= 1")
+    if args.command == "study":
+        if args.cpus_per_task < 1:
+            p.error(f"--cpus-per-task: is {args.cpus_per_task}, allowed >= 1")
+        if not args.poll_seconds > 0:
+            p.error(f"--poll-seconds: is {args.poll_seconds}, allowed > 0")
+        if args.throughput is not None and not args.throughput > 0:
+            p.error(f"--throughput: is {args.throughput}, allowed > 0 (particle-steps/s per core)")
+        if not args.checkpoint_interval >= 0:
+            p.error(f"--checkpoint-interval: is {args.checkpoint_interval}, allowed >= 0 (0: none by time)")
+        given = [o for o, v in (("--partition", args.partition), ("--account", args.account), ("--time", args.time),
+                                ("--sbatch-arg", args.sbatch_arg), ("--cpus-per-task", args.cpus_per_task != 1))
+                 if v]
+        if args.executor != "slurm" and given:
+            p.error(f"{', '.join(given)}: only with --executor slurm")
     return args.func(args)
 
 

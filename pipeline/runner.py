@@ -52,6 +52,11 @@ class Job:
     wall_seconds: float | None = None
     started: float | None = None
     progress: str = ""
+    particles: int | None = None       # from `fineflow case`: what the run costs (pipeline/cost.py)
+    planned_steps: int | None = None
+    particle_steps: float | None = None
+    profile: str | None = None         # the case's model profile (YADE's throughput depends on it)
+    slurm: dict | None = None          # the Slurm executor's record of the job (pipeline/slurm.py)
 
     @property
     def key(self) -> str:
@@ -136,40 +141,30 @@ class Runner:
         return not m or m.get("code_version") != self.o.code_version
 
     # -- one job -------------------------------------------------------------------------------
+    def reuse(self, job: Job) -> bool:
+        """Whether the job is complete already (its run folder, or the database): then it is
+        measured if need be, ingested, and marked reused."""
+        if self.completed_here(job):
+            if self.needs_metrics(job):
+                self.ff.metrics(job.run_dir)
+            self.ff.ingest(job.run_dir, self.o.db, self.o.study)
+            job.status = "reused"
+            return True
+        if not job.run_dir.exists() and self.completed_in_db(job):
+            job.status = "reused"  # ran elsewhere and was ingested from there
+            return True
+        return False
+
     def execute(self, job: Job) -> None:
         job.started = time.monotonic()
         try:
-            if self.completed_here(job):
-                if self.needs_metrics(job):
-                    self.ff.metrics(job.run_dir)
-                self.ff.ingest(job.run_dir, self.o.db, self.o.study)
-                job.status = "reused"
-                return
-            if not job.run_dir.exists() and self.completed_in_db(job):
-                job.status = "reused"  # ran elsewhere (e.g. a cluster) and was ingested from there
+            if self.reuse(job):
                 return
             self._replace_old_folder(job)
             self._run_solver(job)
             if self.stopping:
                 return
-            run = read_json(job.run_dir / "run.json") or {}
-            self._note_binary_version(run)
-            if run.get("status") != "completed":
-                job.status = "failed"
-                job.error = run.get("error") or job.error or f"run.json status {run.get('status')!r}"
-                if (job.run_dir / "run.json").exists():
-                    self._ingest_quietly(job)  # the failure and its error go into the database too
-                return
-            try:
-                self.ff.metrics(job.run_dir)
-            except CommandError as e:
-                # the run itself is good: keep it (its cost) in the database; a later invocation
-                # computes the metrics without running the case again
-                job.status, job.error = "failed", f"metrics: {e}"
-                self._ingest_quietly(job)
-                return
-            self.ff.ingest(job.run_dir, self.o.db, self.o.study)
-            job.status = "done"
+            self.finish(job)
         except CommandError as e:
             job.status = "failed"
             job.error = str(e)
@@ -178,6 +173,31 @@ class Runner:
             job.error = f"{type(e).__name__}: {e}"
         finally:
             job.wall_seconds = time.monotonic() - job.started
+
+    def finish(self, job: Job, ingest_unfinished: bool = True) -> None:
+        """After the solver ended (here or on a cluster): a completed run is measured (unless its
+        metrics are there already) and ingested; anything else is a failure, ingested too (its
+        error goes into the database) unless it was cut off mid-run and `ingest_unfinished` is
+        false. `job.error` may already say how the solver ended."""
+        run = read_json(job.run_dir / "run.json") or {}
+        self._note_binary_version(run)
+        if run.get("status") != "completed":
+            job.status = "failed"
+            job.error = run.get("error") or job.error or f"run.json status {run.get('status')!r}"
+            if run and (run.get("status") == "failed" or ingest_unfinished):
+                self._ingest_quietly(job)
+            return
+        try:
+            if self.needs_metrics(job):
+                self.ff.metrics(job.run_dir)
+        except CommandError as e:
+            # the run itself is good: keep it (its cost) in the database; a later invocation
+            # computes the metrics without running the case again
+            job.status, job.error = "failed", f"metrics: {e}"
+            self._ingest_quietly(job)
+            return
+        self.ff.ingest(job.run_dir, self.o.db, self.o.study)
+        job.status, job.error = "done", None
 
     def _replace_old_folder(self, job: Job) -> None:
         """A folder from another code version, or an interrupted or failed run, is replaced.
@@ -234,7 +254,13 @@ class Runner:
             "updated": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
             "jobs": [{"label": j.spec.label, "sweep": j.spec.sweep, "solver": j.solver, "case_id": j.case_id,
                       "case_file": str(j.case_file), "run_dir": str(j.run_dir), "status": j.status,
-                      "error": j.error, "wall_seconds": j.wall_seconds} for j in jobs]})
+                      "error": j.error, "wall_seconds": j.wall_seconds, "particle_steps": j.particle_steps,
+                      **({"slurm": j.slurm} if j.slurm else {})} for j in jobs],
+            **self.extra_state()})
+
+    def extra_state(self) -> dict:
+        """What an executor adds to the study record (the Slurm executor: its submissions)."""
+        return {}
 
     def previous_failures(self) -> set[str]:
         old = read_json(self.state_file) or {}

@@ -103,3 +103,15 @@ if(TARGET fineflow)
       ENVIRONMENT "FINEFLOW_BINARY=$<TARGET_FILE:fineflow>;PYTHONPATH=${PROJECT_SOURCE_DIR};OMP_NUM_THREADS=1;PYTHONDONTWRITEBYTECODE=1")
   endforeach()
 endif()
+
+# Slurm (label slurm): `pipeline study --executor slurm` against a real Slurm that the test starts
+# on this host (munged, slurmctld, slurmd from slurm-wlm and munge: scripts/install-deps) and
+# stops at the end; it must run as root, and says so when it cannot.
+if(TARGET fineflow)
+  add_test(NAME slurm.study
+           COMMAND /usr/bin/python3 -m pytest -q -rs -s -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/slurm/test_slurm_study.py
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(slurm.study PROPERTIES LABELS slurm TIMEOUT 900
+    SKIP_REGULAR_EXPRESSION "[0-9]+ skipped"
+    ENVIRONMENT "FINEFLOW_BINARY=$<TARGET_FILE:fineflow>;PYTHONPATH=${PROJECT_SOURCE_DIR};OMP_NUM_THREADS=1;PYTHONDONTWRITEBYTECODE=1")
+endif()

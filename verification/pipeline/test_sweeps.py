@@ -85,10 +85,10 @@ def test_changed_parameter_gives_new_id_and_equivalent_forms_do_not(fineflow, tm
 def test_dry_run_writes_case_files_and_reports_invalid_ones(fineflow, tmp_path):
     done = pipeline(["study", "paper", "--scale", "smoke", "--seeds", "1", "--only", "escape,tapoff", "--dry-run",
                      "--runs", tmp_path, "--fineflow", fineflow], cwd=REPO, check_rc=0)
-    lines = done.stdout.splitlines()
+    lines = done.stdout.splitlines()[1:-1]  # a header, one line per run, the total
     assert len(lines) == 4
     for line in lines:
-        case_id, solver, label, path = line.split()
+        case_id, solver, label = line.split()[:3]
         assert solver == "core" and len(case_id) == 16
-        assert json.loads(open(path).read())["scale"] == "smoke"
+        assert json.loads((tmp_path / "cases" / f"{label}.json").read_text())["scale"] == "smoke"
     assert sweeps.sweep_of_canonical({"case_type": "adhesion", "mode": "tapoff"}) == "tapoff"
