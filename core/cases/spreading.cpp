@@ -61,6 +61,15 @@ World spreading_world(const io::SpreadingCase& c) {
   return world;
 }
 
+void start_blade(World& world, const io::SpreadingCase& c) {
+  world.walls[wall_index(world, "front_wall")].active = false;
+  world.walls[wall_index(world, "gap_closure")].active = false;
+  Wall& blade = world.walls[wall_index(world, "blade")];
+  blade.motion.velocity = Vec3(c.blade_speed, 0.0, 0.0);
+  blade.motion.start = world.time;
+  blade.motion.end = world.time + c.max_travel / c.blade_speed;
+}
+
 RunSummary run_spreading(const io::SpreadingCase& c, io::RunFolder& folder, io::RunRecord& record,
                          const RunControl& control) {
   const auto start = Clock::now();
@@ -89,13 +98,7 @@ RunSummary run_spreading(const io::SpreadingCase& c, io::RunFolder& folder, io::
       record.data()["end_reason"] = "stop after deposition";
       return summarise(engine, start, log);
     }
-    World& world = engine.world();
-    world.walls[wall_index(world, "front_wall")].active = false;
-    world.walls[wall_index(world, "gap_closure")].active = false;
-    Wall& blade = world.walls[wall_index(world, "blade")];
-    blade.motion.velocity = Vec3(c.blade_speed, 0.0, 0.0);
-    blade.motion.start = engine.time();
-    blade.motion.end = engine.time() + c.max_travel / c.blade_speed;
+    start_blade(engine.world(), c);
     engine.walls_changed();
     state = {{"phase", "spreading"}, {"t0", engine.time()}, {"s0", engine.steps()}, {"next_stage", 1}};
   }

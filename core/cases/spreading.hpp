@@ -14,4 +14,9 @@ RunSummary run_spreading(const io::SpreadingCase& c, io::RunFolder& folder, io::
 // bed, blade, gap closure and front wall.
 World spreading_world(const io::SpreadingCase& c);
 
+// The end of deposition: the container's front wall and gap closure removed, the blade moving at
+// V from the world's time until it has travelled the maximum travel. (Call walls_changed() on
+// the engine after.)
+void start_blade(World& world, const io::SpreadingCase& c);
+
 }  // namespace ff::cases

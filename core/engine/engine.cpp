@@ -1,6 +1,7 @@
 #include "core/engine/engine.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <numeric>
@@ -72,6 +73,10 @@ std::pair<int, int> thread_blocks(const NeighbourList& list, int n, int thread, 
     return lo;
   };
   return {first_block_from(thread), thread + 1 == threads ? blocks : first_block_from(thread + 1)};
+}
+
+double seconds_now() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
 std::string format_bound(const model::TimestepBound& b) {
@@ -311,6 +316,9 @@ void Engine::compute_forces(double history_dt, double kick) {
   if constexpr (kE) block_tally_.assign(2 * blocks, DissipationTally{});
   auto& history = list_.history;
   auto& wall_history = list_.wall_history;
+  const bool timed = options_.time_passes;
+  double pairs_done = 0.0;
+  const double started = timed ? seconds_now() : 0.0;
 
 #pragma omp parallel if (blocks > 1)
   {
@@ -393,6 +401,7 @@ void Engine::compute_forces(double history_dt, double kick) {
     }
 
 #pragma omp barrier
+    if (timed && omp_get_thread_num() == 0) pairs_done = seconds_now();
     for (int b = block_begin; b < block_end; ++b) {
       DissipationTally tally;
       const int end = std::min(n, (b + 1) * kBlock);
@@ -459,6 +468,11 @@ void Engine::compute_forces(double history_dt, double kick) {
   }
   if constexpr (kE)
     for (const auto& t : block_tally_) dissipated_.add(t);
+  if (timed) {
+    const double finished = seconds_now();
+    pass_seconds_.pairs += pairs_done - started;
+    pass_seconds_.gather += finished - pairs_done;
+  }
 }
 
 void Engine::forces(double history_dt, double kick) {
@@ -497,6 +511,8 @@ void Engine::step() {
   const int n = int(p.size());
   const double dt = options_.dt;
   const double half = 0.5 * dt;
+  const bool timed = options_.time_passes;
+  const double started = timed ? seconds_now() : 0.0;
   double max_d2 = 0.0;
 #pragma omp parallel for schedule(static) reduction(max : max_d2) if (n > 4 * kBlock)
   for (int i = 0; i < n; ++i) {
@@ -507,7 +523,13 @@ void Engine::step() {
   }
   world_.time += dt;
   ++steps_;
-  if (rebuild_pending_ || std::sqrt(max_d2) + max_wall_displacement() > 0.5 * options_.skin) rebuild();
+  const bool due = rebuild_pending_ || std::sqrt(max_d2) + max_wall_displacement() > 0.5 * options_.skin;
+  const double drifted = timed ? seconds_now() : 0.0;
+  if (due) rebuild();
+  if (timed) {
+    pass_seconds_.drift += drifted - started;
+    pass_seconds_.rebuild += seconds_now() - drifted;
+  }
   forces(dt, half);
 }
 

@@ -19,6 +19,16 @@ struct EngineOptions {
   bool track_energy = true;        // integrate dissipation and wall work every step
   bool sort_particles = true;      // reorder along a space-filling curve at each rebuild
   double overlap_tolerance = 0.01; // allowed initial overlap, fraction of the smaller radius
+  bool time_passes = false;        // accumulate the wall time of each pass (benchmarks)
+};
+
+// Wall seconds spent in each pass of the step since the engine started (EngineOptions::time_passes).
+// The pair and gather passes include the wait of the faster thread for the slower.
+struct PassSeconds {
+  double drift = 0.0;    // half kick and drift, displacement check
+  double rebuild = 0.0;  // sort, neighbour search, history carried over
+  double pairs = 0.0;    // pair pass
+  double gather = 0.0;   // gather pass: partner loads, walls, closing half kick
 };
 
 // Radius range of each species present, for the timestep bound.
@@ -70,6 +80,7 @@ class Engine {
   // True when the last step rebuilt the neighbour list: the moments a checkpoint is exact.
   bool rebuilt_last_step() const { return last_rebuild_step_ == steps_; }
   EngineCheckpoint checkpoint() const;
+  const PassSeconds& pass_seconds() const { return pass_seconds_; }
 
  private:
   // Forces at the current positions; springs advance by history_dt (0 when only priming the
@@ -108,6 +119,7 @@ class Engine {
   std::int64_t steps_ = 0, rebuilds_ = 0, last_rebuild_step_ = -1;
   bool rebuild_pending_ = false;
   double max_displacement_ = 0.0;
+  PassSeconds pass_seconds_;
 };
 
 }  // namespace ff

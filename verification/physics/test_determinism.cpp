@@ -56,12 +56,13 @@ struct RunResult {
   int loaded_contacts;  // pairs and wall contacts holding a shear spring at the end
 };
 
-RunResult run(const World& world, int threads, int steps) {
+RunResult run(const World& world, int threads, int steps, bool time_passes = false) {
   omp_set_num_threads(threads);
   EXPECT_EQ(omp_get_max_threads(), threads);
   model::Slots slots;  // all on, vdW included
   EngineOptions opt;
   opt.dt = 0.2 * timestep_bound(world, slots).dt_critical;
+  opt.time_passes = time_passes;
   Engine e(world, slots, opt);
   e.run(steps);
   RunResult r;
@@ -116,6 +117,19 @@ TEST(Determinism, OneAndTwoThreadsGiveBitIdenticalStates) {
   EXPECT_EQ(one.energy.dissipated_sliding, two.energy.dissipated_sliding);
   EXPECT_EQ(one.energy.dissipated_rolling, two.energy.dissipated_rolling);
   EXPECT_EQ(one.energy.stored(), two.energy.stored());
+}
+
+// The pass timers (benchmarks) only read the clock: a timed run is the same run.
+TEST(Determinism, TimingThePassesChangesNothing) {
+  const World world = falling_assembly();
+  const int before = omp_get_max_threads();
+  const RunResult plain = run(world, 1, 600);
+  const RunResult timed = run(world, 2, 600, true);
+  omp_set_num_threads(before);
+  for (std::size_t k = 0; k < plain.id.size(); ++k)
+    ASSERT_TRUE(plain.x[k] == timed.x[k] && plain.v[k] == timed.v[k] && plain.w[k] == timed.w[k])
+        << "particle " << plain.id[k] << " differs";
+  EXPECT_EQ(plain.energy.dissipated(), timed.energy.dissipated());
 }
 
 }  // namespace
