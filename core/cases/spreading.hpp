@@ -37,4 +37,9 @@ RunSummary run_spreading(const SpreadingCase& c, io::RunFolder& folder, io::RunR
 // bed, blade, gap closure and front wall.
 World spreading_world(const SpreadingCase& c);
 
+// The end of deposition: the container's front wall and gap closure removed, the blade moving at
+// V from the world's time until it has travelled the maximum travel. (Call walls_changed() on
+// the engine after.)
+void start_blade(World& world, const SpreadingCase& c);
+
 }  // namespace ff::cases
