@@ -1,4 +1,4 @@
-"""python3 -m pipeline {study, report, drift, compare, cases}: docs/pipeline.md."""
+"""python3 -m pipeline {study, report, drift, drift-reference, compare}: docs/pipeline.md."""
 from __future__ import annotations
 
 import argparse
@@ -132,6 +132,16 @@ def cmd_report(args) -> int:
 
 def cmd_drift(args) -> int:
     from . import drift as drift_mod
+    if args.reference:
+        if args.base or args.head:
+            print("pipeline drift: error: --reference compares with a stored reference: give it without --base/--head",
+                  file=sys.stderr)
+            return 2
+        return drift_against_reference(args)
+    if not (args.base and args.head):
+        print("pipeline drift: error: give --base and --head (two code versions in the database), or --reference DIR",
+              file=sys.stderr)
+        return 2
     try:
         config = drift_mod.load_tolerances(args.tolerances)
         base = drift_mod.resolve_version(Path(args.db), args.base)
@@ -152,6 +162,50 @@ def cmd_drift(args) -> int:
     if not rows:
         print("no case was run under both versions", file=sys.stderr)
     return 1 if flagged else 0
+
+
+def drift_against_reference(args) -> int:
+    from . import drift as drift_mod
+    from . import reference as ref_mod
+    if not Path(args.db).exists():
+        print(f"pipeline drift: error: --db: {args.db} does not exist", file=sys.stderr)
+        return 2
+    try:
+        config = drift_mod.load_tolerances(args.tolerances)
+        doc = ref_mod.read_reference(Path(args.reference))
+    except (drift_mod.DriftError, ref_mod.ReferenceError) as e:
+        print(f"pipeline drift: error: {e}", file=sys.stderr)
+        return 2
+    rows, warnings = ref_mod.gate(doc, Path(args.db), config, code_version=args.code_version, study=args.study)
+    path = ref_mod.write_gate(rows, warnings, doc, Path(args.db), Path(args.out))
+    flagged = [r for r in rows if r.flagged]
+    print(f"drift against the reference of {doc['code_version']}: {len(rows)} metric tests, {len(flagged)} flagged")
+    for r in flagged:
+        print(f"  FLAGGED {r.sweep} {r.metric}: {r.reason} (mean z {r.mean_z}, bound {r.mean_bound}; "
+              f"max |z| {r.max_z}, bound {r.max_bound})")
+    for w in warnings:
+        print(f"  warning: {w}")
+    print(f"outputs: {path}")
+    if not rows:
+        print("pipeline drift: no run of the database matches a reference point", file=sys.stderr)
+        return 1
+    return 1 if flagged else 0
+
+
+def cmd_drift_reference(args) -> int:
+    from . import reference as ref_mod
+    if not Path(args.db).exists():
+        print(f"pipeline drift-reference: error: --db: {args.db} does not exist", file=sys.stderr)
+        return 2
+    try:
+        doc = ref_mod.build_reference(Path(args.db), args.study, args.code_version, min_seeds=args.min_seeds,
+                                      why=args.why)
+    except ref_mod.ReferenceError as e:
+        print(f"pipeline drift-reference: error: {e}", file=sys.stderr)
+        return 2
+    path = ref_mod.write_reference(doc, Path(args.out))
+    print(f"{path}: {len(doc['points'])} points of code version {doc['code_version']}")
+    return 0
 
 
 def cmd_compare(args) -> int:
@@ -202,13 +256,27 @@ def main(argv=None) -> int:
     r.add_argument("--code-version", default=None, help="only runs of this code version (default: newest per case)")
     r.set_defaults(func=cmd_report)
 
-    d = sub.add_parser("drift", help="metric changes between two code versions; exit 1 when any is flagged")
+    d = sub.add_parser("drift", help="metric changes between two code versions, or against a stored reference "
+                                     "(--reference); exit 1 when any is flagged")
     d.add_argument("--db", required=True)
-    d.add_argument("--base", required=True, help="code version, commit prefix or git revision")
-    d.add_argument("--head", required=True)
+    d.add_argument("--base", default=None, help="code version, commit prefix or git revision")
+    d.add_argument("--head", default=None)
+    d.add_argument("--reference", default=None, metavar="DIR",
+                   help="compare the database's runs with DIR/reference.json (e.g. data/reference/smoke)")
+    d.add_argument("--code-version", default=None, help="with --reference: only runs of this code version")
+    d.add_argument("--study", default=None, help="with --reference: only runs of this study (e.g. paper-smoke)")
     d.add_argument("--tolerances", default=None, help="default pipeline/drift_tolerances.json")
     d.add_argument("--out", default="report/drift")
     d.set_defaults(func=cmd_drift)
+
+    dr = sub.add_parser("drift-reference", help="write a drift reference from a study's runs (>= 3 seeds a point)")
+    dr.add_argument("--db", required=True)
+    dr.add_argument("--code-version", required=True, help="the code version the reference is of")
+    dr.add_argument("--study", default=None, help="e.g. paper-smoke (default: every run of the code version)")
+    dr.add_argument("--min-seeds", type=int, default=3)
+    dr.add_argument("--why", default="", help="why the reference is (re)made: kept in the file")
+    dr.add_argument("--out", required=True, help="directory for reference.json, e.g. data/reference/smoke")
+    dr.set_defaults(func=cmd_drift_reference)
 
     c = sub.add_parser("compare", help="core against YADE on every case both ran")
     c.add_argument("--db", required=True)

@@ -10,6 +10,7 @@ from . import quantities as q
 from .db import Run
 from .solvers import same_code_version
 from .stats import Estimate, estimate
+from .sweeps import REPOSE_POWDERS, repose_sweep
 
 
 def sweep_x(run: Run):
@@ -17,7 +18,7 @@ def sweep_x(run: Run):
     if run.sweep in ("spreading", "force_ratios"):
         return round(100.0 * (run.fine_fraction if run.fine_fraction is not None
                               else run.canonical.get("fine_fraction", 0.0)), 6)
-    if run.sweep in ("repose", "escape"):
+    if run.sweep in ("repose", "repose_fines", "escape"):
         z0 = run.z0 if run.z0 is not None else run.canonical.get("materials", {}).get("steel", {}).get("z0")
         return None if z0 is None else round(z0 * 1e9, 6)
     if run.sweep == "tapoff":
@@ -62,6 +63,9 @@ def select_runs(runs: list[Run], solver: str = "core", code_version: str | None 
 
 # --------------------------------------------------------------------------------------------
 # The comparison table
+REPRODUCED, NOT_REPRODUCED, INCONCLUSIVE = "reproduced", "not reproduced", "inconclusive"
+
+
 @dataclass
 class Comparison:
     quantity: str
@@ -70,6 +74,28 @@ class Comparison:
     agree: bool | None        # None: no data, or not decidable
     within_noise: bool | None  # the paper's value lies inside our 95% CI (None: no point value or n < 2)
     note: str = ""
+    # the verdict: reproduced / not reproduced / inconclusive, the statistics it rests on (an
+    # interval or a slope with its interval), and the runs (scale, seeds per point)
+    verdict: str = INCONCLUSIVE
+    basis: str = "no data"
+    support: str = ""
+
+
+def support(points: list[Point]) -> str:
+    """The scale(s) and seeds per point a row rests on, e.g. `smoke, 10 points x 3 seeds`."""
+    pts = [p for p in points if p.estimate is not None]
+    if not pts:
+        return ""
+    scales = sorted({r.scale or "?" for p in pts for r in p.runs})
+    seeds = sorted({p.estimate.n for p in pts})
+    n = f"{seeds[0]}" if len(seeds) == 1 else f"{seeds[0]}-{seeds[-1]}"
+    return f"{'/'.join(scales)}, {len(pts)} point{'s' if len(pts) > 1 else ''} x {n} seed{'s' if seeds[-1] > 1 else ''}"
+
+
+def _interval(e: Estimate, scale: float = 1.0) -> str:
+    if e.half_width is None:
+        return f"{e.mean * scale:.4g} (one seed: no interval)"
+    return f"95% CI [{e.low * scale:.4g}, {e.high * scale:.4g}]"
 
 
 def _at(points: list[Point], x: float) -> Point | None:
@@ -95,8 +121,19 @@ def _point_row(name: str, points: list[Point], x: float, value: float, unit_scal
     e = p.estimate
     agree = abs(e.mean - value) <= paper.POINT_TOLERANCE * abs(value)
     ours = Estimate(e.mean * unit_scale, None if e.half_width is None else e.half_width * unit_scale, e.n, None)
+    # reproduced: our interval lies inside the paper's value +- the tolerance band; not: it lies
+    # outside the band; inconclusive: it straddles the band's edge, or one seed
+    band = paper.POINT_TOLERANCE * abs(value)
+    verdict = INCONCLUSIVE
+    if e.half_width is not None:
+        if value - band <= e.low and e.high <= value + band:
+            verdict = REPRODUCED
+        elif e.high < value - band or e.low > value + band:
+            verdict = NOT_REPRODUCED
+    basis = (f"{_interval(e, unit_scale)} {unit} against {_fmt((value - band) * unit_scale)}-"
+             f"{_fmt((value + band) * unit_scale)} {unit} (paper +-{paper.POINT_TOLERANCE:.0%})").replace("  ", " ")
     return Comparison(name, (ours.text() + f" {unit}").rstrip(), paper_text, agree, _in_ci(e, value),
-                      f"agree = within {paper.POINT_TOLERANCE:.0%} of the paper's value")
+                      f"agree = within {paper.POINT_TOLERANCE:.0%} of the paper's value", verdict, basis, support([p]))
 
 
 def _range_row(name: str, points: list[Point], lo: float, hi: float, unit_scale: float = 1.0, unit: str = "",
@@ -111,8 +148,21 @@ def _range_row(name: str, points: list[Point], lo: float, hi: float, unit_scale:
     means = [p.estimate.mean for p in pts]
     inside = sum(lo <= m <= hi for m in means)
     ours = f"{_fmt(min(means) * unit_scale)} to {_fmt(max(means) * unit_scale)} {unit}".rstrip()
+    # reproduced: every point's interval inside the axis; not: some point's interval wholly
+    # outside it; otherwise (an interval across an edge, or one seed) inconclusive
+    intervals = [p.estimate for p in pts if p.estimate.half_width is not None]
+    verdict = INCONCLUSIVE
+    if len(intervals) == len(pts) and all(lo <= e.low and e.high <= hi for e in intervals):
+        verdict = REPRODUCED
+    elif any(e.high < lo or e.low > hi for e in intervals):
+        verdict = NOT_REPRODUCED
+    within = sum(lo <= e.low and e.high <= hi for e in intervals)
+    outside = sum(e.high < lo or e.low > hi for e in intervals)
+    basis = (f"per-point 95% CIs: {within} inside the axis, {outside} wholly outside, "
+             f"{len(intervals) - within - outside} across an edge"
+             + ("" if len(intervals) == len(pts) else f", {len(pts) - len(intervals)} with one seed (no interval)"))
     return Comparison(name, ours + f" ({inside}/{len(means)} points inside)", paper_text, inside == len(means), None,
-                      "weak check: the paper's plot axis")
+                      "weak check: the paper's plot axis", verdict, basis, support(pts))
 
 
 def _relative_row(name: str, points: list[Point], x: float, change: float) -> Comparison:
@@ -127,8 +177,15 @@ def _relative_row(name: str, points: list[Point], x: float, change: float) -> Co
         noise = math.hypot(at.estimate.half_width / at.estimate.mean, base.estimate.half_width / base.estimate.mean) * (1 + rel)
     agree = (rel > 0) == (change > 0)
     ours = f"{rel:+.2%}" + (f" ± {noise:.2%}" if noise is not None else "")
+    # reproduced: the change has the paper's sign beyond its interval; not: the opposite sign
+    # beyond it; inconclusive: the interval holds 0 (or one seed)
+    verdict = INCONCLUSIVE
+    if noise is not None and abs(rel) > noise:
+        verdict = REPRODUCED if agree else NOT_REPRODUCED
+    basis = ("one seed: no interval" if noise is None
+             else f"change 95% interval [{rel - noise:+.2%}, {rel + noise:+.2%}] (first-order, from the two points' CIs)")
     return Comparison(name, ours, paper_text, agree, None if noise is None else abs(rel - change) <= noise,
-                      "agree = same sign")
+                      "agree = same sign", verdict, basis, support([base, at]))
 
 
 def _optimum_row(name: str, points: list[Point], target: float, maximum: bool) -> Comparison:
@@ -145,8 +202,13 @@ def _optimum_row(name: str, points: list[Point], target: float, maximum: bool) -
         stands_out = abs(gap) > math.hypot(best.estimate.half_width, base.estimate.half_width)
     note = {None: "", True: "optimum stands out of the seed noise vs Psi = 0",
             False: "optimum is within the seed noise vs Psi = 0"}[stands_out]
+    located = abs(best.x - target) <= paper.OPTIMUM_TOLERANCE_PERCENT
+    # an optimum counts only where it stands out of the noise against Psi = 0
+    verdict = INCONCLUSIVE if not stands_out else (REPRODUCED if located else NOT_REPRODUCED)
+    basis = ("one seed or no baseline: no interval" if stands_out is None else
+             f"optimum minus Psi = 0: {gap:+.3g}, against the combined 95% half-widths {math.hypot(best.estimate.half_width, base.estimate.half_width):.3g}")
     return Comparison(name, f"{'maximum' if maximum else 'minimum'} at Psi = {best.x:g}%", paper_text,
-                      abs(best.x - target) <= paper.OPTIMUM_TOLERANCE_PERCENT, None, note)
+                      located, None, note, verdict, basis, support(pts))
 
 
 def _slope_row(name: str, points: list[Point], sign: int, paper_text: str,
@@ -162,14 +224,41 @@ def _slope_row(name: str, points: list[Point], sign: int, paper_text: str,
     t = st.t.ppf(0.975, max(1, len(xs) - 2))
     significant = abs(fit.slope) > t * fit.stderr if fit.stderr > 0 else True
     agree = (fit.slope > 0) == (sign > 0) and significant
+    verdict = INCONCLUSIVE if not significant else (REPRODUCED if agree else NOT_REPRODUCED)
+    basis = (f"least-squares slope over {len(xs)} runs: {fit.slope:.3g} per %, 95% CI "
+             f"[{fit.slope - t * fit.stderr:.3g}, {fit.slope + t * fit.stderr:.3g}]")
     return Comparison(name, f"slope {fit.slope:.3g} ± {t * fit.stderr:.2g} per % (r = {fit.rvalue:.2f})", paper_text,
-                      agree, None, "agree = slope of the paper's sign, beyond its 95% CI")
+                      agree, None, "agree = slope of the paper's sign, beyond its 95% CI", verdict, basis, support(pts))
+
+
+def difference_points(runs: list[Run], sweep: str, a: tuple[str, str], b: tuple[str, str]) -> list[Point]:
+    """Like sweep_points for the per-run difference a - b (both measured on the same run)."""
+    groups: dict = {}
+    for r in runs:
+        if r.sweep == sweep and r.status == "completed":
+            groups.setdefault(sweep_x(r), []).append(r)
+    out = []
+    for x in sorted(groups, key=lambda v: (isinstance(v, str), v)):
+        values = [r.value(*a) - r.value(*b) for r in groups[x] if r.value(*a) is not None and r.value(*b) is not None]
+        out.append(Point(x, estimate(values), values, groups[x]))
+    return out
+
+
+def _beside(row: Comparison, label: str, points: list[Point], scale: float = 1.0, unit: str = "") -> Comparison:
+    """Our other variant of the quantity, shown beside the compared one (not compared)."""
+    means = [p.estimate.mean * scale for p in points if p.estimate is not None]
+    if means:
+        row.ours += f"; {label}: {_fmt(min(means))} to {_fmt(max(means))} {unit}".rstrip()
+    return row
 
 
 def comparison_table(runs: list[Run]) -> list[Comparison]:
     spread = {k: sweep_points(runs, "spreading", v) for k, v in
               {"psi": q.PSI, "xi": q.XI, "alpha": q.ALPHA, "pi": q.PI, "rbar": q.RBAR_EQ,
-               "comoving": q.COMOVING, "lambda": q.LAMBDA}.items()}
+               "comoving": q.COMOVING, "lambda": q.LAMBDA, "alpha_overlap": q.ALPHA_OVERLAP,
+               "pi_corrected": q.PI_CORRECTED, "pi_uniform": q.PI_UNIFORM, "rbar_bed": q.RBAR_EQ_WITH_BED,
+               "coverage": q.COVERAGE}.items()}
+    pi_excess = difference_points(runs, "spreading", q.PI, q.PI_UNIFORM)
     force = {k: sweep_points(runs, "force_ratios", v) for k, v in
              {"gf": q.GAMMA_F, "ge": q.GAMMA_E, "lambda": q.LAMBDA}.items()}
     rows = [
@@ -177,24 +266,30 @@ def comparison_table(runs: list[Run]) -> list[Comparison]:
         _optimum_row("psi optimum (Fig. 13a)", spread["psi"], paper.PSI_OPTIMUM_PERCENT, True),
         _relative_row("psi change at the optimum (Fig. 13a)", spread["psi"], paper.PSI_OPTIMUM_PERCENT, paper.PSI_GAIN_AT_OPTIMUM),
         _relative_row("psi change at Psi = 3.8% (Fig. 13a)", spread["psi"], 3.8, paper.PSI_CHANGE_AT_3P8),
-        _range_row("xi (Fig. 13b)", spread["xi"], *paper.XI_AXIS),
+        _beside(_range_row("xi (Fig. 13b)", spread["xi"], *paper.XI_AXIS), "coverage", spread["coverage"]),
         _optimum_row("xi optimum (Fig. 13b)", spread["xi"], paper.XI_OPTIMUM_PERCENT, False),
         _relative_row("xi change at the optimum (Fig. 13b)", spread["xi"], paper.XI_OPTIMUM_PERCENT, paper.XI_CHANGE_AT_OPTIMUM),
-        _range_row("alpha (Fig. 13c)", spread["alpha"], *paper.ALPHA_AXIS),
-        _range_row("PI (Fig. 15)", spread["pi"], *paper.PI_AXIS, x_range=paper.PI_AXIS_PSI),
+        _beside(_range_row("alpha within zmax (Fig. 13c)", spread["alpha"], *paper.ALPHA_AXIS),
+                "overlap-only (not compared)", spread["alpha_overlap"]),
+        _beside(_beside(_range_row("PI literal (Fig. 15)", spread["pi"], *paper.PI_AXIS, x_range=paper.PI_AXIS_PSI),
+                        "uniform pattern of the same N", spread["pi_uniform"]),
+                "window-corrected (not compared)", spread["pi_corrected"]),
         _slope_row("PI trend (Fig. 15)", spread["pi"], +1, "rises almost linearly", paper.PI_AXIS_PSI),
+        _slope_row("PI trend beyond a uniform pattern of the same N (Fig. 15)", pi_excess, +1,
+                   "the rise is clustering, not the number of fines", paper.PI_AXIS_PSI),
         _range_row("gamma_f (Fig. 16a)", force["gf"], *paper.GAMMA_F_AXIS),
         _point_row("gamma_f at the transition (Fig. 16a)", force["gf"], *paper.GAMMA_F_AT_TRANSITION, 1.0, ""),
         _slope_row("gamma_f trend (Fig. 16a)", force["gf"], +1, "linear, rising"),
         _range_row("gamma_e (Fig. 16b)", force["ge"], *paper.GAMMA_E_AXIS),
         _point_row("gamma_e at the transition (Fig. 16b)", force["ge"], *paper.GAMMA_E_AT_TRANSITION, 1.0, ""),
         _slope_row("gamma_e trend (Fig. 16b)", force["ge"], +1, "linear, rising"),
-        _point_row("Rbar_eq at Psi = 0 (Fig. 18b)", spread["rbar"], *paper.RBAR_EQ_LINE[0], 1e6, "um"),
+        _beside(_point_row("Rbar_eq at Psi = 0 (Fig. 18b)", spread["rbar"], *paper.RBAR_EQ_LINE[0], 1e6, "um"),
+                "pairs and bed (not compared)", [p for p in spread["rbar_bed"] if p.x == 0.0], 1e6, "um"),
         _point_row("Rbar_eq at Psi = 4% (Fig. 18b)", spread["rbar"], *paper.RBAR_EQ_LINE[1], 1e6, "um"),
         _slope_row("Rbar_eq trend (Fig. 18b)", spread["rbar"], -1, "falls linearly"),
         _lambda_row(force["lambda"] or spread["lambda"]),
         _comoving_row(spread["comoving"]),
-        _repose_row(runs),
+        *[_repose_row(runs, powder) for powder in REPOSE_POWDERS],
         _critical_radius_row(runs),
         _critical_radius_analytic_row(runs),
         _adhered_row(runs),
@@ -207,9 +302,14 @@ def _lambda_row(points: list[Point]) -> Comparison:
     paper_text = f"lambda <~ {paper.LAMBDA_AT_TRANSITION_MAX:g} at the transition (Psi = {paper.TRANSITION_PERCENT:g}%)"
     if p is None:
         return Comparison("lambda at the transition (Fig. 14e)", "no data", paper_text, None, None)
-    return Comparison("lambda at the transition (Fig. 14e)", p.estimate.text(), paper_text,
-                      p.estimate.mean <= paper.LAMBDA_AT_TRANSITION_MAX * (1 + paper.POINT_TOLERANCE), None,
-                      f"agree = at most {paper.LAMBDA_AT_TRANSITION_MAX:g} + {paper.POINT_TOLERANCE:.0%}")
+    bound = paper.LAMBDA_AT_TRANSITION_MAX * (1 + paper.POINT_TOLERANCE)
+    e = p.estimate
+    verdict = INCONCLUSIVE
+    if e.half_width is not None:
+        verdict = REPRODUCED if e.high <= bound else (NOT_REPRODUCED if e.low > bound else INCONCLUSIVE)
+    return Comparison("lambda at the transition (Fig. 14e)", e.text(), paper_text, e.mean <= bound, None,
+                      f"agree = at most {paper.LAMBDA_AT_TRANSITION_MAX:g} + {paper.POINT_TOLERANCE:.0%}", verdict,
+                      f"{_interval(e)} against <= {bound:.3g}", support([p]))
 
 
 def _comoving_row(points: list[Point]) -> Comparison:
@@ -217,25 +317,58 @@ def _comoving_row(points: list[Point]) -> Comparison:
     pts = [p for p in points if p.estimate is not None]
     if len(pts) < 2:
         return Comparison("co-moving fraction (transition)", "no data", paper_text, None, None)
-    jumps = [(b.estimate.mean - a.estimate.mean, b.x) for a, b in zip(pts, pts[1:])]
-    size, where = max(jumps)
-    return Comparison("co-moving fraction (transition)", f"largest rise {size:.3g} at Psi = {where:g}%", paper_text,
-                      abs(where - paper.TRANSITION_PERCENT) <= paper.OPTIMUM_TOLERANCE_PERCENT, None,
-                      "agree = the largest rise between neighbouring points is at the transition")
-
-
-def _repose_row(runs: list[Run]) -> Comparison:
-    pts = {p.x: p for p in sweep_points(runs, "repose", q.REPOSE_ANGLE) if p.estimate is not None}
-    paper_text = paper.REPOSE_STATEMENT
-    if 0.5 not in pts or 1.0 not in pts:
-        return Comparison("repose angle, z0 0.5 vs 1.0 nm (Fig. 5)", "no data", paper_text, None, None)
-    a, b = pts[0.5].estimate, pts[1.0].estimate
+    jumps = [(b.estimate.mean - a.estimate.mean, b.x, a, b) for a, b in zip(pts, pts[1:])]
+    size, where, a, b = max(jumps, key=lambda j: j[0])
+    located = abs(where - paper.TRANSITION_PERCENT) <= paper.OPTIMUM_TOLERANCE_PERCENT
     from .stats import difference
-    d, hw = difference(b, a)
-    significance = "" if hw is None else ("; the difference stands out of the seed noise (95%)" if abs(d) > hw
-                                          else "; the difference is within the seed noise (95%)")
-    return Comparison("repose angle, z0 0.5 vs 1.0 nm (Fig. 5)", f"{a.mean:.3g} vs {b.mean:.3g} deg", paper_text,
-                      d > 0, None, "agree = steeper heap at 0.5 nm" + significance)
+    _, hw = difference(a.estimate, b.estimate)
+    # a jump counts only where it stands out of the noise of its two points
+    verdict = INCONCLUSIVE if hw is None or size <= hw else (REPRODUCED if located else NOT_REPRODUCED)
+    basis = ("one seed: no interval" if hw is None else
+             f"largest rise {size:.3g}, 95% half-width of the difference {hw:.3g} (Welch)")
+    return Comparison("co-moving fraction (transition)", f"largest rise {size:.3g} at Psi = {where:g}%", paper_text,
+                      located, None, "agree = the largest rise between neighbouring points is at the transition",
+                      verdict, basis, support(pts))
+
+
+def repose_powder(run: Run) -> str:
+    """The repose case's powder: the name of its coarse table (`baseline`, `fines`, `pda45`)."""
+    psd = run.canonical.get("powders", {}).get("coarse", {}).get("psd", {})
+    return (psd.get("name") if isinstance(psd, dict) else psd) or "baseline"
+
+
+def _repose_row(runs: list[Run], powder: str) -> Comparison:
+    """Fig. 5 for one powder: z0 = 0.5 nm clumps (a steeper heap, more of the powder left
+    standing in the cylinder's footprint) and 1.0 nm flows. Reproduced when both the angle and
+    the retained fraction are higher at 0.5 nm beyond the seed noise."""
+    sweep = repose_sweep(powder)
+    mine = [r for r in runs if r.sweep == sweep and repose_powder(r) == powder]
+    name = f"repose {powder}, z0 0.5 vs 1.0 nm (Fig. 5)"
+    angle = {p.x: p for p in sweep_points(mine, sweep, q.REPOSE_ANGLE) if p.estimate is not None}
+    kept = {p.x: p for p in sweep_points(mine, sweep, q.REPOSE_RETAINED) if p.estimate is not None}
+    if 0.5 not in angle or 1.0 not in angle:
+        return Comparison(name, "no data", paper.REPOSE_STATEMENT, None, None)
+    from .stats import difference
+    signs, parts = [], []
+    for label, pts, fmt in (("angle", angle, "{:.3g} deg"), ("retained fraction", kept, "{:.3g}")):
+        if 0.5 not in pts or 1.0 not in pts:
+            continue
+        a, b = pts[0.5].estimate, pts[1.0].estimate
+        d, hw = difference(b, a)  # value at 0.5 nm minus value at 1.0 nm
+        signs.append(None if hw is None or abs(d) <= hw else d > 0)
+        parts.append(f"{label} 0.5 - 1.0 nm: {d:+.3g}" + ("" if hw is None else f" ± {hw:.2g} (95%, Welch)"))
+    ours = "; ".join(f"{label} {a.estimate.text(fmt)} vs {b.estimate.text(fmt)}" for label, pts, fmt in
+                     (("angle", angle, "{:.3g}"), ("retained", kept, "{:.3g}"))
+                     if 0.5 in pts and 1.0 in pts for a, b in [(pts[0.5], pts[1.0])])
+    if signs and all(s is True for s in signs):
+        verdict = REPRODUCED
+    elif any(s is False for s in signs):
+        verdict = NOT_REPRODUCED
+    else:
+        verdict = INCONCLUSIVE
+    return Comparison(name, ours, paper.REPOSE_STATEMENT, bool(signs) and signs[0] is not False, None,
+                      "agree = steeper heap at 0.5 nm; reproduced = steeper and more retained, beyond the noise",
+                      verdict, "; ".join(parts), support([angle[0.5], angle[1.0]]))
 
 
 def _critical_radius_row(runs: list[Run]) -> Comparison:
@@ -246,9 +379,11 @@ def _critical_radius_row(runs: list[Run]) -> Comparison:
         return Comparison("critical radius, escape test (Eq. 12)", "no data", paper_text, None, None)
     p = pts[0]
     value = p.estimate.mean
+    agree = abs(value - r) <= paper.POINT_TOLERANCE * r
     return Comparison("critical radius, escape test (Eq. 12)", f"{value * 1e6:.4g} um at z0 = {p.x:g} nm", paper_text,
-                      abs(value - r) <= paper.POINT_TOLERANCE * r, None,
-                      "deterministic (one run); the paper's r is at z0 = 0.71 nm, ours at the swept z0")
+                      agree, None, "deterministic (one run); the paper's r is at z0 = 0.71 nm, ours at the swept z0",
+                      REPRODUCED if agree else NOT_REPRODUCED,
+                      f"deterministic: {value * 1e6:.4g} um against {r * 1e6:g} um +-{paper.POINT_TOLERANCE:.0%}", support([p]))
 
 
 def _critical_radius_analytic_row(runs: list[Run]) -> Comparison:
@@ -259,9 +394,11 @@ def _critical_radius_analytic_row(runs: list[Run]) -> Comparison:
     if not pts or pts[0].estimate is None:
         return Comparison("escape radius vs Eq. 12", "no data", paper_text, None, None)
     err = pts[0].estimate.mean
+    agree = abs(err) <= paper.ESCAPE_TOLERANCE
     return Comparison("escape radius vs Eq. 12", f"{err:+.3%} from the analytic radius", paper_text,
-                      abs(err) <= paper.ESCAPE_TOLERANCE, None,
-                      f"agree = within {paper.ESCAPE_TOLERANCE:.0%} (the bisection brackets the radius)")
+                      agree, None, f"agree = within {paper.ESCAPE_TOLERANCE:.0%} (the bisection brackets the radius)",
+                      REPRODUCED if agree else NOT_REPRODUCED,
+                      f"deterministic: {err:+.3%} against +-{paper.ESCAPE_TOLERANCE:.0%}", support(pts[:1]))
 
 
 def _adhered_row(runs: list[Run]) -> Comparison:
@@ -271,6 +408,12 @@ def _adhered_row(runs: list[Run]) -> Comparison:
         return Comparison("largest adhering diameter (Fig. 8)", "no data", paper_text, None, None)
     worst = max(max(p.values) for p in pts)
     text = ", ".join(f"{p.x}: {p.estimate.mean * 1e6:.3g} um" for p in pts)
-    return Comparison("largest adhering diameter (Fig. 8)", text, paper_text,
-                      worst <= paper.ADHERED_MAX_DIAMETER * (1 + paper.POINT_TOLERANCE), None,
-                      f"agree = every seed at most {paper.ADHERED_MAX_DIAMETER * 1e6:g} um + {paper.POINT_TOLERANCE:.0%}")
+    bound = paper.ADHERED_MAX_DIAMETER * (1 + paper.POINT_TOLERANCE)
+    agree = worst <= bound
+    # a bound on every seed: one seed beyond it refutes; all within, over >= 2 seeds a point, reproduces
+    seeds = min(p.estimate.n for p in pts)
+    verdict = NOT_REPRODUCED if not agree else (REPRODUCED if seeds >= 2 else INCONCLUSIVE)
+    return Comparison("largest adhering diameter (Fig. 8)", text, paper_text, agree, None,
+                      f"agree = every seed at most {paper.ADHERED_MAX_DIAMETER * 1e6:g} um + {paper.POINT_TOLERANCE:.0%}",
+                      verdict, f"the largest over {sum(len(p.values) for p in pts)} runs: {worst * 1e6:.3g} um against "
+                      f"<= {bound * 1e6:.3g} um", support(pts))

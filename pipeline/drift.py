@@ -40,6 +40,21 @@ def load_tolerances(path: Path | None) -> dict:
     c = config["noise_confidence"]
     if not isinstance(c, (int, float)) or not 0.5 <= c < 1:
         raise DriftError(f"--tolerances: {path}: noise_confidence: is {c!r}, allowed [0.5, 1)")
+    ref = config.get("reference", {})
+    if not isinstance(ref, dict):
+        raise DriftError(f"--tolerances: {path}: reference: must be an object")
+    for key, value in ref.items():
+        if key.startswith("_"):
+            continue
+        if key == "family_confidence":
+            if not isinstance(value, (int, float)) or not 0.5 <= value < 1:
+                raise DriftError(f"--tolerances: {path}: reference.family_confidence: is {value!r}, allowed [0.5, 1)")
+        elif key in ("zero_spread_abs", "zero_spread_rel"):
+            if not isinstance(value, (int, float)) or value < 0:
+                raise DriftError(f"--tolerances: {path}: reference.{key}: is {value!r}, allowed a number >= 0")
+        else:
+            raise DriftError(f"--tolerances: {path}: reference.{key}: unknown key, allowed family_confidence, "
+                             "zero_spread_abs, zero_spread_rel")
     return config
 
 

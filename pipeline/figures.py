@@ -14,9 +14,10 @@ from matplotlib.collections import EllipseCollection  # noqa: E402
 from . import db as results  # noqa: E402
 from . import paper_values as paper  # noqa: E402
 from . import quantities as q  # noqa: E402
-from .analysis import Point, sweep_points, sweep_x  # noqa: E402
+from .analysis import Point, repose_powder, sweep_points, sweep_x  # noqa: E402
 from .snapshots import SnapshotError, read_snapshot, snapshot_path  # noqa: E402
 from .stats import estimate  # noqa: E402
+from .sweeps import REPOSE_POWDERS, repose_sweep  # noqa: E402
 
 PAPER_STYLE = dict(color="tab:red", alpha=0.15, label="paper (axis range)")
 PAPER_POINT = dict(color="tab:red", marker="*", markersize=12, linestyle="none", label="paper")
@@ -99,17 +100,25 @@ def _first_seed(points: list[Point], x) -> object | None:
 
 # --------------------------------------------------------------------------------------------
 def fig05(runs, out: Path) -> list[Path]:
-    pts = sweep_points(runs, "repose", q.REPOSE_ANGLE)
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
-    for ax, z0 in zip(axes, (0.5, 1.0)):
-        run = _first_seed(pts, z0)
-        angle = next((p.estimate for p in pts if p.x == z0 and p.estimate), None)
-        title = f"z0 = {z0:g} nm" + (f": repose angle {angle.text('{:.3g}')} deg" if angle else "")
-        if run is None:
-            _no_data(ax, f"repose run at z0 = {z0:g} nm")
-            ax.set_title(title, fontsize=9)
-        else:
-            _view(ax, run.run_dir, "side", title + f"\n(seed {run.seed}, final)")
+    # one row per powder that has repose runs (the baseline first), z0 = 0.5 and 1.0 nm side by side
+    repose = [r for r in runs if r.sweep in ("repose", "repose_fines")]
+    powders = [p for p in REPOSE_POWDERS if any(repose_powder(r) == p for r in repose)] or ["baseline"]
+    fig, axes = plt.subplots(len(powders), 2, figsize=(11, 4 * len(powders)), squeeze=False)
+    for row, powder in zip(axes, powders):
+        mine = [r for r in repose if repose_powder(r) == powder]
+        pts = sweep_points(mine, repose_sweep(powder), q.REPOSE_ANGLE)
+        kept = sweep_points(mine, repose_sweep(powder), q.REPOSE_RETAINED)
+        for ax, z0 in zip(row, (0.5, 1.0)):
+            run = _first_seed(pts, z0)
+            angle = next((p.estimate for p in pts if p.x == z0 and p.estimate), None)
+            retained = next((p.estimate for p in kept if p.x == z0 and p.estimate), None)
+            title = f"{powder}, z0 = {z0:g} nm" + (f": angle {angle.text('{:.3g}')} deg" if angle else "")
+            title += f", retained {retained.text('{:.2f}')}" if retained else ""
+            if run is None:
+                _no_data(ax, f"{powder} repose run at z0 = {z0:g} nm")
+                ax.set_title(title, fontsize=9)
+            else:
+                _view(ax, run.run_dir, "side", title + f"\n(seed {run.seed}, final)")
     fig.suptitle(f"Figure 5: repose heaps. Paper: {paper.REPOSE_STATEMENT}", fontsize=10)
     return _save(fig, out, "fig05_repose")
 
@@ -164,7 +173,7 @@ def fig13(runs, out: Path) -> list[Path]:
     fig, axes = plt.subplots(1, 3, figsize=(15, 4))
     spec = [(q.PSI, "psi (solid fraction)", paper.PSI_AXIS, paper.PSI_OPTIMUM_PERCENT, "maximum"),
             (q.XI, "xi (roughness / d50)", paper.XI_AXIS, paper.XI_OPTIMUM_PERCENT, "minimum"),
-            (q.ALPHA, "alpha (coordination number)", paper.ALPHA_AXIS, None, None)]
+            (q.ALPHA, "alpha (coordination number, pairs within zmax)", paper.ALPHA_AXIS, None, None)]
     for ax, (quantity, label, axis, optimum, kind) in zip(axes, spec):
         _band(ax, *axis)
         if optimum is not None:
@@ -199,9 +208,13 @@ def fig14e(runs, out: Path) -> list[Path]:
 def fig15(runs, out: Path) -> list[Path]:
     fig, ax = plt.subplots(figsize=(6.5, 4))
     _band(ax, *paper.PI_AXIS, x_range=paper.PI_AXIS_PSI)
-    ax.axhline(1.0, color="grey", linestyle=":", label="Poisson pattern (PI = 1)")
-    if not _errorbars(ax, sweep_points(runs, "spreading", q.PI), "ours"):
+    if not _errorbars(ax, sweep_points(runs, "spreading", q.PI), "ours, literal Eq. 18-20"):
         _no_data(ax, f"metric {q.PI[0]}")
+    # what the literal PI gives for a uniform pattern of the same number of fines: a rise of
+    # ours above it is clustering, a rise along it is only N
+    _errorbars(ax, sweep_points(runs, "spreading", q.PI_UNIFORM), "uniform pattern, same N", linestyle="--")
+    _errorbars(ax, sweep_points(runs, "spreading", q.PI_CORRECTED), "ours, window-corrected (uniform = 1)",
+               linestyle=":")
     ax.set_xlabel("Psi (%)")
     ax.set_ylabel("projection index PI")
     ax.set_title("Figure 15: projection index of the fines (paper: rises almost linearly)", fontsize=10)

@@ -77,10 +77,18 @@ def build(db_path: Path, out_dir: Path, study: str | None = None, solver: str = 
         md += ["", "## Comparison with the paper", "",
                f"Paper values: {paper.SOURCE}. Ours: mean of the seeds ± the 95% t-interval. "
                "'Within seed noise': the paper's value lies inside our interval (for trends and optima: "
-               "whether our effect stands out of the noise, as noted).", "",
-               "| quantity | ours | paper | agree | within seed noise | note |", "|---|---|---|---|---|---|"]
+               "whether our effect stands out of the noise, as noted). The verdict rests on the statistical "
+               "basis beside it: **reproduced** when our interval (or a trend's slope interval) lies on the "
+               "paper's side, **not reproduced** when it lies wholly on the other side, **inconclusive** when "
+               "it straddles the line or a point has one seed. It holds for the scale and seeds named "
+               "(a reduced scale is not the paper's experiment: docs/case_files.md).", "",
+               "| quantity | ours | paper | agree | within seed noise | verdict | statistical basis | scale, seeds | note |",
+               "|---|---|---|---|---|---|---|---|---|"]
         for c in rows:
-            md.append(f"| {c.quantity} | {c.ours} | {c.paper} | {_yes_no(c.agree)} | {_yes_no(c.within_noise)} | {c.note} |")
+            md.append(f"| {c.quantity} | {c.ours} | {c.paper} | {_yes_no(c.agree)} | {_yes_no(c.within_noise)} | "
+                      f"**{c.verdict}** | {c.basis} | {c.support} | {c.note} |")
+        counts = {v: sum(c.verdict == v for c in rows) for v in ("reproduced", "not reproduced", "inconclusive")}
+        md += ["", "Verdicts: " + ", ".join(f"{n} {v}" for v, n in counts.items()) + f" of {len(rows)} rows."]
         md += ["", "## Figures", ""]
         for name, paths in figures.items():
             png = os.path.relpath(paths[0], out_dir)

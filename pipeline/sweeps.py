@@ -13,10 +13,26 @@ SCALES = ("smoke", "quick", "paper")
 SPREADING_PSI = (0.0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 3.8, 4.0)
 FORCE_RATIO_PSI = tuple(float(p) for p in range(0, 21, 2))
 REPOSE_Z0_NM = (0.5, 0.7, 1.0)
+# The repose sweeps' powders: the baseline (sweep `repose`), and the fine powders (sweep
+# `repose_fines`) with particles near Eq. 12's critical radius (11.2 um at z0 = 0.5 nm, 8.9 um
+# at 1.0 nm), so that z0 can show: every baseline particle has r >= 22.5 um, almost
+# cohesionless at both. A fine powder's heap keeps the baseline's particle count in a cylinder
+# scaled by d50 (89 um for the baseline), at least twice the largest diameter: (radius, count)
+# per scale. The fines are a sweep of their own because their dt is 2-15x smaller (CI's smoke
+# study leaves them out: docs/pipeline.md).
+REPOSE_POWDERS = ("baseline", "fines", "pda45")
+REPOSE_FINE_GEOMETRY = {
+    "fines": {"smoke": ("115 um", 150), "quick": ("155 um", 1215), "paper": ("307 um", 9716)},   # d50 34 um
+    "pda45": {"smoke": ("90 um", 150), "quick": ("104 um", 1215), "paper": ("209 um", 9716)},    # d50 23 um
+}
+
+
+def repose_sweep(powder: str) -> str:
+    return "repose" if powder == "baseline" else "repose_fines"
 TAPOFF_POWDERS = ("pda", "pdb", "pdc")
 TAPOFF_Z0_NM = 0.7
 
-SWEEPS = ("spreading", "force_ratios", "repose", "escape", "tapoff")
+SWEEPS = ("spreading", "force_ratios", "repose", "repose_fines", "escape", "tapoff")
 
 
 @dataclass(frozen=True)
@@ -61,14 +77,25 @@ def spreading_cases(scale: str, seeds: int, stop_after_deposition: bool) -> list
     return out
 
 
-def repose_cases(scale: str, seeds: int) -> list[CaseSpec]:
+def repose_cases(scale: str, seeds: int, sweep: str) -> list[CaseSpec]:
     out = []
-    for z0 in REPOSE_Z0_NM:
-        for seed in range(1, seeds + 1):
-            doc = {"case_type": "repose", "name": f"repose z0={z0:g} nm", "scale": scale, "seed": seed,
-                   "materials": _z0_material(z0)}
-            out.append(CaseSpec(f"repose-z0-{_psi_label(z0)}nm-{scale}-s{seed}", "repose", "z0_nm", z0, seed, doc))
+    for powder in (p for p in REPOSE_POWDERS if repose_sweep(p) == sweep):
+        for z0 in REPOSE_Z0_NM:
+            for seed in range(1, seeds + 1):
+                doc = {"case_type": "repose", "name": f"repose z0={z0:g} nm", "scale": scale, "seed": seed,
+                       "materials": _z0_material(z0)}
+                label = f"repose-z0-{_psi_label(z0)}nm-{scale}-s{seed}"
+                if powder != "baseline":
+                    radius, count = REPOSE_FINE_GEOMETRY[powder][scale]
+                    doc["name"] = f"repose {powder} z0={z0:g} nm"
+                    doc["powders"] = {"coarse": {"psd": powder}}
+                    doc["cylinder"] = {"radius": radius, "particle_count": count}
+                    label = f"repose-{powder}-z0-{_psi_label(z0)}nm-{scale}-s{seed}"
+                out.append(CaseSpec(label, sweep, "z0_nm", z0, seed, doc))
     return out
+
+
+SINGLE_SEED_SWEEPS = ("escape",)  # no random input: one seed says all
 
 
 def escape_cases(scale: str) -> list[CaseSpec]:
@@ -114,8 +141,8 @@ def paper_study(scale: str = "quick", seeds: int = 3, only: list[str] | None = N
             cases += spreading_cases(scale, seeds, False)
         elif name == "force_ratios":
             cases += spreading_cases(scale, seeds, True)
-        elif name == "repose":
-            cases += repose_cases(scale, seeds)
+        elif name in ("repose", "repose_fines"):
+            cases += repose_cases(scale, seeds, name)
         elif name == "escape":
             cases += escape_cases(scale)
         else:
@@ -197,7 +224,9 @@ def sweep_of_canonical(canonical: dict) -> str | None:
     if kind == "spreading":
         return "force_ratios" if canonical.get("spreading", {}).get("stop_after_deposition") else "spreading"
     if kind == "repose":
-        return "repose"
+        psd = canonical.get("powders", {}).get("coarse", {}).get("psd", {})
+        name = psd.get("name") if isinstance(psd, dict) else psd
+        return repose_sweep(name or "baseline")
     if kind == "adhesion":
         return "escape" if canonical.get("mode") == "escape" else "tapoff"
     return None

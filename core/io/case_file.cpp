@@ -309,7 +309,7 @@ cases::Psd read_psd(ObjectReader& parent, const std::string& key, const std::str
     try {
       psd = cases::load_psd(file);
     } catch (const std::exception& e) {
-      throw CaseError(path, std::string(e.what()) + " (give a shipped table: baseline, fines, pda, pdb, pdc; a .csv path; or {name, bins})");
+      throw CaseError(path, std::string(e.what()) + " (give a shipped table: baseline, fines, pda, pda45, pdb, pdc; a .csv path; or {name, bins})");
     }
     psd.name = is_path ? file : name;
   }

@@ -125,20 +125,34 @@ bool wall_gap(const Wall& wall, const Vec3& x, double radius, double& gap) {
   return true;
 }
 
-std::vector<int> contact_counts(const Particles& p, const std::vector<ClosePair>& pairs,
-                                const std::vector<Wall>& walls) {
+namespace {
+// Per particle, the pairs and active walls whose surface gap passes `counts(gap, req)`.
+template <class Counts>
+std::vector<int> neighbour_counts(const Particles& p, const std::vector<ClosePair>& pairs,
+                                  const std::vector<Wall>& walls, Counts counts) {
   std::vector<int> count(p.size(), 0);
   for (const ClosePair& c : pairs)
-    if (c.gap < 0.0) {
+    if (counts(c.gap, c.req)) {
       ++count[c.a];
       ++count[c.b];
     }
   for (std::size_t i = 0; i < p.size(); ++i)
     for (const Wall& w : walls) {
       double gap = 0.0;
-      if (wall_gap(w, p.x[i], p.radius[i], gap) && gap < 0.0) ++count[i];
+      if (wall_gap(w, p.x[i], p.radius[i], gap) && counts(gap, p.radius[i])) ++count[i];
     }
   return count;
+}
+}  // namespace
+
+std::vector<int> contact_counts(const Particles& p, const std::vector<ClosePair>& pairs,
+                                const std::vector<Wall>& walls) {
+  return neighbour_counts(p, pairs, walls, [](double gap, double) { return gap < 0.0; });
+}
+
+std::vector<int> interaction_counts(const Particles& p, const std::vector<ClosePair>& pairs,
+                                    const std::vector<Wall>& walls) {
+  return neighbour_counts(p, pairs, walls, [](double gap, double req) { return gap <= model::vdw_range(req); });
 }
 
 }  // namespace ff::metrics

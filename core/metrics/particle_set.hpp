@@ -44,4 +44,10 @@ bool wall_gap(const Wall& wall, const Vec3& x, double radius, double& gap);
 std::vector<int> contact_counts(const Particles& p, const std::vector<ClosePair>& pairs,
                                 const std::vector<Wall>& walls);
 
+// Interactions of each particle within the contact model's range (surface gap <= zmax, overlap
+// included): every close pair (gap <= Req/4) and every active wall within R/4 (a wall is a
+// particle of infinite radius: Req = R). These are the paper's (PFC's) contacts.
+std::vector<int> interaction_counts(const Particles& p, const std::vector<ClosePair>& pairs,
+                                    const std::vector<Wall>& walls);
+
 }  // namespace ff::metrics

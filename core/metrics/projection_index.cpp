@@ -2,8 +2,10 @@
 #include "core/metrics/projection_index.hpp"
 
 #include <algorithm>
+#include <cstdint>
 #include <cmath>
 #include <numbers>
+#include <random>
 #include <stdexcept>
 
 namespace ff::metrics {
@@ -57,6 +59,29 @@ ProjectionIndex projection_index(const std::vector<std::array<double, 2>>& point
   }
   out.pi = sum / 180.0;
   out.pi_uncorrected = sum_raw / 180.0;
+  return out;
+}
+
+UniformExpectation uniform_pi_uncorrected(int n, const std::array<double, 2>& lo, const std::array<double, 2>& hi,
+                                          int samples) {
+  if (n < 3) throw std::invalid_argument("the projection index needs at least 3 points");
+  if (samples < 2) throw std::invalid_argument("the uniform expectation needs at least 2 samples");
+  // a fixed stream, and uniforms built from its raw 64-bit output (not the library's
+  // distributions, whose algorithm the standard leaves open): the same value everywhere
+  std::mt19937_64 rng(0x5eed'f1e7'0000'0001ULL + std::uint64_t(n));
+  const auto uniform = [&rng](double a, double b) { return a + (b - a) * double(rng() >> 11) * 0x1.0p-53; };
+  std::vector<std::array<double, 2>> points(n);
+  double sum = 0.0, sum_sq = 0.0;
+  for (int k = 0; k < samples; ++k) {
+    for (auto& q : points) q = {uniform(lo[0], hi[0]), uniform(lo[1], hi[1])};
+    const double v = projection_index(points, lo, hi).pi_uncorrected;
+    sum += v;
+    sum_sq += v * v;
+  }
+  UniformExpectation out;
+  out.samples = samples;
+  out.mean = sum / samples;
+  out.sd = std::sqrt(std::max(0.0, (sum_sq - samples * out.mean * out.mean) / (samples - 1)));
   return out;
 }
 

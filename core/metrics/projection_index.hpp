@@ -20,6 +20,17 @@ struct ProjectionIndex {
 ProjectionIndex projection_index(const std::vector<std::array<double, 2>>& points,
                                  const std::array<double, 2>& lo, const std::array<double, 2>& hi);
 
+// The literal PI (`pi_uncorrected`) of N points uniform in the same window: its mean and
+// seed-to-seed standard deviation over `samples` patterns drawn from a fixed stream (so the
+// value is reproducible). It grows with N (about ln N), so a rise of the literal PI with N
+// alone is not clustering; a measured literal PI is read against this.
+struct UniformExpectation {
+  double mean = 0.0, sd = 0.0;
+  int samples = 0;
+};
+UniformExpectation uniform_pi_uncorrected(int n, const std::array<double, 2>& lo, const std::array<double, 2>& hi,
+                                          int samples = 64);
+
 // SCV of the adjacent spacings of the (unsorted) 1-D coordinates (Eq. 19).
 double spacing_scv(std::vector<double> coordinates);
 

@@ -54,4 +54,12 @@ ReposeAngle repose_angle(const Particles& p, const Vec3& axis, double bed_z, dou
   return out;
 }
 
+double retained_fraction(const Particles& p, const Vec3& axis, double radius) {
+  if (p.size() == 0) return std::nan("");
+  std::size_t inside = 0;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (std::hypot(p.x[i].x() - axis.x(), p.x[i].y() - axis.y()) < radius) ++inside;
+  return double(inside) / double(p.size());
+}
+
 }  // namespace ff::metrics

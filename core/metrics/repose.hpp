@@ -23,4 +23,9 @@ struct ReposeAngle {
 ReposeAngle repose_angle(const Particles& p, const Vec3& axis, double bed_z, double bin_width, double fit_low,
                          double fit_high);
 
+// Clumping beside the angle: the fraction of the particles whose centre still lies within
+// `radius` of the axis (x, y) after the lift, the footprint the powder was filled in. A powder
+// that flows spreads beyond it; one that clumps stays standing as the cylinder's plug (1).
+double retained_fraction(const Particles& p, const Vec3& axis, double radius);
+
 }  // namespace ff::metrics

@@ -116,8 +116,11 @@ void flowability_metrics(Document& doc, const Stage& s, const std::vector<CloseP
     doc.metric("gamma_e", st, f.gamma_e, "1", f.particles ? "no gravitational potential energy above the bed" : "no particles in the pile");
   else
     doc.undefined("gamma_e", st, "1", "no plane wall to measure elevations from");
-  std::vector<double> req;
-  for (const auto& k : interactions) req.push_back(k.req);
+  std::vector<double> req, req_pairs;
+  for (const auto& k : interactions) {
+    req.push_back(k.req);
+    if (!k.with_bed) req_pairs.push_back(k.req);
+  }
   doc.metric("req_count", st, double(req.size()), "1");
   if (req.size() >= 2) {
     const LognormalFit fit = fit_lognormal(req);
@@ -128,9 +131,16 @@ void flowability_metrics(Document& doc, const Stage& s, const std::vector<CloseP
     for (const char* name : {"req_log_mu", "req_log_sigma"}) doc.undefined(name, st, "1", "fewer than 2 interactions");
     doc.undefined("req_mean", st, "m", "fewer than 2 interactions");
   }
+  // Rbar_eq of the particle pairs alone (Eq. 22's Req = Ra Rb / (Ra + Rb)): the value compared
+  // with the paper; the bed's interactions (Req = R) raise the mean above
+  doc.metric("req_pairs_count", st, double(req_pairs.size()), "1");
+  doc.metric("req_pairs_mean", st, req_pairs.size() >= 2 ? fit_lognormal(req_pairs).mean : std::nan(""), "m",
+             "fewer than 2 particle pairs");
   const Histogram h = histogram(req, kReqBinWidth);
   doc.series("req_histogram", st, "m", "1", h.centre, h.fraction);
 }
+
+constexpr const char* kPiMetrics[] = {"pi", "pi_uncorrected", "pi_uncorrected_uniform", "pi_uncorrected_uniform_sd"};
 
 // psi, alpha, xi, coverage, PI in the sampling region (Eq. 14-16, 18-20).
 void bed_metrics(Document& doc, const Stage& s, const std::vector<ClosePair>& pairs, const Region& region,
@@ -140,10 +150,16 @@ void bed_metrics(Document& doc, const Stage& s, const std::vector<ClosePair>& pa
   const VolumeFraction v = volume_fraction(p, s.box, pairs, region);
   doc.metric("psi", st, v.psi, "1");
   const double hb = region.hi.z() - region.lo.z();
-  const Coordination c = coordination_number(p, s.box, contact_counts(p, pairs, s.walls), region, 0.5 * hb,
+  // alpha twice: over the interactions within the contact model's range (the paper's PFC
+  // contacts, compared with the paper) and over overlapping contacts only
+  const char* no_alpha = "the sampling region is narrower than one measurement sphere";
+  const Coordination c = coordination_number(p, s.box, interaction_counts(p, pairs, s.walls), region, 0.5 * hb,
                                              region.lo.z() + 0.5 * hb);
-  doc.metric("alpha", st, c.spheres_used ? c.alpha : std::nan(""), "1",
-             c.spheres ? "no particle in any measurement sphere" : "the sampling region is narrower than one measurement sphere");
+  const Coordination c_overlap = coordination_number(p, s.box, contact_counts(p, pairs, s.walls), region, 0.5 * hb,
+                                                     region.lo.z() + 0.5 * hb);
+  if (c.spheres && !c.spheres_used) no_alpha = "no particle in any measurement sphere";
+  doc.metric("alpha_range", st, c.spheres_used ? c.alpha : std::nan(""), "1", no_alpha);
+  doc.metric("alpha_overlap", st, c_overlap.spheres_used ? c_overlap.alpha : std::nan(""), "1", no_alpha);
   doc.metric("alpha_spheres_used", st, c.spheres_used, "1");
   const Roughness r = surface_roughness(p, s.box, region, region.lo.z(), d50);
   doc.metric("xi", st, r.xi, "1", "a single ray");
@@ -157,16 +173,20 @@ void bed_metrics(Document& doc, const Stage& s, const std::vector<ClosePair>& pa
   doc.metric("pi_fines", st, double(fines.size()), "1");
   if (fines.size() >= 3) {
     const ProjectionIndex pi = projection_index(fines, {region.lo.x(), region.lo.y()}, {region.hi.x(), region.hi.y()});
+    const UniformExpectation uniform =
+        uniform_pi_uncorrected(int(fines.size()), {region.lo.x(), region.lo.y()}, {region.hi.x(), region.hi.y()});
     doc.metric("pi", st, pi.pi, "1");
     doc.metric("pi_uncorrected", st, pi.pi_uncorrected, "1");
+    doc.metric("pi_uncorrected_uniform", st, uniform.mean, "1");
+    doc.metric("pi_uncorrected_uniform_sd", st, uniform.sd, "1");
   } else {
-    doc.undefined("pi", st, "1", "fewer than 3 fine particles in the sampling region");
-    doc.undefined("pi_uncorrected", st, "1", "fewer than 3 fine particles in the sampling region");
+    for (const char* name : kPiMetrics) doc.undefined(name, st, "1", "fewer than 3 fine particles in the sampling region");
   }
 }
 
 void bed_undefined(Document& doc, const std::string& st, const std::string& note) {
-  for (const char* name : {"psi", "alpha", "xi", "coverage", "pi", "pi_uncorrected"}) doc.undefined(name, st, "1", note);
+  for (const char* name : {"psi", "alpha_range", "alpha_overlap", "xi", "coverage"}) doc.undefined(name, st, "1", note);
+  for (const char* name : kPiMetrics) doc.undefined(name, st, "1", note);
 }
 
 std::vector<std::string> expected_stages(const io::CaseFile& c, const fs::path& snapshots) {
@@ -238,6 +258,7 @@ void repose_final(Document& doc, const io::ReposeCase& c, const Stage& s, const 
   doc.metric("heap_height", s.name, a.height, "m");
   doc.metric("heap_base_diameter", s.name, a.base_diameter, "m");
   doc.metric("repose_fit_bins", s.name, a.fit_bins, "1");
+  doc.metric("repose_retained_fraction", s.name, retained_fraction(s.particles, axis, c.cylinder_radius), "1");
   doc.series("heap_profile", s.name, "m", "m", a.bin_centre, a.bin_top);
 }
 

@@ -148,6 +148,10 @@ TEST(MetricsCommand, SpreadingFolderNamesAndValues) {
   EXPECT_EQ(value(doc, "req_count", "deposited"), 2);
   EXPECT_NEAR(value(doc, "req_mean", "deposited"),
               std::exp(0.5 * (std::log(req) + std::log(rbed)) + 0.125 * std::pow(std::log(rbed / req), 2)), 1e-15);
+  // pairs only (the value compared with the paper): the one pair, too few for a fit
+  EXPECT_EQ(value(doc, "req_pairs_count", "deposited"), 1);
+  ASSERT_NE(find_metric(doc, "req_pairs_mean", "deposited"), nullptr);
+  EXPECT_TRUE((*find_metric(doc, "req_pairs_mean", "deposited"))["value"].is_null());
   EXPECT_DOUBLE_EQ(value(doc, "lambda", "deposited"), 3.0);
   EXPECT_DOUBLE_EQ(value(doc, "comoving_fraction", "deposited"), 0.5);
 
@@ -157,7 +161,8 @@ TEST(MetricsCommand, SpreadingFolderNamesAndValues) {
   const double d50 = f.c.spreading->powder.d50, p = 2.0 * d50, r = d50 * (1.0 + 1e-6);
   EXPECT_NEAR(value(doc, "sampling_length", "final"), 4.0 * p, 1e-15);
   EXPECT_NEAR(value(doc, "psi", "final"), kPi / 6.0 * std::pow(1.0 + 1e-6, 3), 1e-9);
-  EXPECT_DOUBLE_EQ(value(doc, "alpha", "final"), 5.0);
+  EXPECT_DOUBLE_EQ(value(doc, "alpha_range", "final"), 5.0);  // every neighbour overlaps: the two sets agree
+  EXPECT_DOUBLE_EQ(value(doc, "alpha_overlap", "final"), 5.0);
   EXPECT_DOUBLE_EQ(value(doc, "coverage", "final"), 0.75);
   {
     const double q = d50 / 4.0, n = 16.0 * 12.0;  // 16 x 12 rays: 12 lattice cells of 16
@@ -167,10 +172,12 @@ TEST(MetricsCommand, SpreadingFolderNamesAndValues) {
     const double ss = 12.0 * (4 * std::pow(h1 - mean, 2) + 8 * std::pow(h2 - mean, 2) + 4 * mean * mean);
     EXPECT_NEAR(value(doc, "xi", "final"), std::sqrt(ss / (n - 1)) / d50, 1e-9);
   }
-  const json* pi = find_metric(doc, "pi", "final");
-  ASSERT_NE(pi, nullptr);
-  EXPECT_TRUE((*pi)["value"].is_null());
-  EXPECT_NE((*pi)["note"].get<std::string>().find("fewer than 3 fine"), std::string::npos);
+  for (const char* name : {"pi", "pi_uncorrected", "pi_uncorrected_uniform", "pi_uncorrected_uniform_sd"}) {
+    const json* pi = find_metric(doc, name, "final");
+    ASSERT_NE(pi, nullptr) << name;
+    EXPECT_TRUE((*pi)["value"].is_null()) << name;
+    EXPECT_NE((*pi)["note"].get<std::string>().find("fewer than 3 fine"), std::string::npos) << name;
+  }
   const json* gamma = find_metric(doc, "gamma_f", "final");
   ASSERT_NE(gamma, nullptr);
   EXPECT_TRUE((*gamma)["value"].is_null());  // nothing left ahead of the blade

@@ -30,6 +30,43 @@ TEST(ProjectionIndex, PoissonPatternIsOne) {
   std::printf("[ measured ] Poisson N = 20000: PI = %.4f, uncorrected %.4f\n", pi.pi, pi.pi_uncorrected);
 }
 
+TEST(ProjectionIndex, UniformExpectationMatchesIndependentUniformPatterns) {
+  // the literal PI of N uniform points in a 4 x 1.4 window, averaged over 100 patterns of an
+  // independent stream, against the function's 64-pattern expectation: within 4 standard errors
+  // of the difference; it rises with N (the finite-window effect), while the corrected PI of
+  // the same patterns stays at 1
+  const std::array<double, 2> lo{0.0, 0.0}, hi{4e-3, 1.4e-3};
+  std::mt19937_64 rng(2024);
+  std::uniform_real_distribution<double> ux(lo[0], hi[0]), uy(lo[1], hi[1]);
+  double previous = 0.0;
+  for (const int n : {50, 300}) {
+    const UniformExpectation e = uniform_pi_uncorrected(n, lo, hi);
+    EXPECT_EQ(e.samples, 64);
+    const int m = 100;
+    double sum = 0.0, sum_sq = 0.0, corrected = 0.0;
+    std::vector<std::array<double, 2>> pts(n);
+    for (int k = 0; k < m; ++k) {
+      for (auto& q : pts) q = {ux(rng), uy(rng)};
+      const ProjectionIndex pi = projection_index(pts, lo, hi);
+      sum += pi.pi_uncorrected;
+      sum_sq += pi.pi_uncorrected * pi.pi_uncorrected;
+      corrected += pi.pi;
+    }
+    const double mean = sum / m, sd = std::sqrt((sum_sq - m * mean * mean) / (m - 1));
+    const double se = std::sqrt(sd * sd / m + e.sd * e.sd / e.samples);
+    EXPECT_NEAR(e.mean, mean, 4.0 * se) << n;
+    EXPECT_NEAR(e.sd, sd, 0.35 * sd) << n;  // 64 samples: the sd's own relative error is ~9%
+    EXPECT_NEAR(corrected / m, 1.0, 0.05) << n;
+    EXPECT_GT(e.mean, previous + 0.05) << "the literal PI of a uniform pattern grows with N";
+    previous = e.mean;
+    // reproducible: the same stream gives the same value
+    EXPECT_EQ(uniform_pi_uncorrected(n, lo, hi).mean, e.mean);
+    std::printf("[ measured ] uniform N = %d: literal PI %.4f (sd %.4f) vs independent %.4f (sd %.4f); corrected %.4f\n",
+                n, e.mean, e.sd, mean, sd, corrected / m);
+  }
+  EXPECT_THROW(uniform_pi_uncorrected(2, lo, hi), std::invalid_argument);
+}
+
 TEST(ProjectionIndex, ClusteredPatternIsClearlyAboveOne) {
   // Thomas-like: 200 parents, 50 children each uniform in a disc of radius 1% of the width
   std::mt19937_64 rng(9);

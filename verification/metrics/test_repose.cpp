@@ -1,6 +1,7 @@
 // Repose angle of a synthetic cone within 1 degree, by the profile fit and by atan(2H/D).
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <numbers>
 #include <random>
 
@@ -34,6 +35,18 @@ TEST(Repose, SyntheticConeWithinOneDegree) {
     std::printf("[ measured ] cone %.0f deg: fit %.3f deg, atan(2H/D) %.3f deg (H %.1f um, D %.1f um)\n", angle,
                 ra.angle_fit * kDeg, ra.angle_2h_d * kDeg, ra.height * 1e6, ra.base_diameter * 1e6);
   }
+}
+
+TEST(Repose, RetainedFractionCountsCentresWithinTheRadius) {
+  // 3 centres inside a 100 um radius about (1e-4, -2e-4), 3 beyond it (one just beyond)
+  const Vec3 axis(1e-4, -2e-4, 0.0);
+  ff::Particles p;
+  for (const Vec3& d : {Vec3(0, 0, 5e-5), Vec3(50e-6, 50e-6, 1e-5), Vec3(-99e-6, 0, 2e-4), Vec3(0, 101e-6, 1e-5),
+                        Vec3(80e-6, 80e-6, 1e-5), Vec3(-300e-6, 10e-6, 1e-5)})
+    fftest::add_sphere(p, axis + d, 10e-6);
+  EXPECT_DOUBLE_EQ(retained_fraction(p, axis, 100e-6), 3.0 / 6.0);
+  EXPECT_DOUBLE_EQ(retained_fraction(p, axis, 1.0), 1.0);
+  EXPECT_TRUE(std::isnan(retained_fraction(ff::Particles{}, axis, 1.0)));
 }
 
 }  // namespace

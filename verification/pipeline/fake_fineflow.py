@@ -105,13 +105,18 @@ def metrics(run_dir: str):
     shift = record.get("fake_shift", 0.0)  # set at run time, so a yade run keeps its own
     values = [("psi", "final", 0.505 + 0.004 * psi_pct + 0.003 * noise(cid, "psi") + shift, "1"),
               ("xi", "final", 0.18 - 0.004 * psi_pct + 0.005 * noise(cid, "xi"), "1"),
-              ("alpha", "final", 5.8 + 0.05 * psi_pct + 0.05 * noise(cid, "alpha"), "1"),
-              ("pi", "final", 1.1 + 0.15 * psi_pct + 0.02 * noise(cid, "pi"), "1"),
+              ("alpha_range", "final", 5.8 + 0.05 * psi_pct + 0.05 * noise(cid, "alpha"), "1"),
+              ("alpha_overlap", "final", 3.8 + 0.05 * psi_pct + 0.05 * noise(cid, "alpha_overlap"), "1"),
+              ("pi_uncorrected", "final", 1.1 + 0.15 * psi_pct + 0.02 * noise(cid, "pi"), "1"),
+              ("pi_uncorrected_uniform", "final", 1.08 + 0.05 * psi_pct + 0.01 * noise(cid, "pi_u"), "1"),
+              ("pi", "final", 1.0 + 0.1 * psi_pct + 0.02 * noise(cid, "pi_c"), "1"),
               ("gamma_f", "deposited", 200 + 15 * psi_pct + 5 * noise(cid, "gf"), "1"),
               ("gamma_e", "deposited", 5e-4 + 3e-5 * psi_pct + 1e-5 * noise(cid, "ge"), "1"),
-              ("req_mean", "deposited", 18.5e-6 - 1e-6 * psi_pct + 2e-7 * noise(cid, "rbar"), "m"),
+              ("req_pairs_mean", "deposited", 18.5e-6 - 1e-6 * psi_pct + 2e-7 * noise(cid, "rbar"), "m"),
+              ("req_mean", "deposited", 19.0e-6 - 1e-6 * psi_pct + 2e-7 * noise(cid, "rbar_bed"), "m"),
               ("lambda", "deposited", None if psi_pct == 0 else 50.0 / psi_pct, "1"),
-              ("repose_angle_fit", "final", 30 + 10 * noise(cid, "angle") * 0.1, "deg")]
+              ("repose_angle_fit", "final", 30 + 10 * noise(cid, "angle") * 0.1, "deg"),
+              ("repose_retained_fraction", "final", 0.5 + 0.05 * noise(cid, "retained"), "1")]
     doc = {"format": "fineflow-metrics", "version": 1, "case_id": cid, "case_type": case["case_type"],
            "solver": record["solver"], "code_version": os.environ["FAKE_CODE_VERSION"],
            "metrics": [dict(name=n, stage=s, value=v, unit=u, **({"note": "no fines"} if v is None else {}))

@@ -69,3 +69,53 @@ def test_unknown_revision_and_bad_tolerances_are_refused(drift_db, tmp_path):
     bad.write_text(json.dumps({"default": {"abs": -1, "rel": 0}, "noise_confidence": 0.99}))
     done = drift(drift_db, "fake-v1", "fake-v3", "--tolerances", bad)
     assert done.returncode == 2 and "default.abs" in done.stderr
+
+
+# --- drift against a stored reference (data/reference/smoke/, docs/pipeline.md) -------------
+def _reference(drift_db, version="fake-v1", *extra):
+    out = drift_db / f"reference-{version}"
+    done = pipeline(["drift-reference", "--db", drift_db / "study.db", "--code-version", version, "--out", out,
+                     "--why", "test", *extra], cwd=REPO)
+    return done, out
+
+
+def _gate(drift_db, ref_dir, version, *extra):
+    return pipeline(["drift", "--reference", ref_dir, "--db", drift_db / "study.db", "--code-version", version,
+                     "--out", drift_db / f"gate-{version}", *extra], cwd=REPO)
+
+
+def test_reference_holds_every_seed_with_its_provenance(drift_db):
+    done, ref_dir = _reference(drift_db)
+    assert done.returncode == 0, done.stderr
+    doc = json.loads((ref_dir / "reference.json").read_text())
+    assert doc["format"] == "fineflow-drift-reference" and doc["code_version"] == "fake-v1" and doc["why"] == "test"
+    assert len(doc["points"]) == 3 and all(p["seeds"] == [1, 2, 3, 4] for p in doc["points"])
+    psi = doc["points"][0]["metrics"]["psi@final"]
+    assert len(psi["values"]) == SEEDS and psi["unit"] == "1"
+
+
+def test_reference_gate_passes_a_reshuffled_realisation_and_flags_a_real_change(drift_db):
+    _, ref_dir = _reference(drift_db)
+    same = _gate(drift_db, ref_dir, "fake-v1")
+    assert same.returncode == 0, same.stdout + same.stderr
+    noise = _gate(drift_db, ref_dir, "fake-v2")
+    assert noise.returncode == 0, "every seed's realisation changed, within the seed spread: " + noise.stdout
+    shifted = _gate(drift_db, ref_dir, "fake-v3")
+    assert shifted.returncode == 1, shifted.stdout
+    flagged = [l for l in shifted.stdout.splitlines() if l.strip().startswith("FLAGGED")]
+    assert len(flagged) == 1 and "psi@final" in flagged[0] and "systematic shift" in flagged[0], flagged
+    assert (drift_db / "gate-fake-v3" / "drift_reference.md").exists()
+
+
+def test_reference_needs_three_seeds_and_a_valid_file(drift_db, tmp_path):
+    done, _ = _reference(drift_db, "fake-v1", "--min-seeds", "5")
+    assert done.returncode == 2 and "fewer than 5 seeds" in done.stderr
+    bad = tmp_path / "bad"
+    bad.mkdir()
+    (bad / "reference.json").write_text(json.dumps({"format": "fineflow-drift-reference", "version": 1,
+                                                     "code_version": "x", "points": [{"point": "p", "seeds": [1, 2],
+                                                                                      "metrics": {"psi@final": {"values": [0.5]}}}]}))
+    done = _gate(drift_db, bad, "fake-v1")
+    assert done.returncode == 2 and "psi@final" in done.stderr and "one per seed" in done.stderr
+    done = pipeline(["drift", "--reference", bad, "--base", "fake-v1", "--db", drift_db / "study.db"], cwd=REPO)
+    assert done.returncode == 2 and "without --base" in done.stderr

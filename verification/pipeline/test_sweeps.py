@@ -12,11 +12,12 @@ from pipeline.solvers import Fineflow
 def test_paper_study_expands_every_sweep_of_study_md():
     cases = sweeps.paper_study("smoke", seeds=2)
     by_sweep = Counter(c.sweep for c in cases)
-    assert by_sweep == {"spreading": 10 * 2, "force_ratios": 11 * 2, "repose": 3 * 2, "escape": 1, "tapoff": 3 * 2}
+    assert by_sweep == {"spreading": 10 * 2, "force_ratios": 11 * 2, "repose": 3 * 2, "repose_fines": 2 * 3 * 2, "escape": 1, "tapoff": 3 * 2}
     spreading = sorted({c.value for c in cases if c.sweep == "spreading"})
     assert spreading == [0.0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 3.8, 4.0]
     assert sorted({c.value for c in cases if c.sweep == "force_ratios"}) == list(range(0, 21, 2))
     assert sorted({c.value for c in cases if c.sweep == "repose"}) == [0.5, 0.7, 1.0]
+    assert sorted({c.value for c in cases if c.sweep == "repose_fines"}) == [0.5, 0.7, 1.0]
     assert sorted({c.value for c in cases if c.sweep == "tapoff"}) == ["pda", "pdb", "pdc"]
     assert len({c.label for c in cases}) == len(cases), "labels name the case files: they must be unique"
     for c in cases:
@@ -25,11 +26,18 @@ def test_paper_study_expands_every_sweep_of_study_md():
         if c.sweep in ("spreading", "force_ratios"):
             assert d["fine_fraction"] == pytest.approx(c.value / 100.0, abs=1e-15)
             assert d.get("spreading", {}).get("stop_after_deposition", False) == (c.sweep == "force_ratios")
-        if c.sweep == "repose":
+        if c.sweep in ("repose", "repose_fines"):
             assert d["materials"]["steel"]["z0"] == f"{c.value:g} nm"
+            powder = d.get("powders", {}).get("coarse", {}).get("psd", "baseline")
+            assert powder in ("baseline", "fines", "pda45")
+            # a fine powder's heap: the baseline's count in a cylinder scaled by d50
+            assert ("cylinder" in d) == (powder != "baseline") == (c.sweep == "repose_fines")
         if c.sweep in ("tapoff", "escape"):
             assert d["materials"]["steel"]["z0"] == "0.7 nm"
             assert d["mode"] == ("tapoff" if c.sweep == "tapoff" else "escape")
+    repose = Counter(c.document.get("powders", {}).get("coarse", {}).get("psd", "baseline")
+                     for c in cases if c.sweep.startswith("repose"))
+    assert repose == {"baseline": 6, "fines": 6, "pda45": 6}
     assert {c.seed for c in cases if c.sweep == "spreading"} == {1, 2}
     assert [c.seed for c in cases if c.sweep == "escape"] == [1], "the escape test is deterministic: one seed"
 
@@ -55,11 +63,11 @@ def _ids(fineflow, tmp_path, docs):
 
 
 def test_case_ids_are_stable_and_follow_every_parameter(fineflow, tmp_path):
-    cases = [c for c in sweeps.paper_study("smoke", seeds=2) if c.sweep != "repose"]
+    cases = [c for c in sweeps.paper_study("smoke", seeds=2) if not c.sweep.startswith("repose")]
     (tmp_path / "a").mkdir()
     (tmp_path / "b").mkdir()
     first = _ids(fineflow, tmp_path / "a", [c.document for c in cases])
-    again = _ids(fineflow, tmp_path / "b", [c.document for c in sweeps.paper_study("smoke", seeds=2) if c.sweep != "repose"])
+    again = _ids(fineflow, tmp_path / "b", [c.document for c in sweeps.paper_study("smoke", seeds=2) if not c.sweep.startswith("repose")])
     assert first == again, "the same inputs must give the same case ids"
     assert len(set(first)) == len(first), "every case of the study must have its own id"
     assert all(len(i) == 16 and int(i, 16) >= 0 for i in first)
