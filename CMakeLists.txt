@@ -84,6 +84,16 @@ add_subdirectory(results_db)
 add_executable(fineflow app/main.cpp app/db_command.cpp)
 target_link_libraries(fineflow PRIVATE fineflow_core fineflow_results_db CLI11::CLI11)
 
+# `cmake --install BUILD --prefix PREFIX`: the command in PREFIX/bin and what it and the study
+# need under PREFIX/share/fineflow (the binary finds its data there, cases/psd.cpp).
+include(GNUInstallDirs)
+install(TARGETS fineflow RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+set(FINEFLOW_SHARE ${CMAKE_INSTALL_DATADIR}/fineflow)
+install(DIRECTORY data/ DESTINATION ${FINEFLOW_SHARE}/data PATTERN "*.py" EXCLUDE)
+foreach(package yade_cases pipeline)
+  install(DIRECTORY ${package}/ DESTINATION ${FINEFLOW_SHARE}/${package} PATTERN "__pycache__" EXCLUDE)
+endforeach()
+
 if(FINEFLOW_BUILD_TESTS)
   enable_testing()
   add_subdirectory(verification)

@@ -37,6 +37,11 @@ int run_command(std::string case_path, std::string out_dir, int threads, const s
     out_dir = resume_dir;
     case_path = resume_dir + "/case.json";
   }
+  if (std::filesystem::exists(out_dir) && !std::filesystem::is_directory(out_dir)) {
+    std::fprintf(stderr, "fineflow run: error: %s %s is a file, not a run folder; give a new or existing directory\n",
+                 resuming ? "--resume" : "--out", out_dir.c_str());
+    return 2;
+  }
   std::filesystem::create_directories(out_dir);
   const std::string checkpoint_file = out_dir + "/checkpoint.json";
   std::optional<io::Checkpoint> checkpoint;
@@ -46,7 +51,7 @@ int run_command(std::string case_path, std::string out_dir, int threads, const s
     loaded = cases::load_case(case_path);
     if (resuming && cases::supports_checkpoints(*loaded)) {
       if (!std::filesystem::exists(checkpoint_file))
-        throw io::CaseError(checkpoint_file, "no checkpoint to resume from (run the case again)");
+        throw io::InputError(checkpoint_file, "no checkpoint to resume from (run the case again)");
       checkpoint = io::read_checkpoint(checkpoint_file, loaded->case_id, cases::initial_world(*loaded));
       initial = checkpoint->record;
       initial["resumed_from_step"] = checkpoint->engine.steps;
@@ -106,7 +111,7 @@ int timestep_command(const std::string& case_path) {
   const cases::CaseFile c = cases::load_case(case_path);
   const World world = cases::initial_world(c);
   const cases::CommonSpec& common = c.common();
-  const model::TimestepBound b = ff::timestep_bound(world, common.slots);
+  const model::TimestepBound b = ff::timestep_bound(world, common.laws);
   std::printf("timestep bound (Eq. 13, dt_c = 2/omega) per mode:\n");
   for (const auto& m : b.modes)
     std::printf("  %-26s omega = %.4e rad/s  dt_c = %.4e s  (%s)\n", m.mode.c_str(), m.omega,
@@ -118,7 +123,7 @@ int timestep_command(const std::string& case_path) {
                 o.dt > b.dt_critical ? (common.timestep.force ? " ABOVE THE BOUND (forced)" : " ABOVE THE BOUND: the run will refuse it") : "");
   else
     std::printf("dt used: %.4e s (safety %.3g x bound)\n", o.dt, common.timestep.safety);
-  return o.dt > b.dt_critical && !common.timestep.force ? 3 : 0;
+  return ff::timestep_refusal(o.dt, b, common.timestep.force).empty() ? 0 : 3;
 }
 
 // ParaView files of a run folder from its snapshots (a YADE run, or a core run made without
@@ -127,7 +132,7 @@ int vtk_command(const std::string& run_dir) {
   try {
     const io::json run = io::load_json_file(run_dir + "/run.json");
     if (!run.contains("stages") || !run["stages"].is_array())
-      throw io::CaseError(run_dir + "/run.json", "no 'stages' list: the run wrote no snapshot");
+      throw io::InputError(run_dir + "/run.json", "no 'stages' list: the run wrote no snapshot");
     std::filesystem::create_directories(run_dir + "/vtk");
     io::PvdCollection pvd(run_dir + "/vtk/run.pvd");
     for (const auto& entry : run["stages"]) {
@@ -255,11 +260,10 @@ int case_command(const std::string& case_path, const std::string& initial_world_
               {"code_version", io::code_version()}};
   const World world = cases::initial_world(c);
   const cases::CommonSpec& common = c.common();
-  const model::TimestepBound b = ff::timestep_bound(world, common.slots);
+  const model::TimestepBound b = ff::timestep_bound(world, common.laws);
   const EngineOptions o = cases::engine_options(common, b);
-  if (o.dt > b.dt_critical && !common.timestep.force)
-    throw io::CaseError("$.timestep", "dt = " + std::to_string(o.dt) + " s is above the stability bound " +
-                                          std::to_string(b.dt_critical) + " s; lower it or set timestep.force = true");
+  const std::string refusal = ff::timestep_refusal(o.dt, b, common.timestep.force);
+  if (!refusal.empty()) throw io::InputError("$.timestep.dt", refusal);
   out["dt"] = o.dt;
   out["dt_critical"] = b.dt_critical;
   const cases::PowderSpec* powder = c.spreading ? &c.spreading->powder
@@ -269,11 +273,11 @@ int case_command(const std::string& case_path, const std::string& initial_world_
   if (powder) out["powder"] = {{"d50", powder->d50}, {"d_max", powder->d_max}};
   if (!initial_world_file.empty()) {
     io::write_snapshot(initial_world_file, {io::snapshot_header(world, "initial", 0, "core"), io::snapshot_rows(world)});
-    out["initial_world"] = world_json(world, common.slots.profile);
+    out["initial_world"] = world_json(world, common.laws.profile);
     out["initial_world"]["file"] = initial_world_file;
   }
   if (!coefficients_file.empty()) {
-    write_contact_coefficients(coefficients_file, world, common.slots.profile);
+    write_contact_coefficients(coefficients_file, world, common.laws.profile);
     out["contact_coefficients"] = coefficients_file;
   }
   std::printf("%s\n", out.dump().c_str());
@@ -293,6 +297,8 @@ double quantity(const std::string& text, io::Dimension d, const char* option) {
 int main(int argc, char** argv) {
   CLI::App app{"fineflow: DEM study system for fine metal powders (Ma et al. 2019)"};
   app.require_subcommand(1);
+  // the code version as run.json records it (git describe with a dirty flag, at build time)
+  app.set_version_flag("--version", io::code_version());
 
   std::string case_path, out_dir;
   int threads = 0;

@@ -93,14 +93,14 @@ double cpu_seconds() {
   return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
 }
 
-Rate run_timed(const World& world, const model::Slots& slots, double dt, int threads, int steps,
+Rate run_timed(const World& world, const model::Laws& laws, double dt, int threads, int steps,
                std::size_t* pairs) {
   omp_set_num_threads(threads);
   EngineOptions o;
   o.dt = dt;
   o.track_energy = false;
   o.force_timestep = true;  // vdW-free variants reuse the paper model's dt
-  Engine e(world, slots, o);
+  Engine e(world, laws, o);
   e.run(std::min(200, steps / 5));
   const auto t0 = std::chrono::steady_clock::now();
   const double c0 = cpu_seconds();
@@ -159,7 +159,7 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   if (bed_file.empty()) bed_file = "bench_bed_baseline_" + std::to_string(count) + ".csv";
 
-  model::Slots paper;  // all slots on: the paper model with vdW
+  model::Laws paper;  // all laws on: the paper model with vdW
   World world = bed_world(count, 2019);
   const double dt = 0.2 * timestep_bound(world, paper).dt_critical;
 
@@ -199,7 +199,7 @@ int main(int argc, char** argv) {
     }
   }
 
-  model::Slots no_vdw = paper;
+  model::Laws no_vdw = paper;
   no_vdw.adhesion = false;
   std::size_t pairs = 0;
   const Pinning pinning(cpu);

@@ -110,8 +110,3 @@ def code_version_order(path: Path) -> list[str]:
         if v["runs"] and v["code_version"] not in out:
             out.append(v["code_version"])
     return out
-
-
-def connect(path: Path):
-    """A read-only connection, refused unless it is a fineflow database of the known schema."""
-    return fr.connect(path)

@@ -37,7 +37,7 @@ class Fields {
   }
 
   [[noreturn]] void fail(const std::string& path, const std::string& what) const {
-    throw io::CaseError(file_ + ": " + path, what);
+    throw io::InputError(file_ + ": " + path, what);
   }
   std::string path_of(const std::string& key) const { return path_ + "." + key; }
   const json* find(const std::string& key) const {
@@ -217,7 +217,7 @@ void ensure_case(sqlite3* db, const std::string& case_file, const RunFile& run, 
   if (existing.step()) {
     // Compared as the case id compares cases: canonical form, numbers to 15 digits.
     if (io::document_digest(json::parse(existing.text(0))) != io::document_digest(c.document))
-      throw io::CaseError(case_file, "differs from the case " + run.case_id +
+      throw io::InputError(case_file, "differs from the case " + run.case_id +
                                          " already in the database: one case id must have one case");
     return;
   }
@@ -369,7 +369,7 @@ std::pair<std::size_t, std::size_t> insert_metrics(sqlite3* db, std::int64_t run
 
 IngestResult Database::ingest(const std::string& run_dir, const std::string& study) {
   const fs::path dir(run_dir);
-  if (!fs::is_directory(dir)) throw io::CaseError(run_dir, "is not a run folder (no such directory)");
+  if (!fs::is_directory(dir)) throw io::InputError(run_dir, "is not a run folder (no such directory)");
   const std::string run_dir_absolute = fs::absolute(dir).lexically_normal().string();
   const std::string case_file = (dir / "case.json").string();
   const std::string metrics_file = (dir / "metrics.json").string();

@@ -1,7 +1,7 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# One executable per suite; the ctest label says what kind of check it is (DESIGN.md lesson 7).
+# One executable per suite; the ctest label says what kind of check it is.
 function(fineflow_suite name label)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE fineflow_core GTest::gtest_main)
@@ -103,4 +103,11 @@ if(TARGET fineflow)
       SKIP_REGULAR_EXPRESSION "[0-9]+ skipped"
       ENVIRONMENT "FINEFLOW_BINARY=$<TARGET_FILE:fineflow>;PYTHONPATH=${PROJECT_SOURCE_DIR};OMP_NUM_THREADS=1;PYTHONDONTWRITEBYTECODE=1")
   endforeach()
+endif()
+
+# `cmake --install` into a temporary prefix, and the installed binary, data, pipeline and YADE
+# cases used from there.
+if(TARGET fineflow)
+  add_test(NAME install COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/test_install.sh ${PROJECT_BINARY_DIR})
+  set_tests_properties(install PROPERTIES LABELS unit TIMEOUT 300 ENVIRONMENT "OMP_NUM_THREADS=1")
 endif()

@@ -11,6 +11,7 @@
 #include "core/cases/powder_case.hpp"
 #include "core/model/adhesion.hpp"
 #include "core/model/calibration.hpp"
+#include "core/model/sphere.hpp"
 
 namespace ff::cases {
 
@@ -46,7 +47,7 @@ World escape_world(const AdhesionCase& c, const std::vector<double>& radii) {
   const model::Material& m = world.species[0];
   for (std::size_t i = 0; i < radii.size(); ++i) {
     const double r = radii[i];
-    const double mass = 4.0 / 3.0 * std::numbers::pi * r * r * r * m.density;
+    const double mass = model::sphere_volume(r) * m.density;
     const double v0 = std::sqrt(2.0 * model::gravity_work_over_range(r, m.density, c.reference_gravity) / mass);
     world.particles.add(std::int64_t(i), 0, r, m.density, Vec3(spacing * double(i), 0.0, r), Vec3(0.0, 0.0, v0),
                         Vec3::Zero());
@@ -172,7 +173,7 @@ RunSummary run_tapoff(const AdhesionCase& c, io::RunFolder& folder, io::RunRecor
   if (state["phase"] == "layer") {
     settle_phase(engine, c.deposition, "layer", c.common.output.progress_seconds, record, log, state);
     log.write(engine, "settled");
-    // the tap tests the energy statement (STUDY.md Case 3): gravity off, the plate leaves at V_tap
+    // the tap tests the energy statement (docs/study.md Case 3): gravity off, the plate leaves at V_tap
     World& world = engine.world();
     world.gravity = Vec3::Zero();
     Wall& plate = world.walls[wall_index(world, "bed")];
@@ -210,7 +211,7 @@ AdhesionCase read_adhesion(ObjectReader& root) {
   c.common = read_common(root, "adhesion");
   c.scale = read_scale(root);
   c.mode = root.text("mode", "escape", {"escape", "tapoff"});
-  // the escape test runs without gravity (STUDY.md Case 3a); W_g uses escape.reference_gravity
+  // the escape test runs without gravity (docs/study.md Case 3a); W_g uses escape.reference_gravity
   const bool escape = c.mode == "escape";
   c.powder = read_powder(root, escape ? "fines" : "pda", false, escape ? Vec3::Zero() : Vec3(0.0, 0.0, -9.81));
   // a sparse layer of particles down to 5 um: a threshold at their scale (1 mm/s at 5 um ~ 2e-19 J)
@@ -228,7 +229,7 @@ AdhesionCase read_adhesion(ObjectReader& root) {
         c.escape_radii.push_back(item.number("r", Dimension::Length, {}, positive()));
         canon.push_back(c.escape_radii.back());
       }
-      if (c.escape_radii.size() < 2) throw CaseError(r.path_of("radii"), "must list at least 2 radii");
+      if (c.escape_radii.size() < 2) throw InputError(r.path_of("radii"), "must list at least 2 radii");
     } else {
       for (int i = 0; i < 12; ++i) {
         c.escape_radii.push_back(4e-6 * std::pow(10.0, i / 11.0));  // 4-40 um, log-spaced

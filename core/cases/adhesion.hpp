@@ -3,7 +3,7 @@
 
 namespace ff::cases {
 
-// Case type `adhesion` (STUDY.md Case 3): (a) the escape test, (b) the tap-off twin.
+// Case type `adhesion` (docs/study.md Case 3): (a) the escape test, (b) the tap-off twin.
 struct AdhesionCase {
   CommonSpec common;
   PowderSpec powder;
@@ -22,7 +22,7 @@ struct AdhesionCase {
 };
 AdhesionCase read_adhesion(ObjectReader& root);
 
-// Case type `adhesion` (STUDY.md Case 3). `escape`: rounds of particles launched from the bed
+// Case type `adhesion` (docs/study.md Case 3). `escape`: rounds of particles launched from the bed
 // with W_g(r), refined around the critical radius (stages round_0.., final). `tapoff`: a sparse
 // layer settles on the plate (`settled`), the plate moves away at the tap speed (`final`).
 RunSummary run_adhesion(const AdhesionCase& c, io::RunFolder& folder, io::RunRecord& record,

@@ -18,7 +18,14 @@ CaseFile parse_case(const json& document) {
   return out;
 }
 
-CaseFile load_case(const std::string& file) { return parse_case(io::load_json_file(file)); }
+CaseFile load_case(const std::string& file) {
+  const json document = io::load_json_file(file);
+  try {
+    return parse_case(document);
+  } catch (const InputError& e) {
+    throw InputError(file + ": " + e.path(), e.reason());  // which file, as well as where in it
+  }
+}
 
 const CommonSpec& CaseFile::common() const {
   if (scene) return scene->common;

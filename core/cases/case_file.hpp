@@ -22,7 +22,7 @@ struct CaseFile {
   const CommonSpec& common() const;
 };
 
-// Validates a parsed case document; throws CaseError naming the JSON path on bad input.
+// Validates a parsed case document; throws InputError naming the JSON path on bad input.
 CaseFile parse_case(const json& document);
 CaseFile load_case(const std::string& file);
 

@@ -1,30 +1,26 @@
 #include "core/cases/common.hpp"
 
-#include <sstream>
 
 namespace ff::cases {
 
 namespace {
 
-model::Slots read_model(ObjectReader& root) {
-  model::Slots slots;
+model::Laws read_model(ObjectReader& root) {
+  model::Laws laws;
   json& canon = root.canonical_slot("model");
   const json* object = root.object("model", false);
   const json empty = json::object();
   ObjectReader r(object ? *object : empty, root.path_of("model"), canon);
   const bool viscel = r.text("profile", "paper", {"paper", "yade_viscel"}) == "yade_viscel";
-  slots.profile = viscel ? model::Profile::yade_viscel : model::Profile::paper;
-  slots.normal = r.text("normal", "linear_spring_dashpot", {"linear_spring_dashpot", "none"}) != "none";
-  slots.tangential = r.text("tangential", "incremental_coulomb", {"incremental_coulomb", "none"}) != "none";
+  laws.profile = viscel ? model::Profile::yade_viscel : model::Profile::paper;
+  laws.normal = r.text("normal", "linear_spring_dashpot", {"linear_spring_dashpot", "none"}) != "none";
+  laws.tangential = r.text("tangential", "incremental_coulomb", {"incremental_coulomb", "none"}) != "none";
   // YADE's ViscEl law has neither rolling resistance nor vdW: the profile turns them off
-  slots.rolling = r.text("rolling", viscel ? "none" : "spring_slider", {"spring_slider", "none"}) != "none";
-  slots.adhesion = r.text("adhesion", viscel ? "none" : "vdw_ramp", {"vdw_ramp", "none"}) != "none";
-  if (viscel && slots.rolling)
-    throw CaseError(r.path_of("rolling"), "must be \"none\" with profile yade_viscel (YADE's ViscEl law has no rolling resistance)");
-  if (viscel && slots.adhesion)
-    throw CaseError(r.path_of("adhesion"), "must be \"none\" with profile yade_viscel (YADE's ViscEl law has no vdW)");
+  laws.rolling = r.text("rolling", viscel ? "none" : "spring_slider", {"spring_slider", "none"}) != "none";
+  laws.adhesion = r.text("adhesion", viscel ? "none" : "vdw_ramp", {"vdw_ramp", "none"}) != "none";
+  if (const char* law = model::viscel_conflict(laws)) throw InputError(r.path_of(law), model::kViscelRule);
   r.finish();
-  return slots;
+  return laws;
 }
 
 model::Material read_material(const json& object, const std::string& name, const std::string& path,
@@ -55,7 +51,7 @@ std::map<std::string, model::Material> read_materials(ObjectReader& root) {
     out["steel"] = read_material(json::object(), "steel", root.path_of("materials.steel"), canon["steel"]);
     return out;
   }
-  if (object->empty()) throw CaseError(root.path_of("materials"), "must define at least one material");
+  if (object->empty()) throw InputError(root.path_of("materials"), "must define at least one material");
   for (auto it = object->begin(); it != object->end(); ++it)
     out[it.key()] = read_material(it.value(), it.key(), root.path_of("materials." + it.key()), canon[it.key()]);
   return out;
@@ -67,7 +63,7 @@ const model::Material& find_material(const std::map<std::string, model::Material
   if (it == materials.end()) {
     std::string known;
     for (const auto& [k, v] : materials) known += (known.empty() ? "" : ", ") + k;
-    throw CaseError(path, "unknown material \"" + name + "\" (defined: " + known + ")");
+    throw InputError(path, "unknown material \"" + name + "\" (defined: " + known + ")");
   }
   return it->second;
 }
@@ -77,13 +73,13 @@ CommonSpec read_common(ObjectReader& root, const std::string& case_type) {
   c.case_type = case_type;
   c.name = root.text("name", case_type);
   c.seed = root.integer("seed", 1, non_negative());
-  c.slots = read_model(root);
+  c.laws = read_model(root);
   {
     const json* object = root.object("timestep", false);
     const json empty = json::object();
     ObjectReader r(object ? *object : empty, root.path_of("timestep"), root.canonical_slot("timestep"));
     if (r.has("dt") && r.has("safety"))
-      throw CaseError(r.path(), "give either dt or safety, not both");
+      throw InputError(r.path(), "give either dt or safety, not both");
     if (r.has("dt")) c.timestep.dt = r.number("dt", Dimension::Time, {}, positive());
     else c.timestep.safety = r.number("safety", Dimension::Dimensionless, 0.2, {0.0, 1.0, true, false});
     c.timestep.force = r.boolean("force", false);
@@ -120,10 +116,10 @@ WallMotion read_motion(ObjectReader& parent) {
   m.start = r.number("start", Dimension::Time, 0.0, non_negative());
   const double end = r.number("end", Dimension::Time, -1.0);  // -1: never stops
   if (end >= 0.0) {
-    if (end < m.start) throw CaseError(r.path_of("end"), "must be >= start");
+    if (end < m.start) throw InputError(r.path_of("end"), "must be >= start");
     m.end = end;
   } else if (end != -1.0) {
-    throw CaseError(r.path_of("end"), "must be >= 0, or -1 for a motion that never stops");
+    throw InputError(r.path_of("end"), "must be >= 0, or -1 for a motion that never stops");
   }
   r.finish();
   return m;
@@ -140,26 +136,26 @@ Wall read_wall(const json& object, const std::string& path, json& canon, int ind
     w.type = WallType::Plane;
     w.point = r.vector("point", Dimension::Length);
     const Vec3 n = r.vector("normal", Dimension::Dimensionless);
-    if (!(n.norm() > 0.0)) throw CaseError(r.path_of("normal"), "must be a non-zero vector");
+    if (!(n.norm() > 0.0)) throw InputError(r.path_of("normal"), "must be a non-zero vector");
     w.normal = n.normalized();
   } else if (type == "box") {
     w.type = WallType::Box;
     w.center = r.vector("center", Dimension::Length);
     w.half_extents = r.vector("half_extents", Dimension::Length);
     if (!(w.half_extents.minCoeff() > 0.0))
-      throw CaseError(r.path_of("half_extents"), "every half extent must be > 0");
+      throw InputError(r.path_of("half_extents"), "every half extent must be > 0");
   } else {
     w.type = WallType::Cylinder;
     w.center = r.vector("center", Dimension::Length);
     w.radius = r.number("radius", Dimension::Length, {}, positive());
     w.height = r.number("height", Dimension::Length, {}, positive());
   }
-  // particle-blade and particle-cylinder vdW off by default, the bed's on (MODEL.md [choice])
+  // particle-blade and particle-cylinder vdW off by default, the bed's on (docs/model.md [choice])
   w.adhesion = r.boolean("adhesion", w.type == WallType::Plane);
   w.active = r.boolean("active", true);
   const std::string material = r.text("material", wall_material_index.begin()->first);
   const auto it = wall_material_index.find(material);
-  if (it == wall_material_index.end()) throw CaseError(r.path_of("material"), "unknown material \"" + material + "\"");
+  if (it == wall_material_index.end()) throw InputError(r.path_of("material"), "unknown material \"" + material + "\"");
   w.material = it->second;
   w.motion = read_motion(r);
   r.finish();
@@ -177,16 +173,11 @@ EngineOptions engine_options(const CommonSpec& common, const model::TimestepBoun
 }
 
 Engine make_engine(World world, const CommonSpec& common) {
-  const model::TimestepBound bound = ff::timestep_bound(world, common.slots);
+  const model::TimestepBound bound = ff::timestep_bound(world, common.laws);
   const EngineOptions options = engine_options(common, bound);
-  if (options.dt > bound.dt_critical && !common.timestep.force) {
-    std::ostringstream s;
-    s << "dt = " << options.dt << " s is above the stability bound " << bound.dt_critical << " s ("
-      << bound.controlling << ", " << (bound.modes.empty() ? "" : "see `fineflow timestep`")
-      << "); lower it or set timestep.force = true";
-    throw io::CaseError("$.timestep.dt", s.str());
-  }
-  return Engine(std::move(world), common.slots, options);
+  const std::string refusal = timestep_refusal(options.dt, bound, common.timestep.force);
+  if (!refusal.empty()) throw InputError("$.timestep.dt", refusal);
+  return Engine(std::move(world), common.laws, options);
 }
 
 }  // namespace ff::cases

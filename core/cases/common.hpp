@@ -11,7 +11,7 @@
 
 namespace ff::cases {
 
-using io::CaseError;
+using io::InputError;
 using io::Dimension;
 using io::json;
 using io::non_negative;
@@ -35,7 +35,7 @@ struct CommonSpec {
   std::string case_type;
   std::string name;
   std::int64_t seed = 1;
-  model::Slots slots;
+  model::Laws laws;
   TimestepSpec timestep;
   OutputSpec output;
   double skin = 0.0;  // 0 = engine default

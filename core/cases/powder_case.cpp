@@ -23,14 +23,14 @@ Psd read_psd(ObjectReader& parent, const std::string& key, const std::string& fa
       const json& b = (*bins)[i];
       const std::string bp = path + ".bins[" + std::to_string(i) + "]";
       if (!b.is_array() || b.size() != 3 || !b[0].is_number() || !b[1].is_number() || !b[2].is_number())
-        throw CaseError(bp, "must be [d_min, d_max, mass_fraction] numbers in SI units");
+        throw InputError(bp, "must be [d_min, d_max, mass_fraction] numbers in SI units");
       const double a = b[0], c = b[1], w = b[2];
-      if (!(a > 0.0 && c >= a && w >= 0.0)) throw CaseError(bp, "need 0 < d_min <= d_max and mass_fraction >= 0");
+      if (!(a > 0.0 && c >= a && w >= 0.0)) throw InputError(bp, "need 0 < d_min <= d_max and mass_fraction >= 0");
       if (w > 0.0) psd.bins.push_back({a, c, w});
       total += w;
     }
-    if (psd.bins.empty()) throw CaseError(path + ".bins", "must hold at least one bin with mass");
-    if (std::abs(total - 1.0) > 5e-3) throw CaseError(path + ".bins", "mass fractions sum to " + std::to_string(total) + ", allowed 1 within 0.005");
+    if (psd.bins.empty()) throw InputError(path + ".bins", "must hold at least one bin with mass");
+    if (std::abs(total - 1.0) > 5e-3) throw InputError(path + ".bins", "mass fractions sum to " + std::to_string(total) + ", allowed 1 within 0.005");
     for (auto& b : psd.bins) b.mass_fraction /= total;
     r.finish();
   } else {
@@ -40,7 +40,7 @@ Psd read_psd(ObjectReader& parent, const std::string& key, const std::string& fa
     try {
       psd = load_psd(file);
     } catch (const std::exception& e) {
-      throw CaseError(path, std::string(e.what()) + " (give a shipped table: baseline, fines, pda, pdb, pdc; a .csv path; or {name, bins})");
+      throw InputError(path, std::string(e.what()) + " (give a shipped table: baseline, fines, pda, pdb, pdc; a .csv path; or {name, bins})");
     }
     psd.name = is_path ? file : name;
   }
@@ -76,7 +76,7 @@ PowderSpec read_powder(ObjectReader& root, const std::string& default_coarse, bo
   powders.reader.finish();
   p.fine_fraction = root.number("fine_fraction", Dimension::Dimensionless, 0.0, {0.0, 1.0, false, true});
   if (!fines_allowed && p.fine_fraction > 0.0)
-    throw CaseError(root.path_of("fine_fraction"), "must be 0 for this case type");
+    throw InputError(root.path_of("fine_fraction"), "must be 0 for this case type");
   for (const auto& [name, material] : {std::pair{"coarse", coarse_material}, std::pair{"fine", fine_material}}) {
     model::Material m = find_material(materials, material, root.path_of("powders"));
     m.name = name;
@@ -101,7 +101,7 @@ DepositionSpec read_deposition(ObjectReader& root, double default_threshold) {
   d.ke_threshold = r.number("ke_threshold", Dimension::Energy, default_threshold, positive());
   d.min_time = r.number("min_time", Dimension::Time, 2e-3, non_negative());
   d.max_time = r.number("max_time", Dimension::Time, 0.3, positive());
-  if (d.max_time <= d.min_time) throw CaseError(r.path_of("max_time"), "must exceed deposition.min_time");
+  if (d.max_time <= d.min_time) throw InputError(r.path_of("max_time"), "must exceed deposition.min_time");
   r.finish();
   return d;
 }
@@ -137,8 +137,8 @@ int wall_index(const World& world, const std::string& name) {
 
 Engine start_engine(World initial, const CommonSpec& common, const RunControl& control) {
   if (!control.resume) return make_engine(std::move(initial), common);
-  const model::TimestepBound bound = ff::timestep_bound(control.resume->world, common.slots);
-  return Engine(control.resume->world, common.slots, engine_options(common, bound), control.resume->engine);
+  const model::TimestepBound bound = ff::timestep_bound(control.resume->world, common.laws);
+  return Engine(control.resume->world, common.laws, engine_options(common, bound), control.resume->engine);
 }
 
 StageLog::StageLog(io::RunFolder& folder, io::RunRecord& record, const RunControl& control)

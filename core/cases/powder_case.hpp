@@ -23,7 +23,7 @@ struct PowderSpec {
   std::vector<model::Material> wall_materials;
   int wall_material = 0;  // index into wall_materials used by the case's walls
   Vec3 gravity = Vec3(0.0, 0.0, -9.81);
-  double d50 = 0.0;   // the coarse table's d50, the length unit of the geometry (STUDY.md)
+  double d50 = 0.0;   // the coarse table's d50, the length unit of the geometry (docs/study.md)
   double d_max = 0.0;  // the largest diameter either table can give
 };
 

@@ -3,15 +3,16 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <numbers>
 #include <sstream>
 #include <stdexcept>
+#include "core/model/sphere.hpp"
 
 namespace ff::cases {
 
 namespace {
-double sphere_volume(double d) { return std::numbers::pi / 6.0 * d * d * d; }
 
 // Mean d^3 of a diameter uniform in [a, b].
 double mean_cube(double a, double b) {
@@ -21,6 +22,13 @@ double mean_cube(double a, double b) {
 
 std::string data_dir() {
   if (const char* env = std::getenv("FINEFLOW_DATA")) return env;
+  // an installed binary: PREFIX/bin/fineflow with its data in PREFIX/share/fineflow/data
+  std::error_code error;
+  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", error);
+  if (!error) {
+    const std::filesystem::path installed = exe.parent_path().parent_path() / "share" / "fineflow" / "data";
+    if (std::filesystem::is_directory(installed / "psd", error)) return installed.string();
+  }
   return FINEFLOW_DATA_DIR;
 }
 
@@ -111,12 +119,12 @@ Mixture mix_powders(const Psd& coarse, const Psd& fine, double psi, double total
     const double d = coarse_sampler.draw(rng);
     m.diameters.push_back(d);
     m.species.push_back(0);
-    m.coarse_volume += sphere_volume(d);
+    m.coarse_volume += model::sphere_volume_of_diameter(d);
   }
   const double fine_target = psi / (1.0 - psi) * m.coarse_volume;
   while (psi > 0.0) {
     const double d = fine_sampler.draw(rng);
-    const double v = sphere_volume(d);
+    const double v = model::sphere_volume_of_diameter(d);
     // stop at the draw that lands closest to the target
     if (m.fine_volume + v - fine_target > fine_target - m.fine_volume) break;
     m.diameters.push_back(d);

@@ -6,8 +6,9 @@
 namespace ff::cases {
 
 // A particle size distribution as a sieve table: bins [d_min, d_max) with their mass fraction;
-// diameters are uniform within a bin [STUDY.md choice]. Data files: data/psd/*.csv.
-// Where shipped data (data/psd/<name>.csv) is found: $FINEFLOW_DATA, else the source tree.
+// diameters are uniform within a bin [a choice, docs/study.md]. Data files: data/psd/*.csv.
+// Where shipped data (data/psd/<name>.csv) is found: $FINEFLOW_DATA, else PREFIX/share/fineflow/data
+// beside an installed binary (PREFIX/bin), else the source tree.
 std::string data_dir();
 
 struct PsdBin {

@@ -7,6 +7,7 @@
 
 #include "core/cases/packing.hpp"
 #include "core/cases/powder_case.hpp"
+#include "core/model/sphere.hpp"
 
 namespace ff::cases {
 
@@ -28,7 +29,7 @@ World repose_world(const ReposeCase& c) {
     const bool as_fine = c.powder.fine_fraction > 0.0 &&
                          fine_volume < c.powder.fine_fraction * (coarse_volume + fine_volume);
     const double d = as_fine ? fine.draw(rng) : coarse.draw(rng);
-    (as_fine ? fine_volume : coarse_volume) += std::numbers::pi / 6.0 * d * d * d;
+    (as_fine ? fine_volume : coarse_volume) += model::sphere_volume_of_diameter(d);
     diameters.push_back(d);
     species.push_back(as_fine ? 1 : 0);
   }
@@ -53,7 +54,7 @@ World repose_world(const ReposeCase& c) {
   cylinder.radius = R;
   cylinder.height = c.cylinder_height;
   cylinder.material = c.powder.wall_material;
-  cylinder.adhesion = false;  // MODEL.md: no vdW with container walls
+  cylinder.adhesion = false;  // docs/model.md: no vdW with container walls
   world.walls.push_back(cylinder);
   return world;
 }
@@ -116,7 +117,6 @@ namespace {
 // The repose cylinder's radius relative to the paper's 800 um (smoke has its own size).
 double repose_scale(const std::string& scale) { return scale == "paper" ? 1.0 : 0.5; }
 
-double sphere_volume(double d) { return std::numbers::pi / 6.0 * d * d * d; }
 
 }  // namespace
 
@@ -137,20 +137,20 @@ ReposeCase read_repose(ObjectReader& root) {
   c.particle_count = r.integer("particle_count", smoke ? 150 : std::llround(9716.0 * ratio * ratio * ratio), {1.0, 1e8});
   c.lift_speed = r.number("lift_speed", Dimension::Velocity, 0.01, positive());
   if (c.cylinder_radius < 2.0 * c.powder.d_max)
-    throw CaseError(r.path_of("radius"), "must be at least twice the largest diameter");
+    throw InputError(r.path_of("radius"), "must be at least twice the largest diameter");
   // expected solid volume from the tables' mean particle volume
   double solid = 0.0;
   {
     PsdSampler sampler(c.powder.coarse);
     std::mt19937_64 rng(12345);
-    for (int i = 0; i < 4000; ++i) solid += sphere_volume(sampler.draw(rng));
+    for (int i = 0; i < 4000; ++i) solid += model::sphere_volume_of_diameter(sampler.draw(rng));
     solid *= double(c.particle_count) / 4000.0 / (1.0 - c.powder.fine_fraction);
   }
   const double area = std::numbers::pi * c.cylinder_radius * c.cylinder_radius;
   c.insertion_height = 1.2 * solid / (c.deposition.insertion_fraction * area);  // margin for sampling noise
   c.cylinder_height = r.number("height", Dimension::Length, c.insertion_height + 2.0 * c.powder.d_max, positive());
   if (c.cylinder_height <= c.insertion_height)
-    throw CaseError(r.path_of("height"), "must exceed the insertion height " + std::to_string(c.insertion_height) + " m");
+    throw InputError(r.path_of("height"), "must exceed the insertion height " + std::to_string(c.insertion_height) + " m");
   r.finish();
   {
     SubObject a(root, "angle");
@@ -158,7 +158,7 @@ ReposeCase read_repose(ObjectReader& root) {
     c.bin_width = q.number("bin_width", Dimension::Length, c.powder.d50, positive());
     c.fit_low = q.number("fit_low", Dimension::Dimensionless, 0.1, {0.0, 1.0});
     c.fit_high = q.number("fit_high", Dimension::Dimensionless, 0.9, {0.0, 1.0});
-    if (c.fit_high <= c.fit_low) throw CaseError(q.path_of("fit_high"), "must exceed angle.fit_low");
+    if (c.fit_high <= c.fit_low) throw InputError(q.path_of("fit_high"), "must exceed angle.fit_low");
     q.finish();
   }
   c.domain_half_width = 6.0 * c.cylinder_radius;

@@ -3,7 +3,7 @@
 
 namespace ff::cases {
 
-// Case type `repose` (STUDY.md Case 2): lifted cylinder centred at the origin on the bed.
+// Case type `repose` (docs/study.md Case 2): lifted cylinder centred at the origin on the bed.
 struct ReposeCase {
   CommonSpec common;
   PowderSpec powder;
@@ -18,7 +18,7 @@ struct ReposeCase {
 };
 ReposeCase read_repose(ObjectReader& root);
 
-// Case type `repose` (STUDY.md Case 2): particles inserted in an open cylinder on the bed and
+// Case type `repose` (docs/study.md Case 2): particles inserted in an open cylinder on the bed and
 // settled (stage `filled`), the cylinder lifted until its bottom edge clears the heap by the
 // largest diameter, the heap settled again (`final`).
 RunSummary run_repose(const ReposeCase& c, io::RunFolder& folder, io::RunRecord& record,

@@ -4,10 +4,26 @@
 #include <cstdio>
 #include <algorithm>
 #include <map>
+#include <sstream>
 
 #include "core/io/run_folder.hpp"
 
 namespace ff::cases {
+
+Engine scene_engine(const SceneCase& scene) {
+  try {
+    return make_engine(scene.world, scene.common);
+  } catch (const OverlapError& e) {
+    // the lower index first, whatever order the engine found them in
+    const std::int64_t first = e.b >= 0 ? std::min(e.a, e.b) : e.a;
+    const std::string other = e.b >= 0 ? "$.particles[" + std::to_string(std::max(e.a, e.b)) + "]"
+                                       : "$.walls[" + std::to_string(e.wall) + "]";
+    std::ostringstream s;
+    s << "overlaps " << other << " by " << e.overlap << " m, more than engine.overlap_tolerance = "
+      << scene.common.overlap_tolerance << " x the smaller radius";
+    throw InputError("$.particles[" + std::to_string(first) + "]", s.str());
+  }
+}
 
 namespace {
 std::string stage_name(int index) {
@@ -18,7 +34,7 @@ std::string stage_name(int index) {
 }  // namespace
 
 RunSummary run_scene(const SceneCase& scene, io::RunFolder& folder, io::RunRecord& record) {
-  Engine engine = make_engine(scene.world, scene.common);
+  Engine engine = scene_engine(scene);
   const double dt = engine.dt();
   const std::int64_t total = std::int64_t(std::ceil(scene.duration / dt - 1e-9));
   const double interval = scene.common.output.interval;
@@ -74,7 +90,7 @@ SceneCase read_scene(ObjectReader& root) {
       for (const auto& [name, m] : materials) entries.emplace_back(name, name);
       for (const auto& [name, m] : entries) canon.push_back({{"name", name}, {"material", m}});
     } else {
-      if (list->empty()) throw CaseError(root.path_of("species"), "must list at least one species");
+      if (list->empty()) throw InputError(root.path_of("species"), "must list at least one species");
       for (std::size_t i = 0; i < list->size(); ++i) {
         json entry;
         ObjectReader r((*list)[i], root.path_of("species[" + std::to_string(i) + "]"), entry);
@@ -82,7 +98,7 @@ SceneCase read_scene(ObjectReader& root) {
         const std::string material = r.text("material", materials.begin()->first);
         find_material(materials, material, r.path_of("material"));
         if (species_index.count(name) || std::any_of(entries.begin(), entries.end(), [&](auto& e) { return e.first == name; }))
-          throw CaseError(r.path_of("name"), "species \"" + name + "\" is defined twice");
+          throw InputError(r.path_of("name"), "species \"" + name + "\" is defined twice");
         r.finish();
         entries.emplace_back(name, material);
         canon.push_back(entry);
@@ -110,7 +126,7 @@ SceneCase read_scene(ObjectReader& root) {
     world.box.periodic = r.flags3("periodic", {false, false, false});
     for (int k = 0; k < 3; ++k)
       if (!(world.box.hi[k] > world.box.lo[k]))
-        throw CaseError(r.path_of("hi"), "must exceed domain.lo on every axis");
+        throw InputError(r.path_of("hi"), "must exceed domain.lo on every axis");
     r.finish();
   }
   s.duration = root.number("duration", Dimension::Time, {}, positive());
@@ -126,14 +142,18 @@ SceneCase read_scene(ObjectReader& root) {
       const double radius = r.number("radius", Dimension::Length, {}, positive());
       const std::string sp = r.text("species", world.species.front().name);
       const auto it = species_index.find(sp);
-      if (it == species_index.end()) throw CaseError(r.path_of("species"), "unknown species \"" + sp + "\"");
+      if (it == species_index.end()) throw InputError(r.path_of("species"), "unknown species \"" + sp + "\"");
       const double density = r.number("density", Dimension::Density, world.species[it->second].density, positive());
       Vec3 x = r.vector("position", Dimension::Length);
       const Vec3 v = r.vector("velocity", Dimension::Velocity, Vec3::Zero());
       const Vec3 w = r.vector("angular_velocity", Dimension::AngularVelocity, Vec3::Zero());
       for (int k = 0; k < 3; ++k)
-        if (world.box.periodic[k] && (x[k] < world.box.lo[k] || x[k] >= world.box.hi[k]))
-          throw CaseError(r.path_of("position"), "lies outside the periodic domain along axis " + std::to_string(k));
+        if (world.box.periodic[k] ? (x[k] < world.box.lo[k] || x[k] >= world.box.hi[k])
+                                  : (x[k] < world.box.lo[k] || x[k] > world.box.hi[k]))
+          throw InputError(r.path_of("position"), std::string("lies outside the ") +
+                                                     (world.box.periodic[k] ? "periodic" : "non-periodic") +
+                                                     " domain along axis " + std::to_string(k) +
+                                                     " (domain.lo to domain.hi)");
       r.finish();
       world.particles.add(std::int64_t(i), it->second, radius, density, x, v, w);
       canon.push_back(entry);

@@ -15,6 +15,10 @@ struct SceneCase {
 };
 SceneCase read_scene(ObjectReader& root);
 
+// make_engine for a scene: its particles and walls are the case file's, in order (particle id =
+// index), so an initial overlap is refused naming their JSON paths.
+Engine scene_engine(const SceneCase& scene);
+
 
 
 // Case type `scene`: runs the explicit scene for its duration, writing a snapshot every

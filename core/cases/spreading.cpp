@@ -17,7 +17,7 @@ Wall box_wall(const std::string& name, const Vec3& lo, const Vec3& hi, int mater
   w.center = 0.5 * (lo + hi);
   w.half_extents = 0.5 * (hi - lo);
   w.material = material;
-  w.adhesion = false;  // MODEL.md: no vdW between particles and the blade or the container
+  w.adhesion = false;  // docs/model.md: no vdW between particles and the blade or the container
   return w;
 }
 }  // namespace
@@ -45,7 +45,7 @@ World spreading_world(const SpreadingCase& c) {
   bed.point = Vec3::Zero();
   bed.normal = Vec3::UnitZ();
   bed.material = m;
-  bed.adhesion = true;  // MODEL.md: the bed is a wall of infinite radius with vdW
+  bed.adhesion = true;  // docs/model.md: the bed is a wall of infinite radius with vdW
   world.walls.push_back(bed);
   // the boxes span more than the periodic width, so no particle sees an edge along y
   world.walls.push_back(box_wall("blade", Vec3(-t, -0.5 * W, c.blade_gap), Vec3(0.0, 1.5 * W, c.blade_height), m));
@@ -140,7 +140,7 @@ RunSummary run_spreading(const SpreadingCase& c, io::RunFolder& folder, io::RunR
 }
 
 namespace {
-// STUDY.md: a smaller scale shrinks the domain, never the physics. The spreading pile's side
+// docs/study.md: a smaller scale shrinks the domain, never the physics. The spreading pile's side
 // relative to the paper's L = W = 1400 um; the cost grows about as its fifth power (particles
 // ~ L^3, blade travel ~ L^2 at a fixed gap), so quick is sized for the whole quick study to run
 // in about half an hour on 2 cores (docs/case_files.md).
@@ -163,7 +163,7 @@ SpreadingCase read_spreading(ObjectReader& root) {
     s.width = r.number("width", Dimension::Length, 1400e-6 * f, positive());
     s.pile_volume_factor = r.number("pile_volume_factor", Dimension::Dimensionless, 0.40, {0.0, 0.6, true, false});
     if (s.width < 2.0 * s.powder.d_max)
-      throw CaseError(r.path_of("width"), "must be at least twice the largest diameter (" + std::to_string(s.powder.d_max) + " m)");
+      throw InputError(r.path_of("width"), "must be at least twice the largest diameter (" + std::to_string(s.powder.d_max) + " m)");
     // the settled pile fits in the container only below random close packing
     s.insertion_height = s.pile_volume_factor * s.pile_length * s.pile_length * s.pile_length /
                          (s.deposition.insertion_fraction * s.pile_length * s.width);
@@ -179,7 +179,7 @@ SpreadingCase read_spreading(ObjectReader& root) {
     // tall enough never to be overtopped: above the insertion region
     s.blade_height = r.number("height", Dimension::Length, s.insertion_height + 2.0 * s.powder.d_max, positive());
     if (s.blade_height <= s.insertion_height)
-      throw CaseError(r.path_of("height"), "must exceed the insertion height " + std::to_string(s.insertion_height) + " m, or the pile overtops the blade");
+      throw InputError(r.path_of("height"), "must exceed the insertion height " + std::to_string(s.insertion_height) + " m, or the pile overtops the blade");
     r.finish();
   }
   // travel that lays the whole pile as a layer of mean solid fraction 0.25 over the gap height
@@ -192,7 +192,7 @@ SpreadingCase read_spreading(ObjectReader& root) {
     s.stage_spacing = r.number("stage_spacing", Dimension::Length, expected_travel / (s.stages + 1), positive());
     s.max_travel = r.number("max_travel", Dimension::Length, 2.0 * expected_travel + s.pile_length, positive());
     if (s.max_travel < s.stages * s.stage_spacing)
-      throw CaseError(r.path_of("max_travel"), "must reach the last stage (stages x stage_spacing = " +
+      throw InputError(r.path_of("max_travel"), "must reach the last stage (stages x stage_spacing = " +
                                                    std::to_string(s.stages * s.stage_spacing) + " m)");
     s.stop_after_deposition = r.boolean("stop_after_deposition", false);
     s.comoving_threshold = r.number("comoving_threshold", Dimension::Dimensionless, 0.9, {0.0, 1.0, true, true});

@@ -3,7 +3,7 @@
 
 namespace ff::cases {
 
-// Case type `spreading` (STUDY.md Case 1). Lengths in m; x = 0 is the blade's front face at
+// Case type `spreading` (docs/study.md Case 1). Lengths in m; x = 0 is the blade's front face at
 // the start, the pile fills x in [0, pile_length], y is periodic over `width`, the bed is z = 0.
 struct SpreadingCase {
   CommonSpec common;
@@ -26,7 +26,7 @@ struct SpreadingCase {
 };
 SpreadingCase read_spreading(ObjectReader& root);
 
-// Case type `spreading` (STUDY.md Case 1, docs/case_files.md): pile inserted and settled in the
+// Case type `spreading` (docs/study.md Case 1, docs/case_files.md): pile inserted and settled in the
 // container (stages `inserted`, `deposited`), container walls removed, blade moving at V with
 // gap dg (stages `blade_1`..`blade_N`, `final`) until no particle is ahead of the blade or the
 // maximum travel; run.json records which (`end_reason`).

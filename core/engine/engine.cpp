@@ -82,6 +82,15 @@ std::string format_bound(const model::TimestepBound& b) {
 
 }  // namespace
 
+std::string timestep_refusal(double dt, const model::TimestepBound& bound, bool forced) {
+  if (forced || !(dt > bound.dt_critical)) return "";
+  std::ostringstream s;
+  s << "dt = " << dt << " s is above the stability bound dt_c = " << bound.dt_critical << " s ("
+    << bound.controlling << "); lower it, or set timestep.force = true to run anyway. Bound per mode:"
+    << format_bound(bound);
+  return s.str();
+}
+
 std::vector<model::SpeciesRange> species_ranges(const World& world) {
   std::vector<model::SpeciesRange> ranges;
   const Particles& p = world.particles;
@@ -97,31 +106,31 @@ std::vector<model::SpeciesRange> species_ranges(const World& world) {
   return ranges;
 }
 
-model::TimestepBound timestep_bound(const World& world, const model::Slots& slots) {
+model::TimestepBound timestep_bound(const World& world, const model::Laws& laws) {
   std::vector<model::Material> walls;
   for (const Wall& w : world.walls) {
     model::Material m = world.wall_materials.at(w.material);
     if (!w.adhesion) m.hamaker = 0.0;  // no vdW mode against this wall
     walls.push_back(m);
   }
-  return model::timestep_bound(slots, species_ranges(world), walls);
+  return model::timestep_bound(laws, species_ranges(world), walls);
 }
 
-Engine::Engine(World world, model::Slots slots, EngineOptions options)
-    : world_(std::move(world)), slots_(slots), options_(options) {
+Engine::Engine(World world, model::Laws laws, EngineOptions options)
+    : world_(std::move(world)), laws_(laws), options_(options) {
   setup();
   rebuild();
   check_initial_overlaps();
   forces(0.0, 0.0);
 }
 
-Engine::Engine(World world, model::Slots slots, EngineOptions options, const EngineCheckpoint& resume)
-    : world_(std::move(world)), slots_(slots), options_(options) {
+Engine::Engine(World world, model::Laws laws, EngineOptions options, const EngineCheckpoint& resume)
+    : world_(std::move(world)), laws_(laws), options_(options) {
   setup();
   HistoryMap pairs(resume.pair_history.begin(), resume.pair_history.end());
   HistoryMap walls(resume.wall_history.begin(), resume.wall_history.end());
   rebuild_with(pairs, walls);
-  dissipated_ = resume.dissipated;
+  tally_ = resume.tally;
   steps_ = resume.steps;
   rebuilds_ = resume.rebuilds;
   last_rebuild_step_ = steps_;
@@ -136,7 +145,7 @@ EngineCheckpoint Engine::checkpoint() const {
   // a fixed order, so equal states give equal files
   std::sort(c.pair_history.begin(), c.pair_history.end(), [](auto& a, auto& b) { return a.first < b.first; });
   std::sort(c.wall_history.begin(), c.wall_history.end(), [](auto& a, auto& b) { return a.first < b.first; });
-  c.dissipated = dissipated_;
+  c.tally = tally_;
   c.steps = steps_;
   c.rebuilds = rebuilds_;
   return c;
@@ -145,8 +154,8 @@ EngineCheckpoint Engine::checkpoint() const {
 void Engine::setup() {
   Particles& p = world_.particles;
   species_count_ = int(world_.species.size());
-  if (slots_.profile == model::Profile::yade_viscel && (slots_.rolling || slots_.adhesion))
-    throw std::invalid_argument("model: profile yade_viscel has no rolling resistance and no vdW (set them to none)");
+  if (const char* law = model::viscel_conflict(laws_))
+    throw std::invalid_argument(std::string("model.") + law + ": " + model::kViscelRule);
   if (species_count_ == 0) throw std::invalid_argument("species: at least one species is required");
   for (std::size_t i = 0; i < p.size(); ++i) {
     if (p.species[i] < 0 || p.species[i] >= species_count_)
@@ -159,9 +168,9 @@ void Engine::setup() {
       throw std::invalid_argument("wall " + w.name + ": material index out of range");
 
   for (const auto& a : world_.species)
-    for (const auto& b : world_.species) pair_mix_.push_back(model::mix(a, b, slots_.profile));
+    for (const auto& b : world_.species) pair_mix_.push_back(model::mix(a, b, laws_.profile));
   for (const auto& a : world_.species)
-    for (const auto& w : world_.wall_materials) wall_mix_.push_back(model::mix(a, w, slots_.profile));
+    for (const auto& w : world_.wall_materials) wall_mix_.push_back(model::mix(a, w, laws_.profile));
 
   if (options_.skin <= 0.0) {
     double r_min = INFINITY;
@@ -169,16 +178,10 @@ void Engine::setup() {
     options_.skin = std::isfinite(r_min) ? 0.25 * r_min : 1e-6;
   }
   if (p.size() > 0) {
-    bound_ = ff::timestep_bound(world_, slots_);
+    bound_ = ff::timestep_bound(world_, laws_);
     if (!(options_.dt > 0.0)) throw std::invalid_argument("timestep: dt must be > 0");
-    if (options_.dt > bound_.dt_critical && !options_.force_timestep) {
-      std::ostringstream s;
-      s << "timestep: dt = " << options_.dt << " s is above the stability bound dt_c = "
-        << bound_.dt_critical << " s (" << bound_.controlling
-        << "); lower it, or set timestep.force = true to run anyway. Bound per mode:"
-        << format_bound(bound_);
-      throw std::invalid_argument(s.str());
-    }
+    const std::string refusal = timestep_refusal(options_.dt, bound_, options_.force_timestep);
+    if (!refusal.empty()) throw std::invalid_argument("timestep: " + refusal);
   }
 }
 
@@ -195,7 +198,7 @@ void Engine::check_initial_overlaps() const {
         std::ostringstream s;
         s << "particles: " << p.id[i] << " and " << p.id[j] << " overlap by " << overlap
           << " m, more than the tolerance " << tol << " x the smaller radius";
-        throw std::invalid_argument(s.str());
+        throw OverlapError(s.str(), p.id[i], p.id[j], -1, overlap);
       }
     }
     for (int s = list_.wall_begin[i]; s < list_.wall_begin[i + 1]; ++s) {
@@ -207,7 +210,7 @@ void Engine::check_initial_overlaps() const {
         std::ostringstream m;
         m << "particles: " << p.id[i] << " overlaps wall '" << w.name << "' by "
           << p.radius[i] - dist << " m, more than the tolerance " << tol << " x its radius";
-        throw std::invalid_argument(m.str());
+        throw OverlapError(m.str(), p.id[i], -1, list_.wall_index[s], p.radius[i] - dist);
       }
     }
   }
@@ -251,7 +254,7 @@ void Engine::rebuild_with(const HistoryMap& pair_history, const HistoryMap& wall
   Particles& p = world_.particles;
   for (auto& x : p.x) x = world_.box.wrap(x);
   if (options_.sort_particles && p.size() > 1) {
-    const CellGrid grid(p, world_.box, max_pair_cutoff(p, slots_, options_.skin));
+    const CellGrid grid(p, world_.box, max_pair_cutoff(p, laws_, options_.skin));
     std::vector<std::uint64_t> code(p.size());
     for (std::size_t i = 0; i < p.size(); ++i) code[i] = morton(grid.coordinates(p.x[i]));
     std::vector<int> order(p.size());
@@ -260,7 +263,7 @@ void Engine::rebuild_with(const HistoryMap& pair_history, const HistoryMap& wall
     p.permute(order);
   }
 
-  list_.build(p, world_.box, world_.walls, world_.time, slots_, options_.skin);
+  list_.build(p, world_.box, world_.walls, world_.time, laws_, options_.skin);
   if (!pair_history.empty() || !wall_history.empty()) {
     for (int i = 0; i < int(p.size()); ++i) {
       for (int q = list_.row_begin[i]; q < list_.row_begin[i + 1]; ++q) {
@@ -286,7 +289,6 @@ void Engine::rebuild_with(const HistoryMap& pair_history, const HistoryMap& wall
   partner_load_.assign(list_.pair_count(), PartnerLoad{});
   row_force_.assign(p.size(), Vec3::Zero());
   row_torque_.assign(p.size(), Vec3::Zero());
-  wall_force_.assign(list_.wall_index.size(), Vec3::Zero());
   reference_x_ = p.x;
   reference_wall_shift_.clear();
   for (const Wall& w : world_.walls) reference_wall_shift_.push_back(w.motion.displacement(world_.time));
@@ -308,7 +310,7 @@ void Engine::compute_forces(double history_dt, double kick) {
   const Vec3 gravity = world_.gravity;
   const int species = species_count_;
   const int wall_materials = int(world_.wall_materials.size());
-  if constexpr (kE) block_tally_.assign(2 * blocks, DissipationTally{});
+  if constexpr (kE) block_tally_.assign(2 * blocks, EnergyTally{});
   auto& history = list_.history;
   auto& wall_history = list_.wall_history;
 
@@ -332,7 +334,7 @@ void Engine::compute_forces(double history_dt, double kick) {
     model::ContactHistory* const pair_history = history.data();
     PartnerLoad* const partner_load = partner_load_.data();
     for (int b = block_begin; b < block_end; ++b) {
-      DissipationTally tally;
+      EnergyTally tally;
       const int end = std::min(n, (b + 1) * kBlock);
       for (int i = b * kBlock; i < end; ++i) {
         const Vec3 xi = x[i];
@@ -380,10 +382,7 @@ void Engine::compute_forces(double history_dt, double kick) {
           row_force -= out.force_on_b;
           row_torque += out.rolling_moment - lever_i * shear_moment;
           if constexpr (kE) {
-            tally.normal_dashpot += out.normal_dashpot;
-            tally.shear_dashpot += out.shear_dashpot;
-            tally.sliding += out.sliding;
-            tally.rolling += out.rolling_slip;
+            tally.add_dissipation(out);
           }
         }
         row_force_[i] = row_force;
@@ -394,7 +393,7 @@ void Engine::compute_forces(double history_dt, double kick) {
 
 #pragma omp barrier
     for (int b = block_begin; b < block_end; ++b) {
-      DissipationTally tally;
+      EnergyTally tally;
       const int end = std::min(n, (b + 1) * kBlock);
       for (int k = b * kBlock; k < end; ++k) {
         Vec3 f = p.mass[k] * gravity + row_force_[k];
@@ -414,7 +413,6 @@ void Engine::compute_forces(double history_dt, double kick) {
               dist > rk + (adhesive ? model::vdw_range(rk) : 0.0) ||
               (!adhesive && dist >= rk)) {
             wall_history[s] = model::ContactHistory{};
-            wall_force_[s].setZero();
             continue;
           }
           const double overlap = rk - dist;
@@ -440,12 +438,8 @@ void Engine::compute_forces(double history_dt, double kick) {
                        : model::evaluate_contact<kN, kT, kR, false, kC>(c, g, wall_history[s], history_dt);
           f += out.force_on_b;
           t += -out.rolling_moment - lever * nrm.cross(out.shear);
-          wall_force_[s] = -out.force_on_b;
           if constexpr (kE) {
-            tally.normal_dashpot += out.normal_dashpot;
-            tally.shear_dashpot += out.shear_dashpot;
-            tally.sliding += out.sliding;
-            tally.rolling += out.rolling_slip;
+            tally.add_dissipation(out);
             tally.wall_work += out.force_on_b.dot(v_wall) * history_dt;
           }
         }
@@ -458,11 +452,11 @@ void Engine::compute_forces(double history_dt, double kick) {
     }
   }
   if constexpr (kE)
-    for (const auto& t : block_tally_) dissipated_.add(t);
+    for (const auto& t : block_tally_) tally_.add(t);
 }
 
 void Engine::forces(double history_dt, double kick) {
-  // Compile-time composition of the slots: one instantiation per combination.
+  // Compile-time composition of the laws: one instantiation per combination.
   using Fn = void (Engine::*)(double, double);
   static const Fn table[32] = {
 #define FF_ENTRY(i) &Engine::compute_forces<bool(i & 1), bool(i & 2), bool(i & 4), bool(i & 8), bool(i & 16), false>
@@ -482,13 +476,13 @@ void Engine::forces(double history_dt, double kick) {
       FF_VISCEL(4), FF_VISCEL(5), FF_VISCEL(6), FF_VISCEL(7),
 #undef FF_VISCEL
   };
-  if (slots_.profile == model::Profile::yade_viscel) {
-    const int v = int(slots_.normal) | int(slots_.tangential) << 1 | int(options_.track_energy) << 2;
+  if (laws_.profile == model::Profile::yade_viscel) {
+    const int v = int(laws_.normal) | int(laws_.tangential) << 1 | int(options_.track_energy) << 2;
     (this->*viscel_table[v])(history_dt, kick);
     return;
   }
-  const int index = int(slots_.normal) | int(slots_.tangential) << 1 | int(slots_.rolling) << 2 |
-                    int(slots_.adhesion) << 3 | int(options_.track_energy) << 4;
+  const int index = int(laws_.normal) | int(laws_.tangential) << 1 | int(laws_.rolling) << 2 |
+                    int(laws_.adhesion) << 3 | int(options_.track_energy) << 4;
   (this->*table[index])(history_dt, kick);
 }
 
@@ -536,7 +530,7 @@ EnergyLedger Engine::energy() const {
       const double overlap = p.radius[i] + p.radius[j] - dist;
       const auto c = model::coefficients(pair_mix_[p.species[i] * species_count_ + p.species[j]],
                                          list_.constants[q]);
-      if (overlap > 0.0 || slots_.adhesion) add(model::contact_energy(slots_, c, overlap, list_.history[q]));
+      if (overlap > 0.0 || laws_.adhesion) add(model::contact_energy(laws_, c, overlap, list_.history[q]));
     }
     for (int s = list_.wall_begin[i]; s < list_.wall_begin[i + 1]; ++s) {
       const Wall& w = world_.walls[list_.wall_index[s]];
@@ -545,23 +539,17 @@ EnergyLedger Engine::energy() const {
       if (!w.active || !w.surface_distance(p.x[i], world_.time, nrm, dist)) continue;
       const auto c = model::wall_coefficients(
           wall_mix_[p.species[i] * int(world_.wall_materials.size()) + w.material], p.radius[i], p.mass[i]);
-      model::Slots s_wall = slots_;
-      s_wall.adhesion = slots_.adhesion && w.adhesion;
+      model::Laws s_wall = laws_;
+      s_wall.adhesion = laws_.adhesion && w.adhesion;
       add(model::contact_energy(s_wall, c, p.radius[i] - dist, list_.wall_history[s]));
     }
   }
-  e.dissipated_normal_dashpot = dissipated_.normal_dashpot;
-  e.dissipated_shear_dashpot = dissipated_.shear_dashpot;
-  e.dissipated_sliding = dissipated_.sliding;
-  e.dissipated_rolling = dissipated_.rolling;
-  e.wall_work = dissipated_.wall_work;
+  e.dissipated_normal_dashpot = tally_.normal_dashpot;
+  e.dissipated_shear_dashpot = tally_.shear_dashpot;
+  e.dissipated_sliding = tally_.sliding;
+  e.dissipated_rolling = tally_.rolling;
+  e.wall_work = tally_.wall_work;
   return e;
-}
-
-std::vector<Vec3> Engine::wall_forces() const {
-  std::vector<Vec3> out(world_.walls.size(), Vec3::Zero());
-  for (std::size_t s = 0; s < list_.wall_index.size(); ++s) out[list_.wall_index[s]] += wall_force_[s];
-  return out;
 }
 
 }  // namespace ff

@@ -1,6 +1,7 @@
 #pragma once
 #include <unordered_map>
 #include <cstdint>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -21,19 +22,32 @@ struct EngineOptions {
   double overlap_tolerance = 0.01; // allowed initial overlap, fraction of the smaller radius
 };
 
+// An initial overlap beyond EngineOptions::overlap_tolerance: particle `a` (by id) overlaps
+// particle `b` (by id), or wall index `wall` when b < 0. Lets a caller name its own input.
+struct OverlapError : std::invalid_argument {
+  OverlapError(const std::string& what, std::int64_t a, std::int64_t b, int wall, double overlap)
+      : std::invalid_argument(what), a(a), b(b), wall(wall), overlap(overlap) {}
+  std::int64_t a, b;
+  int wall;
+  double overlap;  // m
+};
+
 // Radius range of each species present, for the timestep bound.
 std::vector<model::SpeciesRange> species_ranges(const World& world);
-model::TimestepBound timestep_bound(const World& world, const model::Slots& slots);
+model::TimestepBound timestep_bound(const World& world, const model::Laws& laws);
+// Why `dt` may not run under `bound` ("" when it may: at or below the bound, or `forced`). The
+// one check and message of the engine, the case runners and `fineflow case`.
+std::string timestep_refusal(double dt, const model::TimestepBound& bound, bool forced);
 
 // The step: forces over the Verlet list, velocity Verlet for translation and rotation, the
 // energy ledger. Deterministic at any thread count: each pair's force is computed once into its
 // own slot and every particle sums its slots in a fixed order.
 class Engine {
  public:
-  Engine(World world, model::Slots slots, EngineOptions options);
+  Engine(World world, model::Laws laws, EngineOptions options);
   // Continues from a checkpoint: the World's forces are taken as they are (no priming) and no
   // overlap check is made (a settled pile is legitimately overlapped).
-  Engine(World world, model::Slots slots, EngineOptions options, const EngineCheckpoint& resume);
+  Engine(World world, model::Laws laws, EngineOptions options, const EngineCheckpoint& resume);
 
   void step();
   void run(std::int64_t steps);
@@ -44,7 +58,7 @@ class Engine {
   double dt() const { return options_.dt; }
   std::int64_t steps() const { return steps_; }
   std::int64_t rebuilds() const { return rebuilds_; }
-  const model::Slots& slots() const { return slots_; }
+  const model::Laws& laws() const { return laws_; }
   const model::TimestepBound& bound() const { return bound_; }
   const NeighbourList& neighbours() const { return list_; }
 
@@ -52,8 +66,6 @@ class Engine {
   int index_of(std::int64_t id) const;
   // Stored energies now plus the accumulated dissipation and wall work.
   EnergyLedger energy() const;
-  // Net force each wall receives from the particles at the last force evaluation.
-  std::vector<Vec3> wall_forces() const;
   // Call after changing walls (activation, motion) so the wall candidate lists are rebuilt.
   void walls_changed() { rebuild_pending_ = true; }
   // True when the last step rebuilt the neighbour list: the moments a checkpoint is exact.
@@ -76,7 +88,7 @@ class Engine {
   double max_wall_displacement() const;
 
   World world_;
-  model::Slots slots_;
+  model::Laws laws_;
   EngineOptions options_;
   model::TimestepBound bound_;
   NeighbourList list_;
@@ -89,11 +101,11 @@ class Engine {
     Vec3 force = Vec3::Zero(), torque = Vec3::Zero();
   };
   std::vector<PartnerLoad> partner_load_;
-  std::vector<Vec3> row_force_, row_torque_, wall_force_;
+  std::vector<Vec3> row_force_, row_torque_;
   std::vector<Vec3> reference_x_;
   std::vector<Vec3> reference_wall_shift_;
-  std::vector<DissipationTally> block_tally_;
-  DissipationTally dissipated_;
+  std::vector<EnergyTally> block_tally_;
+  EnergyTally tally_;
   std::int64_t steps_ = 0, rebuilds_ = 0, last_rebuild_step_ = -1;
   bool rebuild_pending_ = false;
   double max_displacement_ = 0.0;

@@ -64,8 +64,8 @@ void write_checkpoint(const std::string& file, const Checkpoint& c) {
   const EngineCheckpoint& e = c.engine;
   j["engine"] = {{"steps", e.steps},
                  {"rebuilds", e.rebuilds},
-                 {"dissipated", {e.dissipated.normal_dashpot, e.dissipated.shear_dashpot, e.dissipated.sliding,
-                                 e.dissipated.rolling, e.dissipated.wall_work}},
+                 {"dissipated", {e.tally.normal_dashpot, e.tally.shear_dashpot, e.tally.sliding,
+                                 e.tally.rolling, e.tally.wall_work}},
                  {"pair_history", history_json(e.pair_history)},
                  {"wall_history", history_json(e.wall_history)}};
   const std::string partial = file + ".partial";
@@ -81,16 +81,16 @@ Checkpoint read_checkpoint(const std::string& file, const std::string& expected_
   const json j = load_json_file(file);
   Checkpoint c;
   try {
-    if (j.value("format", "") != "fineflow-checkpoint") throw CaseError(file, "not a fineflow checkpoint");
+    if (j.value("format", "") != "fineflow-checkpoint") throw InputError(file, "not a fineflow checkpoint");
     if (j.value("version", -1) != kCheckpointVersion)
-      throw CaseError(file, "checkpoint version " + j.value("version", json(nullptr)).dump() +
+      throw InputError(file, "checkpoint version " + j.value("version", json(nullptr)).dump() +
                                 " is not supported (this build reads version " + std::to_string(kCheckpointVersion) + ")");
     c.case_id = j.at("case_id").get<std::string>();
     if (c.case_id != expected_case_id)
-      throw CaseError(file, "belongs to case " + c.case_id + ", not to this run folder's case " + expected_case_id);
+      throw InputError(file, "belongs to case " + c.case_id + ", not to this run folder's case " + expected_case_id);
     c.code_commit = j.at("code_commit").get<std::string>();
     if (c.code_commit != FINEFLOW_GIT_COMMIT)
-      throw CaseError(file, "was written by code " + c.code_commit + ", this build is " + FINEFLOW_GIT_COMMIT +
+      throw InputError(file, "was written by code " + c.code_commit + ", this build is " + FINEFLOW_GIT_COMMIT +
                                 "; a resumed run is exact only with the same code: rerun the case instead");
     c.runner = j.at("runner");
     c.stages = j.at("stages").get<std::vector<std::string>>();
@@ -98,10 +98,10 @@ Checkpoint read_checkpoint(const std::string& file, const std::string& expected_
     world.time = j.at("time").get<double>();
     world.gravity = vec(j.at("gravity"));
     const json& walls = j.at("walls");
-    if (walls.size() != world.walls.size()) throw CaseError(file, "holds " + std::to_string(walls.size()) + " walls, the case has " + std::to_string(world.walls.size()));
+    if (walls.size() != world.walls.size()) throw InputError(file, "holds " + std::to_string(walls.size()) + " walls, the case has " + std::to_string(world.walls.size()));
     for (std::size_t k = 0; k < walls.size(); ++k) {
       Wall& w = world.walls[k];
-      if (walls[k].at("name").get<std::string>() != w.name) throw CaseError(file, "wall " + std::to_string(k) + " is not " + w.name);
+      if (walls[k].at("name").get<std::string>() != w.name) throw InputError(file, "wall " + std::to_string(k) + " is not " + w.name);
       w.active = walls[k].at("active").get<bool>();
       w.motion.velocity = vec(walls[k].at("velocity"));
       w.motion.start = walls[k].at("start").get<double>();
@@ -118,21 +118,21 @@ Checkpoint read_checkpoint(const std::string& file, const std::string& expected_
     for (const auto& [name, field] : {std::pair{"x", &p.x}, {"v", &p.v}, {"w", &p.w}, {"f", &p.f}, {"t", &p.t}}) {
       field->clear();
       for (const auto& e : jp.at(name)) field->push_back(vec(e));
-      if (field->size() != p.id.size()) throw CaseError(file, std::string("particles.") + name + " has the wrong length");
+      if (field->size() != p.id.size()) throw InputError(file, std::string("particles.") + name + " has the wrong length");
     }
     for (auto* v : {&p.radius, &p.mass, &p.inv_mass, &p.inv_inertia})
-      if (v->size() != p.id.size()) throw CaseError(file, "particle arrays differ in length");
-    if (p.species.size() != p.id.size()) throw CaseError(file, "particle arrays differ in length");
+      if (v->size() != p.id.size()) throw InputError(file, "particle arrays differ in length");
+    if (p.species.size() != p.id.size()) throw InputError(file, "particle arrays differ in length");
     const json& e = j.at("engine");
     c.engine.steps = e.at("steps").get<std::int64_t>();
     c.engine.rebuilds = e.at("rebuilds").get<std::int64_t>();
     const auto d = e.at("dissipated").get<std::vector<double>>();
-    if (d.size() != 5) throw CaseError(file, "engine.dissipated must hold 5 values");
-    c.engine.dissipated = {d[0], d[1], d[2], d[3], d[4]};
+    if (d.size() != 5) throw InputError(file, "engine.dissipated must hold 5 values");
+    c.engine.tally = {d[0], d[1], d[2], d[3], d[4]};
     c.engine.pair_history = history_of(e.at("pair_history"));
     c.engine.wall_history = history_of(e.at("wall_history"));
   } catch (const json::exception& ex) {
-    throw CaseError(file, std::string("corrupt checkpoint: ") + ex.what());
+    throw InputError(file, std::string("corrupt checkpoint: ") + ex.what());
   }
   c.world = std::move(world);
   return c;

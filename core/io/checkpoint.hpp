@@ -30,7 +30,7 @@ struct Checkpoint {
 void write_checkpoint(const std::string& file, const Checkpoint& c);
 // Reads a checkpoint and overlays its dynamic state on `world` (the case's initial world, which
 // supplies species, materials, wall geometry and the box). A corrupt file, another version or
-// a checkpoint of another case is refused with a CaseError naming the file and the mismatch.
+// a checkpoint of another case is refused with an InputError naming the file and the mismatch.
 Checkpoint read_checkpoint(const std::string& file, const std::string& expected_case_id, World world);
 
 // Writes the run's checkpoint at most every `interval_seconds` of wall time (and, for tests,

@@ -22,7 +22,7 @@ bool Range::contains(double v) const {
 
 ObjectReader::ObjectReader(const json& object, std::string path, json& canonical)
     : object_(object), path_(std::move(path)), canonical_(canonical) {
-  if (!object_.is_object()) throw CaseError(path_, "must be an object");
+  if (!object_.is_object()) throw InputError(path_, "must be an object");
   if (!canonical_.is_object()) canonical_ = json::object();
 }
 
@@ -34,10 +34,10 @@ double ObjectReader::scalar(const json& value, const std::string& path, Dimensio
     try {
       return parse_quantity(value.get<std::string>(), d);
     } catch (const std::invalid_argument& e) {
-      throw CaseError(path, e.what());
+      throw InputError(path, e.what());
     }
   }
-  throw CaseError(path, std::string("must be a number (SI) or a string with a unit of ") +
+  throw InputError(path, std::string("must be a number (SI) or a string with a unit of ") +
                             dimension_name(d) + " (" + allowed_units(d) + ")");
 }
 
@@ -46,16 +46,16 @@ double ObjectReader::number(const std::string& key, Dimension d, std::optional<d
   read_.insert(key);
   double v;
   if (!has(key)) {
-    if (!fallback) throw CaseError(path_of(key), std::string("is required (") + dimension_name(d) + ")");
+    if (!fallback) throw InputError(path_of(key), std::string("is required (") + dimension_name(d) + ")");
     v = *fallback;
   } else {
     v = scalar(get(key), path_of(key), d);
   }
-  if (!std::isfinite(v)) throw CaseError(path_of(key), "must be finite");
+  if (!std::isfinite(v)) throw InputError(path_of(key), "must be finite");
   if (!range.contains(v)) {
     std::ostringstream s;
     s << "is " << v << ", allowed " << range.describe() << " (SI units)";
-    throw CaseError(path_of(key), s.str());
+    throw InputError(path_of(key), s.str());
   }
   canonical_[key] = v;
   return v;
@@ -65,15 +65,15 @@ Vec3 ObjectReader::vector(const std::string& key, Dimension d, std::optional<Vec
   read_.insert(key);
   Vec3 v;
   if (!has(key)) {
-    if (!fallback) throw CaseError(path_of(key), "is required (an array of 3 values)");
+    if (!fallback) throw InputError(path_of(key), "is required (an array of 3 values)");
     v = *fallback;
   } else {
     const json& a = get(key);
-    if (!a.is_array() || a.size() != 3) throw CaseError(path_of(key), "must be an array of 3 values");
+    if (!a.is_array() || a.size() != 3) throw InputError(path_of(key), "must be an array of 3 values");
     for (int k = 0; k < 3; ++k) v[k] = scalar(a[k], path_of(key) + "[" + std::to_string(k) + "]", d);
   }
   for (int k = 0; k < 3; ++k)
-    if (!std::isfinite(v[k])) throw CaseError(path_of(key), "must be finite");
+    if (!std::isfinite(v[k])) throw InputError(path_of(key), "must be finite");
   canonical_[key] = {v[0], v[1], v[2]};
   return v;
 }
@@ -83,15 +83,15 @@ std::int64_t ObjectReader::integer(const std::string& key, std::optional<std::in
   read_.insert(key);
   std::int64_t v;
   if (!has(key)) {
-    if (!fallback) throw CaseError(path_of(key), "is required (an integer)");
+    if (!fallback) throw InputError(path_of(key), "is required (an integer)");
     v = *fallback;
   } else {
     const json& value = get(key);
-    if (!value.is_number_integer()) throw CaseError(path_of(key), "must be an integer");
+    if (!value.is_number_integer()) throw InputError(path_of(key), "must be an integer");
     v = value.get<std::int64_t>();
   }
   if (!range.contains(double(v)))
-    throw CaseError(path_of(key), "is " + std::to_string(v) + ", allowed " + range.describe());
+    throw InputError(path_of(key), "is " + std::to_string(v) + ", allowed " + range.describe());
   canonical_[key] = v;
   return v;
 }
@@ -100,10 +100,10 @@ bool ObjectReader::boolean(const std::string& key, std::optional<bool> fallback)
   read_.insert(key);
   bool v;
   if (!has(key)) {
-    if (!fallback) throw CaseError(path_of(key), "is required (true or false)");
+    if (!fallback) throw InputError(path_of(key), "is required (true or false)");
     v = *fallback;
   } else {
-    if (!get(key).is_boolean()) throw CaseError(path_of(key), "must be true or false");
+    if (!get(key).is_boolean()) throw InputError(path_of(key), "must be true or false");
     v = get(key).get<bool>();
   }
   canonical_[key] = v;
@@ -115,16 +115,16 @@ std::string ObjectReader::text(const std::string& key, std::optional<std::string
   read_.insert(key);
   std::string v;
   if (!has(key)) {
-    if (!fallback) throw CaseError(path_of(key), "is required (a string)");
+    if (!fallback) throw InputError(path_of(key), "is required (a string)");
     v = *fallback;
   } else {
-    if (!get(key).is_string()) throw CaseError(path_of(key), "must be a string");
+    if (!get(key).is_string()) throw InputError(path_of(key), "must be a string");
     v = get(key).get<std::string>();
   }
   if (!allowed.empty() && std::find(allowed.begin(), allowed.end(), v) == allowed.end()) {
     std::string list;
     for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + ("\"" + a + "\"");
-    throw CaseError(path_of(key), "is \"" + v + "\", allowed: " + list);
+    throw InputError(path_of(key), "is \"" + v + "\", allowed: " + list);
   }
   canonical_[key] = v;
   return v;
@@ -135,9 +135,9 @@ std::array<bool, 3> ObjectReader::flags3(const std::string& key, std::array<bool
   std::array<bool, 3> v = fallback;
   if (has(key)) {
     const json& a = get(key);
-    if (!a.is_array() || a.size() != 3) throw CaseError(path_of(key), "must be an array of 3 booleans");
+    if (!a.is_array() || a.size() != 3) throw InputError(path_of(key), "must be an array of 3 booleans");
     for (int k = 0; k < 3; ++k) {
-      if (!a[k].is_boolean()) throw CaseError(path_of(key) + "[" + std::to_string(k) + "]", "must be true or false");
+      if (!a[k].is_boolean()) throw InputError(path_of(key) + "[" + std::to_string(k) + "]", "must be true or false");
       v[k] = a[k].get<bool>();
     }
   }
@@ -148,20 +148,20 @@ std::array<bool, 3> ObjectReader::flags3(const std::string& key, std::array<bool
 const json* ObjectReader::object(const std::string& key, bool required) {
   read_.insert(key);
   if (!has(key)) {
-    if (required) throw CaseError(path_of(key), "is required (an object)");
+    if (required) throw InputError(path_of(key), "is required (an object)");
     return nullptr;
   }
-  if (!get(key).is_object()) throw CaseError(path_of(key), "must be an object");
+  if (!get(key).is_object()) throw InputError(path_of(key), "must be an object");
   return &get(key);
 }
 
 const json* ObjectReader::array(const std::string& key, bool required) {
   read_.insert(key);
   if (!has(key)) {
-    if (required) throw CaseError(path_of(key), "is required (an array)");
+    if (required) throw InputError(path_of(key), "is required (an array)");
     return nullptr;
   }
-  if (!get(key).is_array()) throw CaseError(path_of(key), "must be an array");
+  if (!get(key).is_array()) throw InputError(path_of(key), "must be an array");
   return &get(key);
 }
 
@@ -170,17 +170,17 @@ void ObjectReader::finish() const {
     if (!read_.count(it.key())) {
       std::string known;
       for (const auto& k : read_) known += (known.empty() ? "" : ", ") + k;
-      throw CaseError(path_of(it.key()), "unknown key (allowed here: " + known + ")");
+      throw InputError(path_of(it.key()), "unknown key (allowed here: " + known + ")");
     }
 }
 
 json load_json_file(const std::string& file) {
   std::ifstream in(file);
-  if (!in) throw CaseError(file, "cannot open the file");
+  if (!in) throw InputError(file, "cannot open the file");
   try {
     return json::parse(in);
   } catch (const json::parse_error& e) {
-    throw CaseError(file, std::string("is not valid JSON: ") + e.what());
+    throw InputError(file, std::string("is not valid JSON: ") + e.what());
   }
 }
 

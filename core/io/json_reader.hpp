@@ -13,15 +13,17 @@ namespace ff::io {
 
 using nlohmann::json;
 
-// A case-file error: names the JSON path and what is allowed.
-class CaseError : public std::runtime_error {
+// Bad input (a case file, snapshot, checkpoint, run.json, the results database): names where,
+// the file and/or the JSON path ("case.json: $.blade.gap"), and what is allowed.
+class InputError : public std::runtime_error {
  public:
-  CaseError(const std::string& path, const std::string& what)
-      : std::runtime_error(path + ": " + what), path_(path) {}
+  InputError(const std::string& path, const std::string& what)
+      : std::runtime_error(path + ": " + what), path_(path), reason_(what) {}
   const std::string& path() const { return path_; }
+  const std::string& reason() const { return reason_; }
 
  private:
-  std::string path_;
+  std::string path_, reason_;
 };
 
 struct Range {
@@ -72,7 +74,7 @@ class ObjectReader {
   std::set<std::string> read_;
 };
 
-// Parses a file as JSON; a missing or malformed file is a CaseError naming it.
+// Parses a file as JSON; a missing or malformed file is an InputError naming it.
 json load_json_file(const std::string& file);
 
 }  // namespace ff::io

@@ -25,7 +25,7 @@ RunFolder::RunFolder(std::string dir, bool vtk, std::int64_t resume_step, const 
   std::vector<std::string> kept;
   {
     std::ifstream in(file);
-    if (!in) throw CaseError(file, "cannot read the series of the run being resumed");
+    if (!in) throw InputError(file, "cannot read the series of the run being resumed");
     std::string line;
     while (std::getline(in, line)) {
       if (kept.empty()) { kept.push_back(line); continue; }  // the header

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <numeric>
 #include <sstream>
+#include "core/model/sphere.hpp"
 
 namespace ff::io {
 
@@ -87,23 +88,23 @@ void write_snapshot(const std::string& file, const Snapshot& s) {
 
 Snapshot read_snapshot(const std::string& file) {
   std::ifstream in(file);
-  if (!in) throw CaseError(file, "cannot open the snapshot");
+  if (!in) throw InputError(file, "cannot open the snapshot");
   Snapshot s;
   std::string line;
   const std::string magic = "# fineflow-snapshot ";
   if (!std::getline(in, line) || line.rfind(magic, 0) != 0)
-    throw CaseError(file, "not a fineflow snapshot (line 1 must start with '" + magic + "')");
+    throw InputError(file, "not a fineflow snapshot (line 1 must start with '" + magic + "')");
   try {
     s.header = json::parse(line.substr(magic.size()));
   } catch (const json::parse_error& e) {
-    throw CaseError(file, std::string("corrupt snapshot header: ") + e.what());
+    throw InputError(file, std::string("corrupt snapshot header: ") + e.what());
   }
   if (!s.header.contains("version") || !s.header["version"].is_number_integer() ||
       s.header["version"].get<int>() != kSnapshotVersion)
-    throw CaseError(file, "snapshot version " + (s.header.contains("version") ? s.header["version"].dump() : "missing") +
+    throw InputError(file, "snapshot version " + (s.header.contains("version") ? s.header["version"].dump() : "missing") +
                               " is not supported (this build reads version " + std::to_string(kSnapshotVersion) + ")");
   if (!std::getline(in, line) || line != kColumns)
-    throw CaseError(file, std::string("line 2 must be the column names ") + kColumns);
+    throw InputError(file, std::string("line 2 must be the column names ") + kColumns);
   int row = 2;
   while (std::getline(in, line)) {
     ++row;
@@ -113,7 +114,7 @@ Snapshot read_snapshot(const std::string& file) {
     const int n = std::sscanf(line.c_str(), "%lld,%d,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf", &id,
                               &p.species, &p.radius, &p.mass, &p.x[0], &p.x[1], &p.x[2], &p.v[0],
                               &p.v[1], &p.v[2], &p.w[0], &p.w[1], &p.w[2]);
-    if (n != 13) throw CaseError(file + ":" + std::to_string(row), "expected 13 comma-separated values");
+    if (n != 13) throw InputError(file + ":" + std::to_string(row), "expected 13 comma-separated values");
     p.id = id;
     s.particles.push_back(p);
   }
@@ -123,7 +124,7 @@ Snapshot read_snapshot(const std::string& file) {
 World snapshot_world(const Snapshot& snapshot, const std::string& file) {
   const json& h = snapshot.header;
   auto vec3 = [&](const json& j, const std::string& what) {
-    if (!j.is_array() || j.size() != 3) throw CaseError(file, what + " must be an array of 3 numbers");
+    if (!j.is_array() || j.size() != 3) throw InputError(file, what + " must be an array of 3 numbers");
     return Vec3(j.at(0).get<double>(), j.at(1).get<double>(), j.at(2).get<double>());
   };
   World w;
@@ -157,15 +158,15 @@ World snapshot_world(const Snapshot& snapshot, const std::string& file) {
         wall.radius = j.at("radius").get<double>();
         wall.height = j.at("height").get<double>();
       } else {
-        throw CaseError(file, "wall '" + wall.name + "': unknown type '" + type + "'");
+        throw InputError(file, "wall '" + wall.name + "': unknown type '" + type + "'");
       }
       w.walls.push_back(wall);
     }
   } catch (const json::exception& e) {
-    throw CaseError(file, std::string("snapshot header: ") + e.what());
+    throw InputError(file, std::string("snapshot header: ") + e.what());
   }
   for (const SnapshotParticle& p : snapshot.particles) {
-    const double volume = 4.0 / 3.0 * std::numbers::pi * p.radius * p.radius * p.radius;
+    const double volume = model::sphere_volume(p.radius);
     w.particles.add(p.id, p.species, p.radius, p.mass / volume, p.x, p.v, p.w);
   }
   return w;

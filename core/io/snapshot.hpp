@@ -29,7 +29,7 @@ json snapshot_header(const World& world, const std::string& stage, std::int64_t 
 std::vector<SnapshotParticle> snapshot_rows(const World& world);
 
 void write_snapshot(const std::string& file, const Snapshot& snapshot);
-// Reads and checks a snapshot; a corrupt file or unknown version is a CaseError naming it.
+// Reads and checks a snapshot; a corrupt file or unknown version is an InputError naming it.
 Snapshot read_snapshot(const std::string& file);
 
 // The state a snapshot shows, as a World for output (VTK): particles, box, species names, and the

@@ -7,7 +7,7 @@
 namespace ff::metrics {
 
 // A particle adheres to the plate when its surface gap is within the vdW range zmax = R / 4
-// (STUDY.md Case 3; the plate is a particle of infinite radius, Req = R).
+// (docs/study.md Case 3; the plate is a particle of infinite radius, Req = R).
 std::vector<char> adhered_to(const Particles& p, const Wall& plate);
 
 // Escape test: the bracket of the critical radius from (radius, adhered) results of every round:

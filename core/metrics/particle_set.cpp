@@ -4,21 +4,22 @@
 #include <numbers>
 
 #include "core/search/neighbour_list.hpp"
+#include "core/model/sphere.hpp"
 
 namespace ff::metrics {
 
 namespace {
 Vec3 vec3(const io::json& j, const std::string& path) {
   if (!j.is_array() || j.size() != 3 || !j[0].is_number() || !j[1].is_number() || !j[2].is_number())
-    throw io::CaseError(path, "must be an array of 3 numbers");
+    throw io::InputError(path, "must be an array of 3 numbers");
   return Vec3(j[0].get<double>(), j[1].get<double>(), j[2].get<double>());
 }
 double number(const io::json& j, const std::string& key, const std::string& path) {
-  if (!j.contains(key) || !j[key].is_number()) throw io::CaseError(path + "." + key, "must be a number");
+  if (!j.contains(key) || !j[key].is_number()) throw io::InputError(path + "." + key, "must be a number");
   return j[key].get<double>();
 }
 const io::json& member(const io::json& j, const std::string& key, const std::string& path) {
-  if (!j.is_object() || !j.contains(key)) throw io::CaseError(path + "." + key, "is missing");
+  if (!j.is_object() || !j.contains(key)) throw io::InputError(path + "." + key, "is missing");
   return j[key];
 }
 }  // namespace
@@ -26,7 +27,7 @@ const io::json& member(const io::json& j, const std::string& key, const std::str
 Particles particles_from_snapshot(const io::Snapshot& s) {
   Particles p;
   for (const io::SnapshotParticle& r : s.particles) {
-    const double volume = 4.0 / 3.0 * std::numbers::pi * r.radius * r.radius * r.radius;
+    const double volume = model::sphere_volume(r.radius);
     p.add(r.id, r.species, r.radius, r.mass / volume, r.x, r.v, r.w);
     p.mass.back() = r.mass;  // exact, not recomputed from the density
   }
@@ -40,12 +41,12 @@ PeriodicBox box_from_header(const io::json& header, const std::string& where) {
   box.hi = vec3(member(b, "hi", where + " header.box"), where + " header.box.hi");
   const io::json& flags = member(b, "periodic", where + " header.box");
   if (!flags.is_array() || flags.size() != 3)
-    throw io::CaseError(where + " header.box.periodic", "must be an array of 3 booleans");
+    throw io::InputError(where + " header.box.periodic", "must be an array of 3 booleans");
   for (int k = 0; k < 3; ++k) {
-    if (!flags[k].is_boolean()) throw io::CaseError(where + " header.box.periodic", "must be an array of 3 booleans");
+    if (!flags[k].is_boolean()) throw io::InputError(where + " header.box.periodic", "must be an array of 3 booleans");
     box.periodic[k] = flags[k].get<bool>();
     if (box.periodic[k] && !(box.hi[k] > box.lo[k]))
-      throw io::CaseError(where + " header.box", "a periodic axis needs hi > lo");
+      throw io::InputError(where + " header.box", "a periodic axis needs hi > lo");
   }
   return box;
 }
@@ -53,21 +54,21 @@ PeriodicBox box_from_header(const io::json& header, const std::string& where) {
 std::vector<Wall> walls_from_header(const io::json& header, const std::string& where) {
   std::vector<Wall> walls;
   const io::json& list = member(header, "walls", where + " header");
-  if (!list.is_array()) throw io::CaseError(where + " header.walls", "must be an array");
+  if (!list.is_array()) throw io::InputError(where + " header.walls", "must be an array");
   for (std::size_t i = 0; i < list.size(); ++i) {
     const io::json& j = list[i];
     const std::string path = where + " header.walls[" + std::to_string(i) + "]";
     Wall w;
     const io::json& name = member(j, "name", path);
     const io::json& type = member(j, "type", path);
-    if (!name.is_string() || !type.is_string()) throw io::CaseError(path, "name and type must be strings");
+    if (!name.is_string() || !type.is_string()) throw io::InputError(path, "name and type must be strings");
     w.name = name.get<std::string>();
     const std::string t = type.get<std::string>();
     if (t == "plane") {
       w.type = WallType::Plane;
       w.point = vec3(member(j, "point", path), path + ".point");
       w.normal = vec3(member(j, "normal", path), path + ".normal");
-      if (!(w.normal.norm() > 0.0)) throw io::CaseError(path + ".normal", "must be non-zero");
+      if (!(w.normal.norm() > 0.0)) throw io::InputError(path + ".normal", "must be non-zero");
       w.normal.normalize();
     } else if (t == "box") {
       w.type = WallType::Box;
@@ -79,9 +80,9 @@ std::vector<Wall> walls_from_header(const io::json& header, const std::string& w
       w.radius = number(j, "radius", path);
       w.height = number(j, "height", path);
     } else {
-      throw io::CaseError(path + ".type", "is \"" + t + "\", allowed plane, box, cylinder");
+      throw io::InputError(path + ".type", "is \"" + t + "\", allowed plane, box, cylinder");
     }
-    if (j.contains("active") && !j["active"].is_boolean()) throw io::CaseError(path + ".active", "must be true or false");
+    if (j.contains("active") && !j["active"].is_boolean()) throw io::InputError(path + ".active", "must be true or false");
     w.active = !j.contains("active") || j["active"].get<bool>();
     walls.push_back(w);
   }
@@ -99,10 +100,10 @@ std::vector<ClosePair> close_pairs(const Particles& p, const PeriodicBox& box) {
   // Req/4; a skin of a part in 1e9 of the smallest radius keeps pairs exactly at zmax.
   double r_min = 0.0;
   for (std::size_t i = 0; i < p.size(); ++i) r_min = i ? std::min(r_min, p.radius[i]) : p.radius[i];
-  model::Slots slots;
-  slots.adhesion = true;
+  model::Laws laws;
+  laws.adhesion = true;
   NeighbourList list;
-  list.build(p, box, {}, 0.0, slots, 1e-9 * r_min);
+  list.build(p, box, {}, 0.0, laws, 1e-9 * r_min);
   std::vector<ClosePair> out;
   for (int a = 0; a < int(p.size()); ++a)
     for (int q = list.row_begin[a]; q < list.row_begin[a + 1]; ++q) {

@@ -21,13 +21,13 @@ struct Region {
 Particles particles_from_snapshot(const io::Snapshot& snapshot);
 PeriodicBox box_from_header(const io::json& header, const std::string& where);
 // Walls at their pose of the snapshot (at rest, evaluated at t = 0), inactive ones included;
-// a malformed entry is a CaseError naming `where` and the wall.
+// a malformed entry is an InputError naming `where` and the wall.
 std::vector<Wall> walls_from_header(const io::json& header, const std::string& where);
 // The wall called `name`, or nullptr.
 const Wall* find_wall(const std::vector<Wall>& walls, const std::string& name);
 
 // One pair of particles within the vdW range of each other or closer (surface gap
-// <= Req / 4, MODEL.md), found with the engine's neighbour list (core/search).
+// <= Req / 4, docs/model.md), found with the engine's neighbour list (core/search).
 struct ClosePair {
   int a, b;
   double gap;  // surface gap (negative = overlap)

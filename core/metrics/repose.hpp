@@ -5,7 +5,7 @@
 
 namespace ff::metrics {
 
-// Angle of repose of a heap centred at `axis` (x, y) on the bed z = bed_z (STUDY.md Case 2).
+// Angle of repose of a heap centred at `axis` (x, y) on the bed z = bed_z (docs/study.md Case 2).
 // Profile: in radial bins [k w, (k+1) w) of the centre's distance to the axis, the top of the
 // highest sphere (z + R - bed_z); the heap's profile runs out from the first occupied bin to the
 // last bin before an empty one (its foot: particles beyond rolled away alone). H = the highest

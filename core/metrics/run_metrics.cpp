@@ -89,14 +89,14 @@ Stage load_stage(const fs::path& file, const std::string& name) {
 
 const Wall& required_wall(const Stage& s, const std::string& name, const fs::path& file) {
   const Wall* w = find_wall(s.walls, name);
-  if (!w) throw io::CaseError(file.string() + " header.walls", "has no wall named \"" + name + "\"");
+  if (!w) throw io::InputError(file.string() + " header.walls", "has no wall named \"" + name + "\"");
   return *w;
 }
 
 // The bed must be the plane z = const facing +z for the elevation-based metrics.
 double bed_height(const Wall& bed, const fs::path& file) {
   if (bed.type != WallType::Plane || std::abs(bed.normal.z() - 1.0) > 1e-9)
-    throw io::CaseError(file.string() + " header.walls[bed]", "must be a plane with normal [0, 0, 1]");
+    throw io::InputError(file.string() + " header.walls[bed]", "must be a plane with normal [0, 0, 1]");
   return bed.point.z();
 }
 
@@ -218,7 +218,7 @@ void spreading_stage(Document& doc, const cases::SpreadingCase& c, const Stage& 
   if (length <= 0.0 && !final_stage) return;  // blade stages: only once the bed has begun
   doc.metric("sampling_length", s.name, length, "m");
   if (!s.box.periodic[1])
-    throw io::CaseError(file.string() + " header.box.periodic", "a spreading bed must be periodic in y");
+    throw io::InputError(file.string() + " header.box.periodic", "a spreading bed must be periodic in y");
   if (length <= 0.0)
     bed_undefined(doc, s.name, "empty sampling region: the blade's back face minus the trailing margin is not beyond the pile length");
   else
@@ -301,7 +301,7 @@ void scene_stage(Document& doc, const cases::SceneCase& c, const Stage& s, const
   for (std::size_t k = 0; k < s.walls.size() && !bed; ++k)
     if (s.walls[k].type == WallType::Plane && s.walls[k].active) {
       if (k >= c.world.walls.size() || c.world.walls[k].name != s.walls[k].name)
-        throw io::CaseError(file.string() + " header.walls[" + std::to_string(k) + "]", "does not match the case's walls");
+        throw io::InputError(file.string() + " header.walls[" + std::to_string(k) + "]", "does not match the case's walls");
       bed = &s.walls[k];
       bed_material = c.world.wall_materials.at(c.world.walls[k].material);
       bed_adhesion = c.world.walls[k].adhesion;  // without vdW it still defines the elevations
@@ -330,13 +330,13 @@ void scene_stage(Document& doc, const cases::SceneCase& c, const Stage& s, const
 
 json run_metrics(const std::string& run_dir) {
   const fs::path dir(run_dir);
-  if (!fs::is_directory(dir)) throw io::CaseError(run_dir, "is not a run folder");
+  if (!fs::is_directory(dir)) throw io::InputError(run_dir, "is not a run folder");
   const cases::CaseFile c = cases::parse_case(io::load_json_file((dir / "case.json").string()));
   const json record = io::load_json_file((dir / "run.json").string());
   if (!record.contains("solver") || !record["solver"].is_string())
-    throw io::CaseError((dir / "run.json").string() + ": $.solver", "must be a string (\"core\" or \"yade\")");
+    throw io::InputError((dir / "run.json").string() + ": $.solver", "must be a string (\"core\" or \"yade\")");
   if (record.contains("case_id") && record["case_id"].is_string() && record["case_id"] != c.case_id)
-    throw io::CaseError((dir / "run.json").string() + ": $.case_id",
+    throw io::InputError((dir / "run.json").string() + ": $.case_id",
                         "is " + record["case_id"].get<std::string>() + " but case.json hashes to " + c.case_id);
 
   Document doc;

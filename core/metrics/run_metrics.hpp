@@ -8,7 +8,7 @@ namespace ff::metrics {
 // metrics.json of a run folder (docs/formats.md, docs/metrics.md): reads RUN_DIR/case.json,
 // RUN_DIR/run.json and the stage snapshots RUN_DIR/snapshots/<stage>.csv. Stages without a
 // snapshot are skipped and listed under "missing_stages"; a failed run is measured on the
-// stages it wrote. Bad input throws io::CaseError naming the file and field.
+// stages it wrote. Bad input throws io::InputError naming the file and field.
 io::json run_metrics(const std::string& run_dir);
 
 // Computes and writes it atomically to `out_file` (empty: RUN_DIR/metrics.json); returns it.

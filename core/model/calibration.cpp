@@ -5,6 +5,7 @@
 #include <numbers>
 #include <sstream>
 #include <stdexcept>
+#include "core/model/sphere.hpp"
 
 namespace ff::model {
 
@@ -32,7 +33,7 @@ std::vector<double> radius_samples(const SpeciesRange& s) {
 }
 
 double sphere_mass(double r, double density) {
-  return 4.0 / 3.0 * std::numbers::pi * r * r * r * density;
+  return sphere_volume(r) * density;
 }
 
 struct Tracker {
@@ -57,12 +58,12 @@ std::string describe(const std::string& a, double ra, const std::string& b, doub
 
 }  // namespace
 
-TimestepBound timestep_bound(const Slots& slots, const std::vector<SpeciesRange>& species,
+TimestepBound timestep_bound(const Laws& laws, const std::vector<SpeciesRange>& species,
                              const std::vector<Material>& wall_materials) {
   Tracker t;
   for (std::size_t i = 0; i < species.size(); ++i)
     for (std::size_t j = i; j < species.size(); ++j) {
-      const MixedMaterial m = mix(species[i].material, species[j].material, slots.profile);
+      const MixedMaterial m = mix(species[i].material, species[j].material, laws.profile);
       for (double ra : radius_samples(species[i]))
         for (double rb : radius_samples(species[j])) {
           const double ma = sphere_mass(ra, species[i].material.density);
@@ -71,29 +72,29 @@ TimestepBound timestep_bound(const Slots& slots, const std::vector<SpeciesRange>
           const double mc = ma * mb / (ma + mb);
           const double ia = 0.4 * ma * ra * ra, ib = 0.4 * mb * rb * rb;
           const std::string where = describe(species[i].name, ra, species[j].name, rb);
-          if (slots.normal) t.offer("normal", std::sqrt(c.kn / mc), where);
-          if (slots.tangential)
+          if (laws.normal) t.offer("normal", std::sqrt(c.kn / mc), where);
+          if (laws.tangential)
             t.offer("tangential_rotation",
                     std::sqrt(c.ks * (1.0 / mc + ra * ra / ia + rb * rb / ib)), where);
-          if (slots.rolling) t.offer("rolling", std::sqrt(c.kr * (1.0 / ia + 1.0 / ib)), where);
-          if (slots.adhesion)
+          if (laws.rolling) t.offer("rolling", std::sqrt(c.kr * (1.0 / ia + 1.0 / ib)), where);
+          if (laws.adhesion)
             t.offer("vdw", std::sqrt(vdw_stiffness(c.hamaker, c.req, c.z0) / mc), where);
         }
     }
   for (const Material& wall : wall_materials)
     for (const SpeciesRange& s : species) {
-      const MixedMaterial m = mix(s.material, wall, slots.profile);
+      const MixedMaterial m = mix(s.material, wall, laws.profile);
       for (double r : radius_samples(s)) {
         const double mass = sphere_mass(r, s.material.density);
         const ContactCoefficients c = wall_coefficients(m, r, mass);
         const double inertia = 0.4 * mass * r * r;
         const std::string where = describe(s.name, r, "wall " + wall.name, 0.0);
-        if (slots.normal) t.offer("wall_normal", std::sqrt(c.kn / mass), where);
-        if (slots.tangential)
+        if (laws.normal) t.offer("wall_normal", std::sqrt(c.kn / mass), where);
+        if (laws.tangential)
           t.offer("wall_tangential_rotation", std::sqrt(c.ks * (1.0 / mass + r * r / inertia)),
                   where);
-        if (slots.rolling) t.offer("wall_rolling", std::sqrt(c.kr / inertia), where);
-        if (slots.adhesion)
+        if (laws.rolling) t.offer("wall_rolling", std::sqrt(c.kr / inertia), where);
+        if (laws.adhesion)
           t.offer("wall_vdw", std::sqrt(vdw_stiffness(c.hamaker, c.req, c.z0) / mass), where);
       }
     }

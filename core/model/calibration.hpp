@@ -34,7 +34,7 @@ struct SpeciesRange {
 
 // Eq. 13 over every pair of species and every wall material present, with radii scanned over
 // each range (endpoints included), so the stiffest pair and lightest particle are covered.
-TimestepBound timestep_bound(const Slots& slots, const std::vector<SpeciesRange>& species,
+TimestepBound timestep_bound(const Laws& laws, const std::vector<SpeciesRange>& species,
                              const std::vector<Material>& wall_materials);
 
 // Eq. 12: the largest z0 at which a particle of radius r adheres to a flat wall,

@@ -80,15 +80,15 @@ ContactCoefficients wall_coefficients(const MixedMaterial& m, double r, double m
   return coefficients(m, wall_constants(m, r, mass));
 }
 
-ContactEnergy contact_energy(const Slots& slots, const ContactCoefficients& c, double overlap,
+ContactEnergy contact_energy(const Laws& laws, const ContactCoefficients& c, double overlap,
                              const ContactHistory& h) {
   ContactEnergy e;
   if (overlap > 0.0) {
-    if (slots.normal) e.normal = 0.5 * c.kn * overlap * overlap;
-    if (slots.tangential) e.shear = 0.5 * h.shear.squaredNorm() / c.ks;
-    if (slots.rolling && c.kr > 0.0) e.rolling = 0.5 * h.rolling.squaredNorm() / c.kr;
+    if (laws.normal) e.normal = 0.5 * c.kn * overlap * overlap;
+    if (laws.tangential) e.shear = 0.5 * h.shear.squaredNorm() / c.ks;
+    if (laws.rolling && c.kr > 0.0) e.rolling = 0.5 * h.rolling.squaredNorm() / c.kr;
   }
-  if (slots.adhesion) e.adhesion = vdw_potential(c.hamaker, c.req, c.z0, -overlap);
+  if (laws.adhesion) e.adhesion = vdw_potential(c.hamaker, c.req, c.z0, -overlap);
   return e;
 }
 

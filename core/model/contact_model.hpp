@@ -24,22 +24,33 @@ struct Material {
   double z0 = 0.7e-9;             // vdW cut-off
 };
 
-// The model profile (case file `model.profile`): the paper's model (MODEL.md), or YADE's built-in
+// The model profile (case file `model.profile`): the paper's model (docs/model.md), or YADE's built-in
 // Law2_ScGeom_ViscElPhys_Basic as it is, so the two codes can be compared at YADE's C++ speed:
 // per-body stiffness 2 E R combined in series, restitution by a damping that makes the
 // tension-clipped linear law give e exactly, total normal force clipped at zero, Coulomb on the
 // clipped total, no shear dashpot (YADE's young/en mode sets cs = 0), no rolling, no vdW.
 enum class Profile { paper, yade_viscel };
 
-// Which law fills each slot; "none" switches a slot off. Chosen at run time, dispatched at
-// compile time (see Engine), so the inner loop has no virtual calls.
-struct Slots {
+// The contact laws a run uses (case file `model`): which law is on in each slot ("none"
+// switches it off) and the profile they follow. Chosen at run time, dispatched at compile time
+// (see Engine), so the inner loop has no virtual calls.
+struct Laws {
   bool normal = true;      // "linear_spring_dashpot" | "none"
   bool tangential = true;  // "incremental_coulomb" | "none"
   bool rolling = true;     // "spring_slider" | "none"
   bool adhesion = true;    // "vdw_ramp" | "none"
   Profile profile = Profile::paper;  // yade_viscel: rolling and adhesion are off
 };
+
+// The rule of profile yade_viscel (YADE's ViscEl law has no rolling resistance and no vdW):
+// the law that breaks it ("rolling" or "adhesion"), or nullptr. The case parser and the engine
+// both ask this, with kViscelRule as the reason.
+inline const char* viscel_conflict(const Laws& laws) {
+  if (laws.profile != Profile::yade_viscel) return nullptr;
+  return laws.rolling ? "rolling" : laws.adhesion ? "adhesion" : nullptr;
+}
+inline constexpr const char* kViscelRule =
+    "must be \"none\" with profile yade_viscel (YADE's ViscEl law has no rolling resistance and no vdW)";
 
 // Parameters of one (material a, material b) combination after mixing.
 struct MixedMaterial {
@@ -101,7 +112,7 @@ double clipped_restitution(double beta);
 double clipped_damping_ratio(double restitution);
 
 // Eq. 1, 4: the body-dependent constants of a pair (Req, kn, eta_n) and of a particle on a
-// wall (Req = R, m_c = m, kn = 4 Ec R [choice, MODEL.md]). yade_viscel: kn = series(2 E_a R_a,
+// wall (Req = R, m_c = m, kn = 4 Ec R [a choice, docs/model.md]). yade_viscel: kn = series(2 E_a R_a,
 // 2 E_b R_b) for a pair and 2 E R on a wall (a rigid wall is infinitely stiff in series).
 PairConstants pair_constants(const MixedMaterial& m, double ra, double rb, double ma, double mb);
 PairConstants wall_constants(const MixedMaterial& m, double r, double mass);
@@ -126,28 +137,29 @@ FF_INLINE ContactCoefficients coefficients(const MixedMaterial& m, const PairCon
 ContactCoefficients pair_coefficients(const MixedMaterial& m, double ra, double rb, double ma,
                                       double mb);
 // The same for a particle on a wall (a particle of infinite radius and mass): Req = R, m_c = m,
-// kn = 4 Ec R [choice, MODEL.md].
+// kn = 4 Ec R [a choice, docs/model.md].
 ContactCoefficients wall_coefficients(const MixedMaterial& m, double r, double mass);
 
-// One contact: the composition of the slots. Pure apart from the history it updates.
+// One contact: the composition of the laws. Pure apart from the history it updates.
 // kClipped (profile yade_viscel): the total normal force is clipped at zero and is what the
-// Coulomb cap uses (normal_elastic below is then the clipped total).
+// Coulomb cap uses. normal_load is the normal force the Coulomb and rolling caps scale with:
+// the elastic part, or with kClipped the clipped total.
 template <bool kNormal, bool kTangential, bool kRolling, bool kAdhesion, bool kClipped = false>
 FF_INLINE ContactForces evaluate_contact(const ContactCoefficients& c, const ContactGeometry& g,
                                       ContactHistory& h, double dt) {
   ContactForces out;
   if (g.overlap > 0.0) {
     const double overlap_rate = -g.v_contact.dot(g.n);
-    double normal_elastic = 0.0;
+    double normal_load = 0.0;
     if constexpr (kNormal) {
       const NormalForce fn = linear_normal_force(c.kn, c.eta_n, g.overlap, overlap_rate);
       if constexpr (kClipped) {
         const double total = fn.total > 0.0 ? fn.total : 0.0;
-        normal_elastic = total;
+        normal_load = total;
         out.force_on_b = total * g.n;
         out.normal_dashpot = (total - fn.elastic) * overlap_rate * dt;  // work of the non-elastic part
       } else {
-        normal_elastic = fn.elastic;
+        normal_load = fn.elastic;
         out.force_on_b = fn.total * g.n;
         out.normal_dashpot = c.eta_n * overlap_rate * overlap_rate * dt;
       }
@@ -155,7 +167,7 @@ FF_INLINE ContactForces evaluate_contact(const ContactCoefficients& c, const Con
     if constexpr (kTangential) {
       const Vec3 v_t = g.v_contact - g.n * g.v_contact.dot(g.n);
       const TangentialResult t = incremental_coulomb(h.shear, g.n, v_t, c.ks, c.eta_s, c.friction,
-                                                     normal_elastic, dt);
+                                                     normal_load, dt);
       out.shear = t.force;
       out.force_on_b += t.force;
       out.sliding = t.slip_dissipation;
@@ -163,7 +175,7 @@ FF_INLINE ContactForces evaluate_contact(const ContactCoefficients& c, const Con
     }
     if constexpr (kRolling) {
       const RollingResult r = rolling_spring_slider(h.rolling, g.n, g.w_relative, c.kr,
-                                                    c.rolling_friction, c.req, normal_elastic, dt);
+                                                    c.rolling_friction, c.req, normal_load, dt);
       out.rolling_moment = r.moment;
       out.rolling_slip = r.slip_dissipation;
     }
@@ -180,13 +192,13 @@ FF_INLINE ContactForces evaluate_contact(const ContactCoefficients& c, const Con
 struct ContactEnergy {
   double normal = 0.0, shear = 0.0, rolling = 0.0, adhesion = 0.0;
 };
-ContactEnergy contact_energy(const Slots& slots, const ContactCoefficients& c, double overlap,
+ContactEnergy contact_energy(const Laws& laws, const ContactCoefficients& c, double overlap,
                              const ContactHistory& h);
 
 // Interaction range beyond contact that the neighbour search must cover for a pair of
 // equivalent radius req (zero without adhesion).
-inline double interaction_range(const Slots& slots, double req) {
-  return slots.adhesion ? vdw_range(req) : 0.0;
+inline double interaction_range(const Laws& laws, double req) {
+  return laws.adhesion ? vdw_range(req) : 0.0;
 }
 
 }  // namespace ff::model

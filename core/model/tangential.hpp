@@ -32,9 +32,9 @@ FF_INLINE Vec3 rotate_into_tangent_plane(const Vec3& stored, const Vec3& n) {
 // `spring` is the contact's history, updated in place.
 FF_INLINE TangentialResult incremental_coulomb(Vec3& spring, const Vec3& n, const Vec3& v_t,
                                             double ks, double eta_s, double mu,
-                                            double normal_elastic, double dt) {
+                                            double normal_load, double dt) {
   const Vec3 trial = rotate_into_tangent_plane(spring, n) - ks * dt * v_t;
-  const double limit = mu * (normal_elastic > 0.0 ? normal_elastic : 0.0);
+  const double limit = mu * (normal_load > 0.0 ? normal_load : 0.0);
   const double squared = trial.squaredNorm();  // compared squared: no root to decide
   // Both outcomes are computed and one selected, without a branch: in a bed about a quarter of
   // the contacts slide, in an order no branch predictor learns, and each miss flushes the

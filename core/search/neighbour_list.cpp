@@ -7,10 +7,10 @@
 
 namespace ff {
 
-double max_pair_cutoff(const Particles& p, const model::Slots& slots, double skin) {
+double max_pair_cutoff(const Particles& p, const model::Laws& laws, double skin) {
   double r_max = 0.0;
   for (double r : p.radius) r_max = std::max(r_max, r);
-  return pair_cutoff(slots, r_max, r_max, skin);
+  return pair_cutoff(laws, r_max, r_max, skin);
 }
 
 CellGrid::CellGrid(const Particles& p, const PeriodicBox& box, double cell_size) {
@@ -70,7 +70,7 @@ std::vector<std::pair<int, int>> CellGrid::neighbours(const std::array<int, 3>& 
 }
 
 void NeighbourList::build(const Particles& p, const PeriodicBox& box,
-                          const std::vector<Wall>& walls, double time, const model::Slots& slots,
+                          const std::vector<Wall>& walls, double time, const model::Laws& laws,
                           double skin) {
   const int n = int(p.size());
   const Vec3 length = box.length();
@@ -83,7 +83,7 @@ void NeighbourList::build(const Particles& p, const PeriodicBox& box,
   partner.clear();
   image.clear();
   if (n > 0) {
-    const CellGrid grid(p, box, max_pair_cutoff(p, slots, skin));
+    const CellGrid grid(p, box, max_pair_cutoff(p, laws, skin));
     const int total_cells = grid.cells[0] * grid.cells[1] * grid.cells[2];
     std::vector<int> cell_of(n), cell_begin(total_cells + 1, 0), members(n);
     for (int i = 0; i < n; ++i) {
@@ -111,7 +111,7 @@ void NeighbourList::build(const Particles& p, const PeriodicBox& box,
         for (int m = cell_begin[cell]; m < cell_begin[cell + 1]; ++m) {
           const int j = members[m];
           if (j <= i) continue;
-          const double cut = pair_cutoff(slots, p.radius[i], p.radius[j], skin);
+          const double cut = pair_cutoff(laws, p.radius[i], p.radius[j], skin);
           const double d2 = (p.x[j] + s - p.x[i]).squaredNorm();
           if (d2 < cut * cut) found.push_back({std::sqrt(d2) - p.radius[i] - p.radius[j], j, code});
         }
@@ -142,7 +142,7 @@ void NeighbourList::build(const Particles& p, const PeriodicBox& box,
   for (int i = 0; i < n; ++i) {
     for (int w = 0; w < int(walls.size()); ++w) {
       if (!walls[w].active) continue;
-      if (walls[w].reach_distance(p.x[i], time) < wall_cutoff(slots, walls[w], p.radius[i], skin))
+      if (walls[w].reach_distance(p.x[i], time) < wall_cutoff(laws, walls[w], p.radius[i], skin))
         wall_index.push_back(w);
     }
     wall_begin[i + 1] = int(wall_index.size());
@@ -151,11 +151,11 @@ void NeighbourList::build(const Particles& p, const PeriodicBox& box,
 }
 
 std::vector<std::pair<int, int>> brute_force_pairs(const Particles& p, const PeriodicBox& box,
-                                                   const model::Slots& slots, double skin) {
+                                                   const model::Laws& laws, double skin) {
   std::vector<std::pair<int, int>> out;
   for (int i = 0; i < int(p.size()); ++i)
     for (int j = i + 1; j < int(p.size()); ++j) {
-      const double cut = pair_cutoff(slots, p.radius[i], p.radius[j], skin);
+      const double cut = pair_cutoff(laws, p.radius[i], p.radius[j], skin);
       if (box.minimum_image(p.x[j] - p.x[i]).squaredNorm() < cut * cut) out.emplace_back(i, j);
     }
   return out;

@@ -12,11 +12,11 @@
 namespace ff {
 
 // Cut-off of a pair or wall candidate in the list: contact + the law's range + skin.
-inline double pair_cutoff(const model::Slots& slots, double ra, double rb, double skin) {
-  return ra + rb + model::interaction_range(slots, ra * rb / (ra + rb)) + skin;
+inline double pair_cutoff(const model::Laws& laws, double ra, double rb, double skin) {
+  return ra + rb + model::interaction_range(laws, ra * rb / (ra + rb)) + skin;
 }
-inline double wall_cutoff(const model::Slots& slots, const Wall& wall, double r, double skin) {
-  return r + (wall.adhesion ? model::interaction_range(slots, r) : 0.0) + skin;
+inline double wall_cutoff(const model::Laws& laws, const Wall& wall, double r, double skin) {
+  return r + (wall.adhesion ? model::interaction_range(laws, r) : 0.0) + skin;
 }
 
 // Cell grid over the particles: cells at least `cell_size` wide, periodic axes wrapped.
@@ -55,18 +55,18 @@ class NeighbourList {
   std::array<Vec3, 27> shifts{};
 
   void build(const Particles& p, const PeriodicBox& box, const std::vector<Wall>& walls,
-             double time, const model::Slots& slots, double skin);
+             double time, const model::Laws& laws, double skin);
 
   std::size_t pair_count() const { return partner.size(); }
   Vec3 shift(int pair) const { return shifts[image[pair]]; }
 };
 
 // Largest list cut-off any pair of the particles can need (sizes the cells).
-double max_pair_cutoff(const Particles& p, const model::Slots& slots, double skin);
+double max_pair_cutoff(const Particles& p, const model::Laws& laws, double skin);
 
 // Every pair (i < j) within the list cut-off, by testing all pairs under the minimum image:
 // the oracle the cell search is tested against.
 std::vector<std::pair<int, int>> brute_force_pairs(const Particles& p, const PeriodicBox& box,
-                                                   const model::Slots& slots, double skin);
+                                                   const model::Laws& laws, double skin);
 
 }  // namespace ff

@@ -32,15 +32,23 @@ struct EnergyLedger {
   double balance() const { return stored() + dissipated() - wall_work; }
 };
 
-// Per-step dissipation and wall work, accumulated in a fixed order (deterministic).
-struct DissipationTally {
+// What the contacts did in a step, accumulated in a fixed order (deterministic): the energy
+// each mechanism dissipated, and the work moving walls did on the particles (not a dissipation).
+struct EnergyTally {
   double normal_dashpot = 0.0, shear_dashpot = 0.0, sliding = 0.0, rolling = 0.0, wall_work = 0.0;
-  void add(const DissipationTally& o) {
+  void add(const EnergyTally& o) {
     normal_dashpot += o.normal_dashpot;
     shear_dashpot += o.shear_dashpot;
     sliding += o.sliding;
     rolling += o.rolling;
     wall_work += o.wall_work;
+  }
+  // One contact's dissipation (the pair pass and the wall contacts share it).
+  void add_dissipation(const model::ContactForces& out) {
+    normal_dashpot += out.normal_dashpot;
+    shear_dashpot += out.shear_dashpot;
+    sliding += out.sliding;
+    rolling += out.rolling_slip;
   }
 };
 
@@ -51,7 +59,7 @@ struct DissipationTally {
 struct EngineCheckpoint {
   std::vector<std::pair<std::uint64_t, model::ContactHistory>> pair_history;  // oriented by id
   std::vector<std::pair<std::uint64_t, model::ContactHistory>> wall_history;  // id << 16 | wall
-  DissipationTally dissipated;
+  EnergyTally tally;
   std::int64_t steps = 0, rebuilds = 0;
 };
 

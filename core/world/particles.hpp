@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "core/model/vec.hpp"
+#include "core/model/sphere.hpp"
 
 namespace ff {
 
@@ -19,7 +20,7 @@ struct Particles {
 
   void add(std::int64_t pid, int species_index, double r, double density, const Vec3& position,
            const Vec3& velocity, const Vec3& angular_velocity) {
-    const double m = 4.0 / 3.0 * std::numbers::pi * r * r * r * density;
+    const double m = model::sphere_volume(r) * density;
     id.push_back(pid);
     species.push_back(species_index);
     radius.push_back(r);

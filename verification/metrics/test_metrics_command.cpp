@@ -13,13 +13,14 @@
 #include "core/model/calibration.hpp"
 #include <random>
 #include <set>
+#include "verification/test_support.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
 using ff::Vec3;
 using ff::io::json;
-constexpr double kPi = std::numbers::pi;
+using ff::test_support::kPi;
 constexpr double kG = 9.81, kA = 1.6e-19, kZ0 = 0.7e-9;
 
 fs::path scratch(const std::string& name) {
@@ -210,7 +211,7 @@ TEST(MetricsCommand, CorruptSnapshotIsAClearError) {
 
 TEST(MetricsCommand, MissingCaseFileNamesIt) {
   const fs::path dir = scratch("nocase");
-  EXPECT_THROW(ff::metrics::run_metrics(dir.string()), ff::io::CaseError);
+  EXPECT_THROW(ff::metrics::run_metrics(dir.string()), ff::io::InputError);
   try {
     ff::metrics::run_metrics(dir.string());
   } catch (const std::exception& e) {
@@ -248,7 +249,7 @@ TEST(MetricsCommand, SceneSlabSolidFraction) {
                     {"duration", "0.01 ms"},
                     {"particles", {{{"radius", "20 um"}, {"position", {"200 um", "200 um", "20 um"}}}}},
                     {"walls", {{{"type", "plane"}, {"name", "floor"}, {"point", {0, 0, 0}}, {"normal", {0, 0, 1}}}}}};
-  f.c = ff::io::parse_case(doc);
+  f.c = ff::cases::parse_case(doc);
   f.write_case();
   const double r = 20e-6, side = 400e-6;
   f.add(r, Vec3(200e-6, 200e-6, r));  // on the floor: the bed is 2r high, the slab 0.4r..1.4r

@@ -7,12 +7,13 @@
 
 #include "core/metrics/surface.hpp"
 #include "lattice.hpp"
+#include "verification/test_support.hpp"
 
 namespace {
 
 using ff::Vec3;
 using namespace ff::metrics;
-constexpr double kPi = std::numbers::pi;
+using ff::test_support::kPi;
 
 // Rays at a quarter of the lattice spacing: offsets +-R/4 and +-3R/4 from a centre in x and y.
 // r^2 = R^2/8 (4 rays of 16), 5R^2/8 (8 rays) or 9R^2/8 (4 rays: miss, bare bed):

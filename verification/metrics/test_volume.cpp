@@ -7,12 +7,13 @@
 
 #include "core/metrics/volume.hpp"
 #include "lattice.hpp"
+#include "verification/test_support.hpp"
 
 namespace {
 
 using ff::Vec3;
 using namespace ff::metrics;
-constexpr double kPi = std::numbers::pi;
+using ff::test_support::kPi;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 double sphere(double r) { return 4.0 / 3.0 * kPi * r * r * r; }
 

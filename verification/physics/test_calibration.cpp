@@ -1,4 +1,4 @@
-// The wall-adhesion calibration (MODEL.md "Cut-off calibration", Eq. 9-12; STUDY.md Case 3(a))
+// The wall-adhesion calibration (docs/model.md, Eq. 9-12; docs/study.md Case 3(a))
 // and the linear spring-dashpot closed forms (Eq. 4, 5).
 #include <gtest/gtest.h>
 
@@ -8,11 +8,12 @@
 
 #include "core/engine/engine.hpp"
 #include "core/model/calibration.hpp"
+#include "verification/test_support.hpp"
 
 namespace ff {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using ff::test_support::kPi;
 constexpr double kA = 1.6e-19, kRho = 5500.0, kG = 9.81;
 
 double mass_of(double r) { return 4.0 / 3.0 * kPi * r * r * r * kRho; }
@@ -27,7 +28,7 @@ double gravity_work_by_hand(double r) { return mass_of(r) * kG * r / 4.0; }
 
 TEST(Calibration, CutoffFromRadiusPaperValue) {
   const double z0 = model::cutoff_from_radius(10e-6, kA, kRho, kG);
-  // MODEL.md: "this gives z0 = 0.708 nm" (paper 0.71 nm)
+  // Eq. 12 with the default materials gives z0 = 0.708 nm (paper 0.71 nm)
   EXPECT_NEAR(z0, 0.708e-9, 0.005e-9);
   const double r = 10e-6;
   const double by_hand = 3.0 * kA * r / (4.0 * kPi * kRho * kG * std::pow(r, 4) + 8.0 * kA);
@@ -66,7 +67,7 @@ TEST(Calibration, GravityWorkOverRange) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// The escape test (STUDY.md Case 3(a)): one particle at zero gap on a plane wall, gravity off,
+// The escape test (docs/study.md Case 3(a)): one particle at zero gap on a plane wall, gravity off,
 // launched away from it with kinetic energy W_g(r). It escapes (passes zmax = r/4, beyond which
 // nothing acts, moving away) iff W_g(r) exceeds the well depth, i.e. iff r > r_crit(z0).
 //
@@ -109,7 +110,7 @@ Escape launch(double r, double z0, bool follow_return) {
   const double m = mass_of(r);
   const double v0 = std::sqrt(2.0 * model::gravity_work_over_range(r, kRho, kG) / m);
   w.particles.add(0, 0, r, kRho, Vec3(0, 0, r), Vec3(0, 0, v0), Vec3::Zero());
-  const model::Slots slots;  // all slots on (the mechanical ones only act in overlap)
+  const model::Laws laws;  // all laws on (the mechanical ones only act in overlap)
   const double zmax = model::vdw_range(r);
 
   auto dt_at = [&](double gap) {
@@ -126,7 +127,7 @@ Escape launch(double r, double z0, bool follow_return) {
     opt.dt = dt0 * std::ldexp(1.0, level);
     opt.force_timestep = true;
     ++out.engines;
-    return Engine(std::move(world), slots, opt);
+    return Engine(std::move(world), laws, opt);
   };
   Engine e = make(std::move(w));
   for (long s = 0; s < 200000; ++s) {
@@ -172,7 +173,7 @@ TEST(EscapeTest, CriticalRadiusByBisectionMatchesEq12) {
   const double simulated = 0.5 * (lo + hi);
   std::printf("critical radius: simulated %.5f um, Eq. 12 %.5f um (%+.3f%%), %ld steps\n",
               simulated * 1e6, analytic * 1e6, 100.0 * (simulated / analytic - 1.0), steps);
-  // STUDY.md Case 3(a): the simulated critical radius must match the analytic one (2%)
+  // docs/study.md Case 3(a): the simulated critical radius must match the analytic one (2%)
   EXPECT_NEAR(simulated, analytic, 0.02 * analytic);
 }
 
@@ -212,7 +213,7 @@ TEST(EscapeTest, TurningPointMatchesThePotential) {
 // exp(-beta omega_0 t_c), which must be e.
 
 TEST(Calibration, RestitutionAndCollisionTimeRoundTrip) {
-  const double k = 400.0, m = 1.15e-11;  // the 10 um pair of MODEL.md's defaults
+  const double k = 400.0, m = 1.15e-11;  // the 10 um pair of the default materials
   for (double e : {0.3, 0.6, 0.9}) {
     const double l = std::log(e);
     const double beta = -l / std::sqrt(l * l + kPi * kPi);
@@ -223,8 +224,8 @@ TEST(Calibration, RestitutionAndCollisionTimeRoundTrip) {
     EXPECT_NEAR(tc, kPi / (omega0 * std::sqrt(1.0 - beta * beta)), 1e-12 * tc);
     EXPECT_NEAR(std::exp(-beta * omega0 * tc), e, 1e-12 * e) << "decay over the contact is e";
   }
-  // MODEL.md prints 0.1604 (truncated; the value is 0.16049): agree to its four digits
-  EXPECT_NEAR(model::damping_ratio(0.6), 0.1604, 1e-4) << "MODEL.md: 0.1604 for e = 0.6";
+  // docs/model.md gives 0.1604 (truncated; the value is 0.16049): agree to four digits
+  EXPECT_NEAR(model::damping_ratio(0.6), 0.1604, 1e-4) << "0.1604 for e = 0.6";
   EXPECT_NEAR(model::collision_time(k, m, 0.0), kPi * std::sqrt(m / k),
               1e-12 * kPi * std::sqrt(m / k))
       << "undamped";

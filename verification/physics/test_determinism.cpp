@@ -1,4 +1,4 @@
-// Determinism across thread counts (DESIGN.md, "Performance design"): a polydisperse assembly
+// Determinism across thread counts (docs/architecture.md, "How the step runs"): a polydisperse assembly
 // with every slot on (vdW included) falling onto a floor in a y-periodic box, run from identical
 // inputs with one and with two OpenMP threads, must give bit-identical states.
 #include <gtest/gtest.h>
@@ -59,10 +59,10 @@ struct RunResult {
 RunResult run(const World& world, int threads, int steps) {
   omp_set_num_threads(threads);
   EXPECT_EQ(omp_get_max_threads(), threads);
-  model::Slots slots;  // all on, vdW included
+  model::Laws laws;  // all on, vdW included
   EngineOptions opt;
-  opt.dt = 0.2 * timestep_bound(world, slots).dt_critical;
-  Engine e(world, slots, opt);
+  opt.dt = 0.2 * timestep_bound(world, laws).dt_critical;
+  Engine e(world, laws, opt);
   e.run(steps);
   RunResult r;
   const Particles& p = e.world().particles;

@@ -1,4 +1,4 @@
-// End to end at smoke scale (issue 3, section 5): each case type runs from its example case file,
+// End to end at smoke scale: each case type runs from its example case file,
 // `fineflow metrics` measures it, and the metrics lie in physical ranges; the same seed gives
 // identical metrics at 1 and 2 threads (checked on the escape test, the cheapest run: a
 // 2-thread spreading run of 95 particles takes minutes on the shared 2-core machine).

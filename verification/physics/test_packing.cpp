@@ -78,16 +78,16 @@ TEST(Deposition, APileSettlesBelowTheThresholdAndSaysWhenItDoesNot) {
   hi.point = Vec3(1e-3, 0, 0);
   hi.normal = -Vec3::UnitX();
   w.walls = {floor, lo, hi};
-  model::Slots slots;
+  model::Laws laws;
   EngineOptions o;
-  o.dt = 0.2 * timestep_bound(w, slots).dt_critical;
+  o.dt = 0.2 * timestep_bound(w, laws).dt_critical;
   o.track_energy = false;
 
-  Engine short_run(w, slots, o);
+  Engine short_run(w, laws, o);
   const SettleResult cut = settle(short_run, 1e-30, 0.0, 50 * o.dt, 10, 1e9);
   EXPECT_FALSE(cut.settled);  // 50 steps of falling: far from rest
 
-  Engine e(w, slots, o);
+  Engine e(w, laws, o);
   // J per particle, ~1 cm/s for a 25 um particle: the pile reaches it ~15 ms after release
   // (measured: KE peaks at 4e-13 J at 5 ms, falls to 4e-14 J at 11 ms and 5e-16 J at 41 ms)
   const double threshold = 2e-14;

@@ -1,5 +1,5 @@
 // Restitution and contact duration of binary collisions and wall impacts, vdW off, against the
-// closed forms of the linear spring-dashpot (MODEL.md, Eq. 4, 5).
+// closed forms of the linear spring-dashpot (docs/model.md, Eq. 4, 5).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -41,8 +41,8 @@ struct Measured {
 // Runs one impact with ~2000 steps per contact; contact start and end are located by linear
 // interpolation of the overlap between steps, so the duration is not quantised by dt.
 Measured collide(double r1, double r2, double speed, bool wall) {
-  model::Slots slots;
-  slots.adhesion = false;
+  model::Laws laws;
+  laws.adhesion = false;
   model::Material m;
   const double m1 = 4.0 / 3.0 * M_PI * r1 * r1 * r1 * m.density;
   const double m2 = 4.0 / 3.0 * M_PI * r2 * r2 * r2 * m.density;
@@ -55,7 +55,7 @@ Measured collide(double r1, double r2, double speed, bool wall) {
   World world = two_body_world(r1, r2, speed, wall, 0.05 * speed * tc);
   EngineOptions opt;
   opt.dt = tc / 2000.0;
-  Engine e(std::move(world), slots, opt);
+  Engine e(std::move(world), laws, opt);
 
   auto overlap = [&] {
     const Particles& p = e.world().particles;

@@ -1,4 +1,4 @@
-// Stability of velocity Verlet at the timestep bound (MODEL.md, Eq. 13), and the energy ledger.
+// Stability of velocity Verlet at the timestep bound (docs/model.md, Eq. 13), and the energy ledger.
 //
 // For an undamped linear oscillator velocity Verlet is stable exactly for dt < 2/omega: the
 // recursion x_{n+1} = (2 - omega^2 dt^2) x_n - x_{n-1} has |eigenvalues| = 1 for omega dt < 2
@@ -21,11 +21,12 @@
 
 #include "core/engine/engine.hpp"
 #include "core/model/calibration.hpp"
+#include "verification/test_support.hpp"
 
 namespace ff {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using ff::test_support::kPi;
 
 double mass_of(double r, double rho) { return 4.0 / 3.0 * kPi * r * r * r * rho; }
 
@@ -138,11 +139,11 @@ struct WallNormal {
     w.walls.push_back(plane("floor", Vec3::Zero(), Vec3::UnitZ()));
     const double v0 = 1e-6 * overlap() / limit();  // moves the particle by ~1e-6 of the overlap
     w.particles.add(0, 0, r, mat.density, Vec3(0, 0, r - overlap()), Vec3(0, 0, v0), Vec3::Zero());
-    model::Slots slots{true, false, false, false};
+    model::Laws laws{true, false, false, false};
     EngineOptions opt;
     opt.dt = dt;
     opt.force_timestep = true;
-    return Engine(std::move(w), slots, opt);
+    return Engine(std::move(w), laws, opt);
   }
   double deviation(const Engine& e) const { return e.world().particles.x[0].z() - (r - overlap()); }
 };
@@ -217,7 +218,7 @@ struct PairNormal {
     EngineOptions opt;
     opt.dt = dt;
     opt.force_timestep = true;
-    return Engine(std::move(w), model::Slots{true, false, false, false}, opt);
+    return Engine(std::move(w), model::Laws{true, false, false, false}, opt);
   }
   // the pair's overlap change: the coordinate the stiff mode lives on
   double deviation(const Engine& e) const {
@@ -293,7 +294,7 @@ struct WallTangential {
     EngineOptions opt;
     opt.dt = dt;
     opt.force_timestep = true;
-    return Engine(std::move(w), model::Slots{true, true, false, false}, opt);
+    return Engine(std::move(w), model::Laws{true, true, false, false}, opt);
   }
   // contact-point tangential velocity v_x - L w_y: the mode's velocity coordinate
   static double deviation(const Engine& e, double lever) {
@@ -358,7 +359,7 @@ struct WallRolling {
     EngineOptions opt;
     opt.dt = dt;
     opt.force_timestep = true;
-    return Engine(std::move(w), model::Slots{true, false, true, false}, opt);
+    return Engine(std::move(w), model::Laws{true, false, true, false}, opt);
   }
 };
 
@@ -424,7 +425,7 @@ TEST(Stability, PairRollingModeAtTwoOverOmega) {
     EngineOptions opt;
     opt.dt = dt;
     opt.force_timestep = true;
-    return Engine(std::move(w), model::Slots{true, false, true, false}, opt);
+    return Engine(std::move(w), model::Laws{true, false, true, false}, opt);
   };
   {
     Engine probe = make(limit);
@@ -475,7 +476,7 @@ struct WallVdwRamp {
     EngineOptions opt;
     opt.dt = dt;
     opt.force_timestep = true;
-    return Engine(std::move(w), model::Slots{false, false, false, true}, opt);
+    return Engine(std::move(w), model::Laws{false, false, false, true}, opt);
   }
   double deviation(const Engine& e) const { return e.world().particles.x[0].z() + (r + z_eq()); }
 };
@@ -486,7 +487,7 @@ TEST(Stability, WallVdwRampLimitAndTheConservativeBound) {
     Engine probe = c.make(c.limit());
     const model::ModeBound* b = find_mode(probe.bound(), "wall_vdw");
     ASSERT_NE(b, nullptr);
-    // MODEL.md's k_vdW = A R/(3 z0^3) = 2 k_ramp: the bound is the ramp's limit / sqrt(2)
+    // docs/model.md's k_vdW = A R/(3 z0^3) = 2 k_ramp: the bound is the ramp's limit / sqrt(2)
     EXPECT_NEAR(b->dt_critical, c.limit() / std::sqrt(2.0), 1e-12 * c.limit());
   }
   auto dev = [&](const Engine& e) { return c.deviation(e); };
@@ -529,10 +530,10 @@ TEST(Stability, PairVdwRampInAHangingChain) {
     EngineOptions opt;
     opt.dt = dt;
     opt.force_timestep = true;
-    return Engine(std::move(w), model::Slots{false, false, false, true}, opt);
+    return Engine(std::move(w), model::Laws{false, false, false, true}, opt);
   };
   {
-    // MODEL.md's per-contact bound (Lipschitz k_vdW = 2 k_ramp, stiffest contact: b on a wall)
+    // docs/model.md's per-contact bound (Lipschitz k_vdW = 2 k_ramp, stiffest contact: b on a wall)
     // covers this chain with room to spare
     Engine probe = make(limit);
     EXPECT_LT(probe.bound().dt_critical, limit) << probe.bound().controlling;
@@ -557,7 +558,7 @@ TEST(Stability, PairVdwRampInAHangingChain) {
 
 struct Assembly {
   World world;
-  model::Slots slots;
+  model::Laws laws;
 };
 
 Assembly settling_box(bool dissipative) {
@@ -569,12 +570,12 @@ Assembly settling_box(bool dissipative) {
     m.restitution = 1.0;
     m.friction = 0.0;
     m.rolling_friction = 0.0;
-    a.slots = model::Slots{true, false, false, false};
+    a.laws = model::Laws{true, false, false, false};
   } else {
     m.restitution = 0.6;
     m.friction = 0.35;
     m.rolling_friction = 0.2;
-    a.slots = model::Slots{true, true, true, false};
+    a.laws = model::Laws{true, true, true, false};
   }
   w.species = {m};
   w.wall_materials = {m};
@@ -616,10 +617,10 @@ struct LedgerRun {
 // at `safety` x bound.
 LedgerRun run_ledger(bool dissipative, double safety, int steps_at_default) {
   Assembly a = settling_box(dissipative);
-  const double dt_c = timestep_bound(a.world, a.slots).dt_critical;
+  const double dt_c = timestep_bound(a.world, a.laws).dt_critical;
   EngineOptions opt;
   opt.dt = safety * dt_c;
-  Engine e(std::move(a.world), a.slots, opt);
+  Engine e(std::move(a.world), a.laws, opt);
   const EnergyLedger start = e.energy();
   LedgerRun out;
   out.initial_kinetic = start.kinetic_translational + start.kinetic_rotational;

@@ -12,7 +12,7 @@ namespace ff::cases::testing {
 inline std::string error_of(const json& doc) {
   try {
     parse_case(doc);
-  } catch (const CaseError& e) {
+  } catch (const InputError& e) {
     return e.what();
   }
   return "";

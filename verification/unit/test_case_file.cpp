@@ -107,6 +107,11 @@ TEST(CaseFile, NonPhysicalValuesAreRefusedWithTheAllowedRange) {
   d = minimal_scene();
   d["particles"][0]["position"] = {"100 um", "500 um", "30 um"};  // outside periodic y
   expect_error(d, "$.particles[0].position", "outside the periodic domain");
+  d = minimal_scene();
+  d["particles"][1]["position"] = {"200 um", "100 um", "450 um"};  // above the closed z range
+  expect_error(d, "$.particles[1].position", "outside the non-periodic domain along axis 2");
+  d["particles"][1]["position"] = {"-1 um", "100 um", "40 um"};
+  expect_error(d, "$.particles[1].position", "outside the non-periodic domain along axis 0");
 }
 
 TEST(CaseFile, OverlappingParticlesAreRefusedNamingThem) {
@@ -114,10 +119,21 @@ TEST(CaseFile, OverlappingParticlesAreRefusedNamingThem) {
   d["particles"][1]["position"] = {"140 um", "100 um", "30 um"};  // 10 um overlap, tolerance 0.2 um
   const CaseFile c = parse_case(d);
   try {
-    cases::make_engine(c.scene->world, c.scene->common);
+    cases::scene_engine(*c.scene);
     FAIL() << "overlap accepted";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("particles: 0 and 1 overlap"), std::string::npos) << e.what();
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.path(), "$.particles[0]") << e.what();
+    EXPECT_NE(std::string(e.what()).find("overlaps $.particles[1] by 1e-05 m"), std::string::npos) << e.what();
+  }
+  d = minimal_scene();
+  d["particles"][1]["position"] = {"200 um", "100 um", "20 um"};  // 10 um into the bed plane
+  const CaseFile on_wall = parse_case(d);
+  try {
+    cases::scene_engine(*on_wall.scene);
+    FAIL() << "wall overlap accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.path(), "$.particles[1]") << e.what();
+    EXPECT_NE(std::string(e.what()).find("overlaps $.walls[0]"), std::string::npos) << e.what();
   }
 }
 
@@ -128,7 +144,7 @@ TEST(CaseFile, TimestepAboveTheBoundIsRefusedUnlessForced) {
   try {
     cases::make_engine(c.scene->world, c.scene->common);
     FAIL() << "dt above the bound accepted";
-  } catch (const CaseError& e) {
+  } catch (const InputError& e) {
     EXPECT_EQ(e.path(), "$.timestep.dt");
     EXPECT_NE(std::string(e.what()).find("above the stability bound"), std::string::npos) << e.what();
   }
@@ -145,7 +161,7 @@ TEST(CaseFile, UnreadableOrMalformedFileIsNamed) {
   try {
     load_case("/nonexistent/case.json");
     FAIL();
-  } catch (const CaseError& e) {
+  } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("cannot open"), std::string::npos);
   }
   const auto file = std::filesystem::temp_directory_path() / "fineflow_bad_case.json";
@@ -153,7 +169,7 @@ TEST(CaseFile, UnreadableOrMalformedFileIsNamed) {
   try {
     load_case(file.string());
     FAIL();
-  } catch (const CaseError& e) {
+  } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("not valid JSON"), std::string::npos);
   }
 }
@@ -177,16 +193,16 @@ TEST(Snapshot, RoundTripIsExactAndOrderedById) {
 TEST(Snapshot, CorruptOrNewerFilesAreRefused) {
   const auto file = (std::filesystem::temp_directory_path() / "fineflow_snapshot_bad.csv").string();
   std::ofstream(file) << "# fineflow-snapshot {\"format\":\"fineflow-snapshot\",\"version\":99}\n";
-  EXPECT_THROW(read_snapshot(file), CaseError);
+  EXPECT_THROW(read_snapshot(file), InputError);
   std::ofstream(file) << "hello\n";
-  EXPECT_THROW(read_snapshot(file), CaseError);
+  EXPECT_THROW(read_snapshot(file), InputError);
   const CaseFile c = parse_case(minimal_scene());
   write_snapshot(file, {snapshot_header(c.scene->world, "x", 0, "core"), snapshot_rows(c.scene->world)});
   std::ofstream(file, std::ios::app) << "1,2,3\n";
   try {
     read_snapshot(file);
     FAIL();
-  } catch (const CaseError& e) {
+  } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find(":5: expected 13"), std::string::npos) << e.what();
   }
 }

@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -69,6 +70,37 @@ TEST(Cli, BadCaseLeavesAFailedRunRecord) {
   EXPECT_EQ(record["status"], "failed");
   EXPECT_NE(record["error"].get<std::string>().find("$.particles[0].radius"), std::string::npos);
   EXPECT_FALSE(fs::exists(dir / "out" / "snapshots" / "final.csv"));
+}
+
+// Runs fineflow with stderr into `err`.
+int run_err(const std::string& args, const fs::path& err) {
+  const std::string cmd = std::string(FINEFLOW_BINARY) + " " + args + " > /dev/null 2> " + err.string();
+  return WEXITSTATUS(std::system(cmd.c_str()));
+}
+
+std::string text_of(const fs::path& file) {
+  std::ifstream in(file);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+TEST(Cli, OutNamingAFileIsRefusedNamingTheOption) {
+  const fs::path dir = scratch("out_file");
+  std::ofstream(dir / "case.json") << kScene;
+  std::ofstream(dir / "taken") << "not a run folder\n";
+  EXPECT_EQ(run_err("run " + (dir / "case.json").string() + " --out " + (dir / "taken").string(), dir / "err"), 2);
+  const std::string err = text_of(dir / "err");
+  EXPECT_NE(err.find("--out"), std::string::npos) << err;
+  EXPECT_NE(err.find("is a file"), std::string::npos) << err;
+  EXPECT_EQ(text_of(dir / "taken"), "not a run folder\n") << "the file is left as it was";
+}
+
+TEST(Cli, VersionPrintsTheCodeVersionOfRunJson) {
+  const fs::path dir = scratch("version");
+  std::ofstream(dir / "case.json") << kScene;
+  ASSERT_EQ(run_to("--version", dir / "version"), 0);
+  ASSERT_EQ(run("run " + (dir / "case.json").string() + " --out " + (dir / "out").string()), 0);
+  const json record = json::parse(std::ifstream(dir / "out" / "run.json"));
+  EXPECT_EQ(text_of(dir / "version"), record["code_version"].get<std::string>() + "\n");
 }
 
 TEST(Cli, TimestepAndCalibrateCommandsRun) {

@@ -1,6 +1,6 @@
 // Single contacts driven along prescribed paths with no integrator: each contact law of
-// core/model and their slot composition against the closed forms of MODEL.md ("Pair
-// quantities", "Mechanical contact", "Van der Waals force"), once for a particle pair and once
+// core/model and their slot composition against the closed forms of docs/model.md (pair
+// quantities, mechanical contact, van der Waals force), once for a particle pair and once
 // for a particle on a wall (Req = R, m_c = m, kn = 4 Ec R).
 #include <gtest/gtest.h>
 
@@ -10,6 +10,7 @@
 
 #include "core/model/calibration.hpp"
 #include "core/model/contact_model.hpp"
+#include "verification/test_support.hpp"
 
 namespace ff {
 namespace {
@@ -19,14 +20,14 @@ using model::ContactForces;
 using model::ContactGeometry;
 using model::ContactHistory;
 
-constexpr double kPi = std::numbers::pi;
+using ff::test_support::kPi;
 
 // Closed forms here are a handful of flops away from the code's: agreement to a few ulps.
 constexpr double kRound = 1e-13;
 // Incremental laws summed over O(100) steps accumulate rounding in the history.
 constexpr double kSteps = 1e-11;
 
-double sphere_mass(double r, double rho) { return 4.0 / 3.0 * kPi * r * r * r * rho; }
+using ff::test_support::sphere_mass;
 
 void expect_vec_near(const Vec3& got, const Vec3& want, double tol, const std::string& what) {
   EXPECT_LE((got - want).norm(), tol) << what << ": got " << got.transpose() << ", want "
@@ -34,9 +35,9 @@ void expect_vec_near(const Vec3& got, const Vec3& want, double tol, const std::s
 }
 
 // Dispatch of the 16 slot combinations to the compile-time composition.
-ContactForces evaluate_slots(int slots, const ContactCoefficients& c, const ContactGeometry& g,
+ContactForces evaluate_laws(int laws, const ContactCoefficients& c, const ContactGeometry& g,
                              ContactHistory& h, double dt) {
-  switch (slots) {
+  switch (laws) {
 #define FF_CASE(i) \
   case i: return model::evaluate_contact<bool(i & 1), bool(i & 2), bool(i & 4), bool(i & 8)>(c, g, h, dt);
     FF_CASE(0) FF_CASE(1) FF_CASE(2) FF_CASE(3) FF_CASE(4) FF_CASE(5) FF_CASE(6) FF_CASE(7)
@@ -52,7 +53,7 @@ constexpr int kNormal = 1, kTangential = 2, kRolling = 4, kAdhesion = 8;
 
 TEST(DampingRatio, PaperValueForRestitution06) {
   const double beta = model::damping_ratio(0.6);
-  // MODEL.md: beta = 0.1604 "to 4 digits" (truncated; the exact value is 0.160494...).
+  // beta = 0.1604 to 4 digits (truncated; the exact value is 0.160494...).
   EXPECT_GE(beta, 0.1604);
   EXPECT_LT(beta, 0.1605);
   // Independent closed form: the damped linear oscillator's restitution
@@ -435,7 +436,7 @@ TEST_P(Law, VdwWellDepthAndPotential) {
 // The composition: each slot on or off, in overlap and in the vdW gap. Expected values are the
 // closed forms of the laws that are on; a "none" slot contributes nothing and leaves its
 // history alone. With the normal slot off there is no normal load, so the friction and rolling
-// caps are zero and the tangential and rolling slots give nothing either.
+// caps are zero and the tangential and rolling laws give nothing either.
 TEST_P(Law, CompositionOfSlots) {
   const double overlap = 1e-7;
   const double fn_e = kn * overlap;
@@ -448,15 +449,15 @@ TEST_P(Law, CompositionOfSlots) {
   const double eta_n = 2.0 * beta * std::sqrt(mc * kn), eta_s = 2.0 * beta * std::sqrt(mc * ks);
   const double kr = ks * req * req;
 
-  for (int slots = 0; slots < 16; ++slots) {
-    SCOPED_TRACE("slots " + std::to_string(slots));
-    const bool N = slots & kNormal, T = slots & kTangential, R = slots & kRolling;
-    const bool A = slots & kAdhesion;
+  for (int laws = 0; laws < 16; ++laws) {
+    SCOPED_TRACE("laws " + std::to_string(laws));
+    const bool N = laws & kNormal, T = laws & kTangential, R = laws & kRolling;
+    const bool A = laws & kAdhesion;
     // in overlap
     {
       ContactGeometry g{n, overlap, Vec3(-rate * n + v_t), Vec3(w_t + 7.0 * n)};
       ContactHistory h = h0;
-      const ContactForces out = evaluate_slots(slots, c, g, h, dt);
+      const ContactForces out = evaluate_laws(laws, c, g, h, dt);
       const Vec3 spring = h0.shear - ks * v_t * dt;
       const Vec3 moment = h0.rolling - kr * w_t * dt;
       Vec3 shear = Vec3::Zero(), force = Vec3::Zero(), roll = Vec3::Zero();
@@ -468,7 +469,7 @@ TEST_P(Law, CompositionOfSlots) {
       expect_vec_near(out.force_on_b, force, kSteps * scale, "force on b");
       expect_vec_near(out.shear, shear, kSteps * scale, "shear");
       expect_vec_near(out.rolling_moment, roll, kSteps * scale * req, "rolling moment");
-      // history: updated by the slots that are on, untouched by the others
+      // history: updated by the laws that are on, untouched by the others
       expect_vec_near(h.shear, T ? (N ? spring : Vec3::Zero()) : h0.shear, kSteps * scale, "shear history");
       expect_vec_near(h.rolling, R ? (N ? moment : Vec3::Zero()) : h0.rolling, kSteps * scale * req,
                       "rolling history");
@@ -485,7 +486,7 @@ TEST_P(Law, CompositionOfSlots) {
     for (double gap : {0.3 * c.z0, 5.0 * c.z0, 1.1 * req / 4.0}) {
       ContactGeometry g{n, -gap, Vec3(-rate * n + v_t), w_t};
       ContactHistory h = h0;
-      const ContactForces out = evaluate_slots(slots, c, g, h, dt);
+      const ContactForces out = evaluate_laws(laws, c, g, h, dt);
       const double fv = model::vdw_force(mat.hamaker, req, mat.z0, gap);
       expect_vec_near(out.force_on_b, A ? Vec3(-fv * n) : Vec3::Zero(), kRound * fv, "vdW attracts b to a");
       EXPECT_EQ(out.shear, Vec3::Zero());

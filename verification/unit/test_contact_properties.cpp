@@ -1,4 +1,4 @@
-// Properties of the contact model and of its use by the engine (DESIGN.md lesson 6):
+// Properties of the contact model and of its use by the engine:
 // i<->j symmetry, rigid-rotation objectivity, vdW force = -dU/dz, no energy injected over a
 // closed loading cycle, one-contact evaluation = the engine's force, neighbour search = brute
 // force (with periodic images), contact history carried across a neighbour-list rebuild.
@@ -16,6 +16,7 @@
 #include "core/engine/engine.hpp"
 #include "core/model/contact_model.hpp"
 #include "core/search/neighbour_list.hpp"
+#include "verification/test_support.hpp"
 
 namespace ff {
 namespace {
@@ -25,9 +26,9 @@ using model::ContactForces;
 using model::ContactGeometry;
 using model::ContactHistory;
 
-constexpr double kPi = std::numbers::pi;
+using ff::test_support::kPi;
 
-double sphere_mass(double r, double rho) { return 4.0 / 3.0 * kPi * r * r * r * rho; }
+using ff::test_support::sphere_mass;
 
 Vec3 random_unit(std::mt19937_64& rng) {
   std::normal_distribution<double> g(0.0, 1.0);
@@ -86,7 +87,7 @@ Evaluated evaluate_pair(const model::MixedMaterial& mix, const Body& a, const Bo
   return e;
 }
 
-// A particle (b) on a plane wall (a, infinite radius and mass), as MODEL.md states it:
+// A particle (b) on a plane wall (a, infinite radius and mass), as docs/model.md states it:
 // n from the wall to the particle, contact point at -lever n from the centre.
 Evaluated evaluate_wall(const model::MixedMaterial& mix, const Body& p, const Vec3& point,
                         const Vec3& normal, const Vec3& v_wall, ContactHistory h, double dt) {
@@ -662,11 +663,11 @@ class EngineForces : public ::testing::TestWithParam<bool> {};
 
 TEST_P(EngineForces, EqualOneContactEvaluationPlusGravity) {
   const Scene scene = contact_scene(GetParam());
-  model::Slots slots;
+  model::Laws laws;
   EngineOptions opt;
-  opt.dt = 0.1 * timestep_bound(scene.world, slots).dt_critical;
+  opt.dt = 0.1 * timestep_bound(scene.world, laws).dt_critical;
   opt.skin = 1e-9;  // a near-zero skin: the list must cover the vdW range by itself
-  Engine e(scene.world, slots, opt);
+  Engine e(scene.world, laws, opt);
   const Particles& init = scene.world.particles;
   const std::size_t n = init.size();
 
@@ -744,7 +745,7 @@ Particles random_particles(int count, const PeriodicBox& box, std::mt19937_64& r
 // The list cut-offs cover contact plus the law's range plus the skin (closed forms): a pair or
 // a wall the engine would find interacting is always a candidate.
 TEST(NeighbourCutoff, CoversContactPlusVdwRangePlusSkin) {
-  model::Slots on, off;
+  model::Laws on, off;
   off.adhesion = false;
   Wall adhesive, plain;
   plain.adhesion = false;
@@ -776,14 +777,14 @@ TEST_P(NeighbourSearch, EqualsBruteForceWithCorrectImages) {
   box.lo = Vec3(-2e-4, 1e-4, 0.0);
   box.hi = box.lo + Vec3(sc.lx, sc.ly, 6e-4);
   box.periodic = {sc.px, sc.py, false};
-  model::Slots slots;
-  slots.adhesion = sc.adhesion;
+  model::Laws laws;
+  laws.adhesion = sc.adhesion;
   int cross_boundary = 0;
   std::size_t total_pairs = 0;
   for (int trial = 0; trial < 3; ++trial) {
     const Particles p = random_particles(300, box, rng);
     NeighbourList list;
-    list.build(p, box, {}, 0.0, slots, sc.skin);
+    list.build(p, box, {}, 0.0, laws, sc.skin);
     std::vector<std::pair<std::int64_t, std::int64_t>> found, oracle;
     for (int i = 0; i < int(p.size()); ++i)
       for (int q = list.row_begin[i]; q < list.row_begin[i + 1]; ++q) {
@@ -795,7 +796,7 @@ TEST_P(NeighbourSearch, EqualsBruteForceWithCorrectImages) {
         expect_vec_near(d_list, d_min, 1e-12 * (sc.lx + sc.ly), "image shift");
         if (list.shift(q).squaredNorm() > 0.0) ++cross_boundary;
       }
-    for (const auto& [i, j] : brute_force_pairs(p, box, slots, sc.skin))
+    for (const auto& [i, j] : brute_force_pairs(p, box, laws, sc.skin))
       oracle.emplace_back(std::min(p.id[i], p.id[j]), std::max(p.id[i], p.id[j]));
     std::sort(found.begin(), found.end());
     std::sort(oracle.begin(), oracle.end());
@@ -862,10 +863,10 @@ World sheared_world() {
 
 TEST(HistoryAcrossRebuild, ForcedRebuildChangesNothing) {
   const World world = sheared_world();
-  model::Slots slots;
+  model::Laws laws;
   EngineOptions opt;
-  opt.dt = 0.02 * timestep_bound(world, slots).dt_critical;  // ~100 steps per collision
-  Engine rebuilt(world, slots, opt), reference(world, slots, opt);
+  opt.dt = 0.02 * timestep_bound(world, laws).dt_critical;  // ~100 steps per collision
+  Engine rebuilt(world, laws, opt), reference(world, laws, opt);
   rebuilt.run(40);
   reference.run(40);
   ASSERT_EQ(rebuilt.rebuilds(), reference.rebuilds());
@@ -921,7 +922,7 @@ TEST(HistoryAcrossRebuild, SurvivesAReorderingOfThePair) {
   w.gravity = Vec3::Zero();
   w.box.lo = Vec3(-1e-3, -1e-3, -1e-3);
   w.box.hi = Vec3(1e-3, 1e-3, 1e-3);
-  model::Slots slots;
+  model::Laws laws;
   EngineOptions opt;
   opt.skin = 2.5e-6;
   const double ra = 30e-6, rb = 40e-6, rc = 10e-6;
@@ -932,7 +933,7 @@ TEST(HistoryAcrossRebuild, SurvivesAReorderingOfThePair) {
         p.add(0, 0, rb, mat.density, Vec3::Zero(), Vec3::Zero(), Vec3::Zero());
         return p;
       }(),
-      slots, opt.skin);
+      laws, opt.skin);
   const Vec3 corner(cell, cell, 0.0);
   const Vec3 n = Vec3(-1.0, 1.0, 0.0).normalized();  // from A (x-cell 1, y-cell 0) to B (0, 1)
   const Vec3 t = Vec3::UnitZ();
@@ -940,8 +941,8 @@ TEST(HistoryAcrossRebuild, SurvivesAReorderingOfThePair) {
   w.particles.add(1, 0, ra, mat.density, corner - 0.5 * d * n, 0.1 * n + 0.2 * t, Vec3(1e3, 2e3, 0.0));
   w.particles.add(2, 0, rb, mat.density, corner + 0.5 * d * n, -0.1 * n - 0.2 * t, Vec3(0.0, -1e3, 5e2));
   s.pairs.push_back({1, 2});
-  opt.dt = 0.02 * timestep_bound(w, slots).dt_critical;
-  Engine e(w, slots, opt);
+  opt.dt = 0.02 * timestep_bound(w, laws).dt_critical;
+  Engine e(w, laws, opt);
   e.run(40);
   ASSERT_TRUE(pair_is_forward(e, 1, 2)) << "A before B on the curve";
   ASSERT_GT(pair_history(e, 1, 2)->shear.norm(), 0.0);
@@ -980,10 +981,10 @@ TEST(HistoryAcrossRebuild, FollowsAPairThroughThePeriodicWrap) {
   p0.x[0].y() += dy;
   p0.x[1].y() += dy;
   p0.x[2].y() = 0.0;
-  model::Slots slots;
+  model::Laws laws;
   EngineOptions opt;
-  opt.dt = 0.02 * timestep_bound(world, slots).dt_critical;
-  Engine rebuilt(world, slots, opt), reference(world, slots, opt);
+  opt.dt = 0.02 * timestep_bound(world, laws).dt_critical;
+  Engine rebuilt(world, laws, opt), reference(world, laws, opt);
   rebuilt.run(40);
   reference.run(40);
   ASSERT_EQ(rebuilt.rebuilds(), reference.rebuilds());

@@ -1,5 +1,5 @@
 // The powder case types (spreading, repose, adhesion): defaults and derived geometry follow
-// docs/case_files.md and STUDY.md; bad input names its JSON path and what is allowed.
+// docs/case_files.md and docs/study.md; bad input names its JSON path and what is allowed.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -20,7 +20,7 @@ TEST(SpreadingCase, PaperScaleDefaultsAreStudyValues) {
   const SpreadingCase& s = *c.spreading;
   EXPECT_DOUBLE_EQ(s.pile_length, 1400e-6);
   EXPECT_DOUBLE_EQ(s.width, 1400e-6);
-  EXPECT_NEAR(s.powder.d50, 89e-6, 0.5e-6);               // baseline table, STUDY.md
+  EXPECT_NEAR(s.powder.d50, 89e-6, 0.5e-6);               // baseline table, docs/study.md
   EXPECT_NEAR(s.blade_gap, 3.0 * s.powder.d50, 1e-12);    // dg = 3 d50 = 267 um
   EXPECT_NEAR(s.blade_gap, 267e-6, 2e-6);
   EXPECT_DOUBLE_EQ(s.blade_speed, 0.025);

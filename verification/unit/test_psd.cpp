@@ -33,7 +33,7 @@ TEST_P(ShippedTable, LargeSampleReproducesMassFractionsAndD50) {
       }
     total += volume(d);
   }
-  // 1 percentage point per bin (issue 3): the sampling noise at 4e5 draws is ~0.1 pp
+  // 1 percentage point per bin: the sampling noise at 4e5 draws is ~0.1 pp
   for (std::size_t k = 0; k < psd.bins.size(); ++k)
     EXPECT_NEAR(100.0 * mass[k] / total, 100.0 * psd.bins[k].mass_fraction, 1.0) << "bin " << k;
   // sample d50 (mass median) against the table's, 1%
@@ -51,7 +51,7 @@ INSTANTIATE_TEST_SUITE_P(Tables, ShippedTable,
 
 TEST(Psd, BaselineHasTheStudyD50AndRange) {
   const Psd psd = load_psd(kData + "baseline.csv");
-  EXPECT_NEAR(psd.d50() * 1e6, 89.0, 0.3);  // STUDY.md: d50 = 89 um; 5 um bins, uniform within, shift it slightly
+  EXPECT_NEAR(psd.d50() * 1e6, 89.0, 0.3);  // docs/study.md: d50 = 89 um; 5 um bins, uniform within, shift it slightly
   EXPECT_DOUBLE_EQ(psd.bins.front().d_min, 45e-6);
   EXPECT_DOUBLE_EQ(psd.bins.back().d_max, 150e-6);
 }

@@ -1,5 +1,5 @@
-// The timestep bound (MODEL.md "Time integration and the timestep bound", Eq. 13) against
-// frequencies computed here by hand from MODEL.md's formulas: kn = 2 Ec (Ra + Rb), kn = 4 Ec R on
+// The timestep bound (docs/model.md, Eq. 13) against
+// frequencies computed here by hand from docs/model.md's formulas: kn = 2 Ec (Ra + Rb), kn = 4 Ec R on
 // a wall, ks = kn / (kn/ks), kr = ks Req^2, k_vdW = A Req / (3 z0^3), m_c = ma mb / (ma + mb),
 // I = 2/5 m R^2, walls of infinite mass and inertia; pair mixing as in contact_model.cpp mix()
 // (moduli in series, arithmetic means of ratios and z0, geometric mean of Hamaker constants).
@@ -16,16 +16,17 @@
 
 #include "core/engine/engine.hpp"
 #include "core/model/calibration.hpp"
+#include "verification/test_support.hpp"
 
 namespace ff {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using ff::test_support::kPi;
 constexpr double kRel = 1e-12;  // pure arithmetic on the same formulas: only rounding differs
 
 double mass_of(double r, double rho) { return 4.0 / 3.0 * kPi * r * r * r * rho; }
 
-// Hand-written mixing (MODEL.md + contact_model.cpp mix()), deliberately not calling the library.
+// Hand-written mixing (docs/model.md and contact_model.cpp mix()), deliberately not calling the library.
 struct Mixed {
   double modulus, stiffness_ratio, hamaker, z0;
 };
@@ -109,7 +110,7 @@ TEST(TimestepBound, SingleSpeciesOneRadius) {
   const model::Material p = paper_material("fines");
   const model::Material wall = paper_material("steel");
   const double r = 10e-6;
-  const model::Slots all;
+  const model::Laws all;
   const auto b = model::timestep_bound(all, {{"fines", p, r, r}}, {wall});
   Omegas expected = pair_omegas(p, r, p, r);
   take_max(expected, wall_omegas(p, r, wall));
@@ -137,18 +138,18 @@ TEST(TimestepBound, SingleSpeciesOneRadius) {
 TEST(TimestepBound, SlotsSwitchModesOff) {
   const model::Material p = paper_material("fines");
   const double r = 10e-6;
-  model::Slots slots;
-  slots.rolling = false;
-  slots.adhesion = false;
-  const auto b = model::timestep_bound(slots, {{"fines", p, r, r}}, {p});
+  model::Laws laws;
+  laws.rolling = false;
+  laws.adhesion = false;
+  const auto b = model::timestep_bound(laws, {{"fines", p, r, r}}, {p});
   Omegas expected = pair_omegas(p, r, p, r);
   take_max(expected, wall_omegas(p, r, p));
   for (const char* off : {"rolling", "vdw", "wall_rolling", "wall_vdw"}) expected.erase(off);
   expect_matches(b, expected);
   // No walls: only the pair modes.
-  const auto no_walls = model::timestep_bound(slots, {{"fines", p, r, r}}, {});
+  const auto no_walls = model::timestep_bound(laws, {{"fines", p, r, r}}, {});
   EXPECT_EQ(no_walls.modes.size(), 2u) << "normal and tangential_rotation only";
-  model::Slots none{false, false, false, false};
+  model::Laws none{false, false, false, false};
   EXPECT_THROW(model::timestep_bound(none, {{"fines", p, r, r}}, {p}), std::invalid_argument)
       << "no active law has no bound";
 }
@@ -174,7 +175,7 @@ TEST(TimestepBound, TwoSpeciesMixingAndWalls) {
   const double ra = 8e-6, rb = 15e-6;
 
   const auto bound =
-      model::timestep_bound(model::Slots{}, {{"alpha", a, ra, ra}, {"beta", b, rb, rb}}, {w1, w2});
+      model::timestep_bound(model::Laws{}, {{"alpha", a, ra, ra}, {"beta", b, rb, rb}}, {w1, w2});
   Omegas expected;
   take_max(expected, pair_omegas(a, ra, a, ra));
   take_max(expected, pair_omegas(a, ra, b, rb));
@@ -219,7 +220,7 @@ TEST(TimestepBound, RadiusRangesCoverEveryPair) {
   w.modulus = 40e6;
   const double a_lo = 3e-6, a_hi = 12e-6, b_lo = 20e-6, b_hi = 80e-6;
   const auto bound = model::timestep_bound(
-      model::Slots{}, {{"fine", a, a_lo, a_hi}, {"coarse", b, b_lo, b_hi}}, {w});
+      model::Laws{}, {{"fine", a, a_lo, a_hi}, {"coarse", b, b_lo, b_hi}}, {w});
   ASSERT_EQ(bound.modes.size(), 8u);
 
   std::mt19937_64 rng(20190601);
@@ -260,10 +261,10 @@ TEST(TimestepBound, RadiusRangesCoverEveryPair) {
     EXPECT_NEAR(m.omega, worst.at(m.mode), 1e-9 * m.omega) << m.mode << ": bound attained in range";
 }
 
-// MODEL.md: "With E_c = 10 MPa and d = 20 um the bound is of order 1e-7 s and dt of order 1e-8 s".
+// With E_c = 10 MPa and d = 20 um the bound is of order 1e-7 s and dt of order 1e-8 s.
 TEST(TimestepBound, PaperDefaultsOrderOfMagnitude) {
   const model::Material p = paper_material("fines");
-  const auto b = model::timestep_bound(model::Slots{}, {{"fines", p, 10e-6, 10e-6}}, {p});
+  const auto b = model::timestep_bound(model::Laws{}, {{"fines", p, 10e-6, 10e-6}}, {p});
   EXPECT_GT(b.dt_critical, 1e-7) << "order 1e-7 s: " << b.dt_critical;
   EXPECT_LT(b.dt_critical, 1e-6) << "order 1e-7 s: " << b.dt_critical;
   const double dt = 0.2 * b.dt_critical;  // the default safety factor
@@ -291,9 +292,9 @@ World two_particles_on_floor(bool floor_adhesion) {
 }
 
 TEST(TimestepBound, EngineUsesWorldAndWallAdhesion) {
-  const model::Slots slots;
-  const auto with = timestep_bound(two_particles_on_floor(true), slots);
-  const auto without = timestep_bound(two_particles_on_floor(false), slots);
+  const model::Laws laws;
+  const auto with = timestep_bound(two_particles_on_floor(true), laws);
+  const auto without = timestep_bound(two_particles_on_floor(false), laws);
   EXPECT_NE(find_mode(with, "wall_vdw"), nullptr);
   EXPECT_EQ(find_mode(without, "wall_vdw"), nullptr) << "a non-adhesive wall has no vdW mode";
   const model::Material p = paper_material("fines");
@@ -303,12 +304,12 @@ TEST(TimestepBound, EngineUsesWorldAndWallAdhesion) {
 }
 
 TEST(TimestepBound, EngineRefusesTimestepAboveBound) {
-  const model::Slots slots;
-  const double dt_c = timestep_bound(two_particles_on_floor(true), slots).dt_critical;
+  const model::Laws laws;
+  const double dt_c = timestep_bound(two_particles_on_floor(true), laws).dt_critical;
   EngineOptions opt;
   opt.dt = 1.01 * dt_c;
   try {
-    Engine e(two_particles_on_floor(true), slots, opt);
+    Engine e(two_particles_on_floor(true), laws, opt);
     FAIL() << "dt above the bound was accepted";
   } catch (const std::invalid_argument& ex) {
     const std::string msg = ex.what();
@@ -318,16 +319,16 @@ TEST(TimestepBound, EngineRefusesTimestepAboveBound) {
     EXPECT_NE(msg.find(bound.str()), std::string::npos) << "message names the bound: " << msg;
   }
   opt.force_timestep = true;
-  EXPECT_NO_THROW(Engine(two_particles_on_floor(true), slots, opt)) << "forced dt is accepted";
-  Engine forced(two_particles_on_floor(true), slots, opt);
+  EXPECT_NO_THROW(Engine(two_particles_on_floor(true), laws, opt)) << "forced dt is accepted";
+  Engine forced(two_particles_on_floor(true), laws, opt);
   EXPECT_DOUBLE_EQ(forced.dt(), 1.01 * dt_c);
   EXPECT_NEAR(forced.bound().dt_critical, dt_c, kRel * dt_c);
 
   opt.force_timestep = false;
   opt.dt = 0.99 * dt_c;
-  EXPECT_NO_THROW(Engine(two_particles_on_floor(true), slots, opt)) << "dt below the bound runs";
+  EXPECT_NO_THROW(Engine(two_particles_on_floor(true), laws, opt)) << "dt below the bound runs";
   opt.dt = 0.0;
-  EXPECT_THROW(Engine(two_particles_on_floor(true), slots, opt), std::invalid_argument);
+  EXPECT_THROW(Engine(two_particles_on_floor(true), laws, opt), std::invalid_argument);
 }
 
 }  // namespace

@@ -8,12 +8,13 @@
 
 #include "core/cases/case_file.hpp"
 #include "core/model/contact_model.hpp"
+#include "verification/test_support.hpp"
 
 namespace ff {
 namespace {
 
 using model::Profile;
-constexpr double kPi = std::numbers::pi;
+using ff::test_support::kPi;
 constexpr double kRound = 1e-13;
 
 model::Material material(double modulus, double e, double mu) {
@@ -155,16 +156,16 @@ TEST(ViscelProfile, CaseFileProfileTurnsRollingAndVdwOff) {
   EXPECT_EQ(c.canonical["model"]["profile"], "yade_viscel");
   EXPECT_EQ(c.canonical["model"]["rolling"], "none");
   EXPECT_EQ(c.canonical["model"]["adhesion"], "none");
-  EXPECT_TRUE(c.scene->common.slots.profile == Profile::yade_viscel);
+  EXPECT_TRUE(c.scene->common.laws.profile == Profile::yade_viscel);
   doc["model"]["adhesion"] = "vdw_ramp";
   try {
     cases::parse_case(doc);
     FAIL() << "vdW with yade_viscel must be refused";
-  } catch (const io::CaseError& e) {
+  } catch (const io::InputError& e) {
     EXPECT_EQ(e.path(), "$.model.adhesion");
   }
   doc["model"] = {{"profile", "pfc"}};
-  EXPECT_THROW(cases::parse_case(doc), io::CaseError);
+  EXPECT_THROW(cases::parse_case(doc), io::InputError);
   doc.erase("model");
   EXPECT_EQ(cases::parse_case(doc).canonical["model"]["profile"], "paper");
 }
