@@ -51,7 +51,7 @@ PairShares pair_shares(const Engine& e) {
       const double req = p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j]);
       if (gap < 0.0)
         ++touching;
-      else if (gap <= model::interaction_range(e.slots(), req))
+      else if (gap <= model::interaction_range(e.laws(), req))
         ++vdw_only;
     }
   const double pairs = double(list.pair_count()), n = double(p.size());
@@ -78,11 +78,11 @@ Run run_timed(const World& pile, const cases::SpreadingCase& c, int threads, int
   omp_set_num_threads(threads);
   World world = pile;
   cases::start_blade(world, c);
-  const model::TimestepBound bound = timestep_bound(world, c.common.slots);
+  const model::TimestepBound bound = timestep_bound(world, c.common.laws);
   EngineOptions o = io::engine_options(c.common, bound);
   o.time_passes = true;
   o.overlap_tolerance = 1.0;  // a settled pile is legitimately overlapped
-  Engine e(std::move(world), c.common.slots, o);
+  Engine e(std::move(world), c.common.laws, o);
   e.run(warmup);  // the springs the snapshot does not carry build up again
   const PassSeconds before = e.pass_seconds();
   const std::int64_t rebuilds = e.rebuilds();
@@ -199,7 +199,7 @@ int main(int argc, char** argv) {
   const io::json prov = io::provenance();
   std::int64_t fines = 0;
   for (int s : pile.particles.species) fines += s == 1;
-  const model::TimestepBound bound = timestep_bound(pile, c.common.slots);
+  const model::TimestepBound bound = timestep_bound(pile, c.common.laws);
   std::printf("\nspreading throughput, %s scale, Psi %g%%, seed %lld: %zu particles (%lld fine), dt = %.3g s, "
               "%d timed steps after %d, code %s (%s)\n",
               scale.c_str(), psi, static_cast<long long>(seed), pile.particles.size(),

@@ -13,13 +13,14 @@
 #include "core/model/calibration.hpp"
 #include <random>
 #include <set>
+#include "verification/test_support.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
 using ff::Vec3;
 using ff::io::json;
-constexpr double kPi = std::numbers::pi;
+using ff::test_support::kPi;
 constexpr double kG = 9.81, kA = 1.6e-19, kZ0 = 0.7e-9;
 
 fs::path scratch(const std::string& name) {
@@ -217,7 +218,7 @@ TEST(MetricsCommand, CorruptSnapshotIsAClearError) {
 
 TEST(MetricsCommand, MissingCaseFileNamesIt) {
   const fs::path dir = scratch("nocase");
-  EXPECT_THROW(ff::metrics::run_metrics(dir.string()), ff::io::CaseError);
+  EXPECT_THROW(ff::metrics::run_metrics(dir.string()), ff::io::InputError);
   try {
     ff::metrics::run_metrics(dir.string());
   } catch (const std::exception& e) {

@@ -58,11 +58,11 @@ double restitution(const Impact& impact, int steps_per_contact, double phase) {
     w.particles.add(0, 0, r1, m.density, Vec3(0, 0, 0), Vec3(0.5 * speed, 0, 0), Vec3::Zero());
     w.particles.add(1, 0, r2, m.density, Vec3(r1 + r2 + gap, 0, 0), Vec3(-0.5 * speed, 0, 0), Vec3::Zero());
   }
-  model::Slots slots;
-  slots.adhesion = false;
+  model::Laws laws;
+  laws.adhesion = false;
   EngineOptions opt;
   opt.dt = dt;
-  Engine e(std::move(w), slots, opt);
+  Engine e(std::move(w), laws, opt);
   auto approach = [&] {
     const Particles& p = e.world().particles;
     return impact.wall ? -p.v[0].z() : -(p.v[1] - p.v[0]).x();
