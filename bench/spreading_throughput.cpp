@@ -79,7 +79,7 @@ Run run_timed(const World& pile, const cases::SpreadingCase& c, int threads, int
   World world = pile;
   cases::start_blade(world, c);
   const model::TimestepBound bound = timestep_bound(world, c.common.laws);
-  EngineOptions o = io::engine_options(c.common, bound);
+  EngineOptions o = cases::engine_options(c.common, bound);
   o.time_passes = true;
   o.overlap_tolerance = 1.0;  // a settled pile is legitimately overlapped
   Engine e(std::move(world), c.common.laws, o);
@@ -124,7 +124,7 @@ World deposited_pile(const cases::SpreadingCase& c, const std::string& file) {
   std::fflush(stdout);
   // at half the stability bound, as the bench bed settles: the path to the pile need not be
   // accurate, only the pile (the timed runs use the case's own dt)
-  io::CommonSpec deposition = c.common;
+  cases::CommonSpec deposition = c.common;
   deposition.timestep.safety = 0.5;
   Engine e = cases::make_engine(world, deposition);
   const cases::SettleResult r = cases::settle(e, c.deposition.ke_threshold, c.deposition.min_time,
@@ -203,7 +203,7 @@ int main(int argc, char** argv) {
   std::printf("\nspreading throughput, %s scale, Psi %g%%, seed %lld: %zu particles (%lld fine), dt = %.3g s, "
               "%d timed steps after %d, code %s (%s)\n",
               scale.c_str(), psi, static_cast<long long>(seed), pile.particles.size(),
-              static_cast<long long>(fines), io::engine_options(c.common, bound).dt, steps, warmup,
+              static_cast<long long>(fines), cases::engine_options(c.common, bound).dt, steps, warmup,
               prov["code_version"].get<std::string>().c_str(), prov["build_type"].get<std::string>().c_str());
   if (cpu >= 0) std::printf("one-thread runs pinned to cpu %d\n", cpu);
   std::printf("  %-8s %12s %9s %8s %8s %8s %8s  %s\n", "threads", "p-steps/s", "rebuilds", "drift", "rebuild",
