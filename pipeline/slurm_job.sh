@@ -36,16 +36,12 @@ case $solver in
     ;;
   yade)
     export OMP_NUM_THREADS=$threads FINEFLOW_BINARY=$fineflow
-    # run_case.py's checkpoints: `--checkpoint-interval S` and `--resume OUT_DIR`, used once it
-    # has them (a run_case.py without them runs every attempt from the start)
-    checkpoint_args=()
-    grep -q -- "--checkpoint-interval" "$run_case" && checkpoint_args=(--checkpoint-interval "$interval")
-    if grep -q -- "--resume" "$run_case" && compgen -G "$run_dir/checkpoint*" > /dev/null; then
-      say "resuming from the checkpoint in $run_dir"
-      "$yade" -n -x "$run_case" --resume "$run_dir" >> "$log" 2>&1
+    if [ -f "$run_dir/checkpoint.json" ]; then
+      say "resuming from $run_dir/checkpoint.json"
+      "$yade" -n -x "$run_case" --resume "$run_dir" --checkpoint-interval "$interval" >> "$log" 2>&1
     else
       rm -rf "$run_dir"
-      "$yade" -n -x "$run_case" "$case_file" "$run_dir" "${checkpoint_args[@]}" >> "$log" 2>&1
+      "$yade" -n -x "$run_case" "$case_file" "$run_dir" --checkpoint-interval "$interval" >> "$log" 2>&1
     fi
     rc=$?
     ;;

@@ -8,18 +8,18 @@
 
 namespace ff::cases {
 
-RunSummary run_case(const io::CaseFile& c, io::RunFolder& folder, io::RunRecord& record, const RunControl& control) {
+RunSummary run_case(const CaseFile& c, io::RunFolder& folder, io::RunRecord& record, const RunControl& control) {
   if (c.scene) return run_scene(*c.scene, folder, record);
   if (c.spreading) return run_spreading(*c.spreading, folder, record, control);
   if (c.repose) return run_repose(*c.repose, folder, record, control);
   return run_adhesion(*c.adhesion, folder, record, control);
 }
 
-bool supports_checkpoints(const io::CaseFile& c) {
+bool supports_checkpoints(const CaseFile& c) {
   return c.spreading || c.repose || (c.adhesion && c.adhesion->mode == "tapoff");
 }
 
-World initial_world(const io::CaseFile& c) {
+World initial_world(const CaseFile& c) {
   if (c.scene) return c.scene->world;
   if (c.spreading) return spreading_world(*c.spreading);
   if (c.repose) return repose_world(*c.repose);
@@ -33,7 +33,7 @@ std::int64_t PlannedSteps::total() const {
   return n;
 }
 
-PlannedSteps planned_steps(const io::CaseFile& c, const World& initial, double dt) {
+PlannedSteps planned_steps(const CaseFile& c, const World& initial, double dt) {
   const auto steps = [dt](double seconds) { return std::int64_t(std::ceil(seconds / dt - 1e-9)); };
   PlannedSteps plan;
   const double particles = double(initial.particles.size());
@@ -44,11 +44,11 @@ PlannedSteps planned_steps(const io::CaseFile& c, const World& initial, double d
   if (c.scene) {
     add("scene", steps(c.scene->duration), particles);
   } else if (c.spreading) {
-    const io::SpreadingCase& s = *c.spreading;
+    const SpreadingCase& s = *c.spreading;
     add("deposition", steps(s.deposition.max_time), particles);
     if (!s.stop_after_deposition) add("spreading", steps(s.max_travel / s.blade_speed), particles);
   } else if (c.repose) {
-    const io::ReposeCase& r = *c.repose;
+    const ReposeCase& r = *c.repose;
     add("fill", steps(r.deposition.max_time), particles);
     // the lift clears the column's top by d_max; the column is no taller than its insertion
     add("lift", steps((r.insertion_height + r.powder.d_max) / r.lift_speed), particles);
@@ -56,11 +56,11 @@ PlannedSteps planned_steps(const io::CaseFile& c, const World& initial, double d
   } else if (c.adhesion->mode == "escape") {
     // round 0 launches the listed radii, each refinement round radii_per_round new ones (each
     // round's dt is taken as round 0's: the refined radii lie inside round 0's bracket)
-    const io::AdhesionCase& a = *c.adhesion;
+    const AdhesionCase& a = *c.adhesion;
     for (int k = 0; k <= a.refine_rounds; ++k)
       add("round_" + std::to_string(k), steps(a.escape_time), k == 0 ? particles : double(a.radii_per_round));
   } else {
-    const io::AdhesionCase& a = *c.adhesion;
+    const AdhesionCase& a = *c.adhesion;
     add("layer", steps(a.deposition.max_time), particles);
     add("tap", steps(a.tap_time), particles);
   }
