@@ -291,7 +291,7 @@ class SlurmRunner(Runner):
         ingested first)."""
         run = read_json(job.run_dir / "run.json") or {}
         state = (job.slurm or {}).get("state")
-        checkpoint = any(job.run_dir.glob("checkpoint*")) if job.run_dir.is_dir() else False
+        checkpoint = (job.run_dir / "checkpoint.json").exists()  # both solvers write it
         if checkpoint and state in STOPPED_FROM_OUTSIDE and same_code_version(self.o.code_version, run.get("code_version")):
             return
         self._replace_old_folder(job)

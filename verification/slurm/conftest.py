@@ -1,6 +1,7 @@
 """The Slurm tests (ctest label `slurm`): a real Slurm started on this host for the session."""
 import os
 import shutil
+import signal
 import sys
 import tempfile
 from pathlib import Path
@@ -24,11 +25,14 @@ def slurm():
         pytest.fail(f"{', '.join(missing)} not found: scripts/install-deps installs slurm-wlm and munge")
     root = Path(tempfile.mkdtemp(prefix="fineflow-slurm-"))
     cluster = LocalSlurm(root)
+
+    def interrupted(*_):
+        raise KeyboardInterrupt  # a SIGTERM (a kill, a timeout) still stops the daemons below
+    previous = signal.signal(signal.SIGTERM, interrupted)
     try:
         cluster.start()
-    except Exception:
+        yield cluster
+    finally:
         cluster.stop()
-        raise
-    yield cluster
-    cluster.stop()
-    shutil.rmtree(root, ignore_errors=True)
+        signal.signal(signal.SIGTERM, previous)
+        shutil.rmtree(root, ignore_errors=True)
