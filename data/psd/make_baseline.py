@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Writes baseline.csv: the baseline powder of STUDY.md as a sieve table. A volume-based
+"""Writes baseline.csv: the baseline powder of docs/study.md as a sieve table. A volume-based
 log-normal with sigma_ln 0.30 truncated to [45, 150] um, its median set so that the truncated
 powder's mass median is d50 = 89 um (the paper's value; the untruncated median is then 90.2 um),
 as mass % per 5 um bin."""
@@ -24,7 +24,7 @@ mu = 0.5 * (a + b)
 edges = list(range(45, 151, 5))
 total = cdf(HI, mu) - cdf(LO, mu)
 with open("baseline.csv", "w") as f:
-    f.write(f"# Baseline powder (STUDY.md): volume-based log-normal, sigma_ln 0.30, truncated to [45, 150] um, untruncated\n")
+    f.write(f"# Baseline powder (docs/study.md): volume-based log-normal, sigma_ln 0.30, truncated to [45, 150] um, untruncated\n")
     f.write(f"# median {exp(mu):.3f} um so that the truncated mass median d50 = 89 um. Mass % per 5 um bin (data/psd/make_baseline.py).\n")
     f.write("d_min_um,d_max_um,mass_percent\n")
     for lo, hi in zip(edges[:-1], edges[1:]):
