@@ -81,7 +81,9 @@ def build(db_path: Path, out_dir: Path, study: str | None = None, solver: str = 
                "basis beside it: **reproduced** when our interval (or a trend's slope interval) lies on the "
                "paper's side, **not reproduced** when it lies wholly on the other side, **inconclusive** when "
                "it straddles the line or a point has one seed. It holds for the scale and seeds named "
-               "(a reduced scale is not the paper's experiment: docs/case_files.md).", "",
+               "(`quick` keeps the paper's experiment, validated against paper-scale runs; `smoke` does "
+               "not: its spreading pile is about 1.6 gaps tall and lays a starved layer, so smoke bed "
+               "metrics are not the paper's; docs/case_files.md, \"Scales and costs\").", "",
                "| quantity | ours | paper | agree | within seed noise | verdict | statistical basis | scale, seeds | note |",
                "|---|---|---|---|---|---|---|---|---|"]
         for c in rows:
