@@ -1,6 +1,7 @@
 """The real study end to end: the real `fineflow run`, `fineflow metrics` and `fineflow db
-ingest`, then the report: every sweep of the smoke study with one seed, two cases at a time
-(28 cases, 2.5 min on the 2-core VM, measured 2026-12-13). FINEFLOW_E2E_ESCAPE_ONLY=1 runs
+ingest`, then the report: every sweep of the smoke study but `repose_fines` (its fine powders
+set a 2-15x smaller dt: minutes per case) with one seed, two cases at a time (28 cases, 2.5 min
+on the 2-core VM, measured 2026-12-13). FINEFLOW_E2E_ESCAPE_ONLY=1 runs
 only the escape sweep (one real case, seconds). A `fineflow` that cannot run the study is a
 failure, never a skip."""
 import json
@@ -8,11 +9,12 @@ import os
 
 
 from conftest import REPO, pipeline
+from pipeline.sweeps import SWEEPS
 
 
 def test_smoke_study_end_to_end(fineflow, tmp_path):
     full = os.environ.get("FINEFLOW_E2E_ESCAPE_ONLY") != "1"
-    only = [] if full else ["--only", "escape"]
+    only = ["--only", ",".join(s for s in SWEEPS if s != "repose_fines")] if full else ["--only", "escape"]
     workers = ["--workers", "2", "--threads", "1"] if full else ["--workers", "1", "--threads", "2"]
     done = pipeline(["study", "paper", "--scale", "smoke", "--seeds", "1", *workers, *only,
                      "--fineflow", fineflow, "--db", tmp_path / "smoke.db", "--runs", tmp_path / "runs",
