@@ -35,17 +35,22 @@ class Point:
     runs: list
 
 
-def sweep_points(runs: list[Run], sweep: str, quantity: tuple[str, str], scale: float = 1.0) -> list[Point]:
-    """One point per swept value, ordered by it: the seed values of `quantity`, scaled."""
+def _completed_by_value(runs: list[Run], sweep: str) -> list[tuple]:
+    """The sweep's completed runs grouped by swept value, in the value's order."""
     groups: dict = {}
     for r in runs:
         if r.sweep == sweep and r.status == "completed":
             groups.setdefault(sweep_x(r), []).append(r)
+    return [(x, groups[x]) for x in sorted(groups, key=lambda v: (isinstance(v, str), v))]
+
+
+def sweep_points(runs: list[Run], sweep: str, quantity: tuple[str, str], scale: float = 1.0) -> list[Point]:
+    """One point per swept value, ordered by it: the seed values of `quantity`, scaled."""
     out = []
-    for x in sorted(groups, key=lambda v: (isinstance(v, str), v)):
-        values = [r.value(*quantity) for r in groups[x]]
+    for x, group in _completed_by_value(runs, sweep):
+        values = [r.value(*quantity) for r in group]
         values = [v * scale for v in values if v is not None]
-        out.append(Point(x, estimate(values), values, groups[x]))
+        out.append(Point(x, estimate(values), values, group))
     return out
 
 
@@ -233,14 +238,10 @@ def _slope_row(name: str, points: list[Point], sign: int, paper_text: str,
 
 def difference_points(runs: list[Run], sweep: str, a: tuple[str, str], b: tuple[str, str]) -> list[Point]:
     """Like sweep_points for the per-run difference a - b (both measured on the same run)."""
-    groups: dict = {}
-    for r in runs:
-        if r.sweep == sweep and r.status == "completed":
-            groups.setdefault(sweep_x(r), []).append(r)
     out = []
-    for x in sorted(groups, key=lambda v: (isinstance(v, str), v)):
-        values = [r.value(*a) - r.value(*b) for r in groups[x] if r.value(*a) is not None and r.value(*b) is not None]
-        out.append(Point(x, estimate(values), values, groups[x]))
+    for x, group in _completed_by_value(runs, sweep):
+        values = [r.value(*a) - r.value(*b) for r in group if r.value(*a) is not None and r.value(*b) is not None]
+        out.append(Point(x, estimate(values), values, group))
     return out
 
 

@@ -15,6 +15,7 @@ from scipy import stats as st
 
 from . import db as results
 from .points import point_label
+from .runner import write_json_atomic
 from .sweeps import SINGLE_SEED_SWEEPS
 
 FORMAT = "fineflow-drift-reference"
@@ -76,9 +77,7 @@ def write_reference(doc: dict, out_dir: Path) -> Path:
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     path = out_dir / FILE
-    partial = path.with_suffix(".json.partial")
-    partial.write_text(json.dumps(doc, indent=1, sort_keys=True) + "\n")
-    partial.replace(path)
+    write_json_atomic(path, doc)
     return path
 
 
