@@ -22,6 +22,9 @@ add_compile_options(-Wall -Wextra -Wpedantic)
 # Numbers must not depend on the CPU the force kernel's runtime dispatch picks (engine.cpp): no
 # FMA contraction. Nothing reads errno from the math library, so sqrt can be one instruction.
 add_compile_options(-ffp-contract=off -fno-math-errno)
+# The lane types (core/model/lanes.hpp) are 32-byte vectors passed between always-inline
+# functions only; GCC's note that their ABI differs without AVX does not apply.
+add_compile_options(-Wno-psabi)
 
 # Provenance baked into the binary: build type, compiler, and the code version (git describe
 # with a dirty flag) re-read at every build by cmake/version.cmake.

@@ -292,6 +292,12 @@ void Engine::rebuild_with(const HistoryMap& pair_history, const HistoryMap& wall
     }
 
   partner_load_.assign(list_.pair_count(), PartnerLoad{});
+  std::size_t block_pairs = 0;
+  for (int b = 0; b * kBlock < int(p.size()); ++b)
+    block_pairs = std::max<std::size_t>(
+        block_pairs, list_.row_begin[std::min<int>(p.size(), (b + 1) * kBlock)] - list_.row_begin[b * kBlock]);
+  block_pairs_ = block_pairs;
+  prepare_batches();
   row_force_.assign(p.size(), Vec3::Zero());
   row_torque_.assign(p.size(), Vec3::Zero());
   reference_x_ = p.x;
@@ -300,6 +306,20 @@ void Engine::rebuild_with(const HistoryMap& pair_history, const HistoryMap& wall
   rebuild_pending_ = false;
   ++rebuilds_;
   last_rebuild_step_ = steps_;
+}
+
+// One batch per thread the next parallel region can have (the count may change between steps).
+void Engine::prepare_batches() {
+  batches_.resize(std::max<std::size_t>(batches_.size(), std::max(1, omp_get_max_threads())));
+  for (TouchingBatch& batch : batches_) batch.reserve(block_pairs_);
+}
+
+void Engine::TouchingBatch::reserve(std::size_t pairs) {
+  if (kind.size() >= pairs) return;
+  for (auto* v : {&pair, &row, &partner}) v->resize(pairs);
+  for (auto* v : {&dist, &dx, &dy, &dz}) v->resize(pairs);
+  row_torque.resize(pairs);
+  kind.resize(pairs);
 }
 
 // Runtime dispatch: an AVX2 clone where the CPU has it, the baseline elsewhere, so the default
@@ -316,6 +336,7 @@ void Engine::compute_forces(double history_dt, double kick) {
   const int species = species_count_;
   const int wall_materials = int(world_.wall_materials.size());
   if constexpr (kE) block_tally_.assign(2 * blocks, EnergyTally{});
+  if (int(batches_.size()) < omp_get_max_threads()) prepare_batches();
   auto& history = list_.history;
   auto& wall_history = list_.wall_history;
   const bool timed = options_.time_passes;
@@ -341,57 +362,147 @@ void Engine::compute_forces(double history_dt, double kick) {
     const model::PairConstants* const pair_constants = list.constants.data();
     model::ContactHistory* const pair_history = history.data();
     PartnerLoad* const partner_load = partner_load_.data();
+    TouchingBatch& batch = batches_[omp_get_thread_num()];
+    int* const batch_pair = batch.pair.data();
+    int* const batch_row = batch.row.data();
+    int* const batch_partner = batch.partner.data();
+    double* const batch_dist = batch.dist.data();
+    double* const batch_dx = batch.dx.data();
+    double* const batch_dy = batch.dy.data();
+    double* const batch_dz = batch.dz.data();
+    Vec3* const batch_torque = batch.row_torque.data();
+    std::uint8_t* const kind = batch.kind.data();
     for (int b = block_begin; b < block_end; ++b) {
       EnergyTally tally;
       const int end = std::min(n, (b + 1) * kBlock);
+      const int first_pair = row_begin[b * kBlock];
+      // 1. Classify the block's pairs: apart (released), within the vdW range only (a central
+      // force, evaluated here), touching (queued for the lanes).
+      int touching = 0;
       for (int i = b * kBlock; i < end; ++i) {
         const Vec3 xi = x[i];
         const double ri = radius[i];
         const model::MixedMaterial* mix_row = &pair_mix_[species_of[i] * species];
-        Vec3 row_force = Vec3::Zero(), row_torque = Vec3::Zero();
         for (int q = row_begin[i]; q < row_begin[i + 1]; ++q) {
           const int j = partner[q];
           const Vec3 d = x[j] + list.shifts[image[q]] - xi;
-          const double rj = radius[j];
-          const double sum = ri + rj;
+          const double sum = ri + radius[j];
           const model::PairConstants& constants = pair_constants[q];
           const double reach = kA ? sum + model::vdw_range(constants.req) : sum;
           const double dist2 = d.squaredNorm();
           if (dist2 > reach * reach || (!kA && dist2 >= sum * sum)) {
             if (has_history(pair_history[q])) pair_history[q] = model::ContactHistory{};
             partner_load[q] = PartnerLoad{};
+            kind[q - first_pair] = 0;
             continue;
           }
           const double dist = std::sqrt(dist2);
-          const Vec3 nrm = d * (1.0 / dist);
           const double overlap = sum - dist;
-          const model::MixedMaterial& mix = mix_row[species_of[j]];
           if (overlap <= 0.0) {
             // within the vdW range only (kA): a central force, no springs, no torques
             model::ContactHistory& h = pair_history[q];
             if (has_history(h)) h = model::ContactHistory{};
+            const model::MixedMaterial& mix = mix_row[species_of[j]];
+            const Vec3 nrm = d * (1.0 / dist);
             const Vec3 force_on_b = -model::vdw_force(mix.hamaker, constants.req, mix.z0, -overlap) * nrm;
             partner_load[q] = {force_on_b, Vec3::Zero()};
-            row_force -= force_on_b;
+            kind[q - first_pair] = 1;
             continue;
           }
-          const model::ContactCoefficients c = model::coefficients(mix, constants);
-          const double lever_i = ri - 0.5 * overlap, lever_j = rj - 0.5 * overlap;
-          model::ContactGeometry g;
-          g.n = nrm;
-          g.overlap = overlap;
-          // (vj + wj x (-lever_j n)) - (vi + wi x (lever_i n)), with one cross product
-          g.v_contact = v[j] - v[i] - (lever_j * w[j] + lever_i * w[i]).cross(nrm);
-          g.w_relative = w[i] - w[j];
-          const model::ContactForces out =
-              model::evaluate_contact<kN, kT, kR, kA, kC>(c, g, pair_history[q], history_dt);
-          const Vec3 shear_moment = nrm.cross(out.shear);
-          partner_load[q] = {out.force_on_b, -out.rolling_moment - lever_j * shear_moment};
-          row_force -= out.force_on_b;
-          row_torque += out.rolling_moment - lever_i * shear_moment;
+          kind[q - first_pair] = 2;
+          batch_pair[touching] = q;
+          batch_row[touching] = i;
+          batch_partner[touching] = j;
+          batch_dist[touching] = dist;
+          batch_dx[touching] = d.x();
+          batch_dy[touching] = d.y();
+          batch_dz[touching] = d.z();
+          ++touching;
+        }
+      }
+      // 2. The touching contacts, four at a time: every lane rounds as the one-contact
+      // evaluation would (model/lanes.hpp). A short last group repeats its first contact in the
+      // spare lanes and stores only its own.
+      for (int k0 = 0; k0 < touching; k0 += kLanes) {
+        const int lanes = std::min(kLanes, touching - k0);
+        int pick[kLanes];
+        for (int l = 0; l < kLanes; ++l) pick[l] = k0 + (l < lanes ? l : 0);
+        model::ContactCoefficients cl[kLanes];
+        int row_of[kLanes], partner_of[kLanes], pair_of[kLanes];
+        for (int l = 0; l < kLanes; ++l) {
+          pair_of[l] = batch_pair[pick[l]];
+          row_of[l] = batch_row[pick[l]];
+          partner_of[l] = batch_partner[pick[l]];
+          cl[l] = model::coefficients(pair_mix_[species_of[row_of[l]] * species + species_of[partner_of[l]]],
+                                      pair_constants[pair_of[l]]);
+        }
+        const auto lanes_of = [](auto&& value) {
+          return Lane4{value(0), value(1), value(2), value(3)};
+        };
+        const auto vectors_of = [&](auto&& vector) {
+          return LaneVec3{lanes_of([&](int l) { return vector(l).x(); }),
+                          lanes_of([&](int l) { return vector(l).y(); }),
+                          lanes_of([&](int l) { return vector(l).z(); })};
+        };
+        model::ContactCoefficientsT<Lane4> c;
+        c.kn = lanes_of([&](int l) { return cl[l].kn; });
+        c.ks = lanes_of([&](int l) { return cl[l].ks; });
+        c.eta_n = lanes_of([&](int l) { return cl[l].eta_n; });
+        c.eta_s = lanes_of([&](int l) { return cl[l].eta_s; });
+        c.kr = lanes_of([&](int l) { return cl[l].kr; });
+        c.friction = lanes_of([&](int l) { return cl[l].friction; });
+        c.rolling_friction = lanes_of([&](int l) { return cl[l].rolling_friction; });
+        c.req = lanes_of([&](int l) { return cl[l].req; });
+        const Lane4 dist = lanes_of([&](int l) { return batch_dist[pick[l]]; });
+        const LaneVec3 d{lanes_of([&](int l) { return batch_dx[pick[l]]; }),
+                         lanes_of([&](int l) { return batch_dy[pick[l]]; }),
+                         lanes_of([&](int l) { return batch_dz[pick[l]]; })};
+        const Lane4 ri = lanes_of([&](int l) { return radius[row_of[l]]; });
+        const Lane4 rj = lanes_of([&](int l) { return radius[partner_of[l]]; });
+        const LaneVec3 vi = vectors_of([&](int l) -> const Vec3& { return v[row_of[l]]; });
+        const LaneVec3 vj = vectors_of([&](int l) -> const Vec3& { return v[partner_of[l]]; });
+        const LaneVec3 wi = vectors_of([&](int l) -> const Vec3& { return w[row_of[l]]; });
+        const LaneVec3 wj = vectors_of([&](int l) -> const Vec3& { return w[partner_of[l]]; });
+        model::ContactHistoryT<LaneVec3> h{
+            vectors_of([&](int l) -> const Vec3& { return pair_history[pair_of[l]].shear; }),
+            vectors_of([&](int l) -> const Vec3& { return pair_history[pair_of[l]].rolling; })};
+        model::ContactGeometryT<LaneVec3> g;
+        const LaneVec3 nrm = d * (1.0 / dist);
+        const Lane4 overlap = (ri + rj) - dist;
+        const Lane4 lever_i = ri - 0.5 * overlap, lever_j = rj - 0.5 * overlap;
+        g.n = nrm;
+        g.overlap = overlap;
+        // (vj + wj x (-lever_j n)) - (vi + wi x (lever_i n)), with one cross product
+        g.v_contact = vj - vi - (lever_j * wj + lever_i * wi).cross(nrm);
+        g.w_relative = wi - wj;
+        const model::ContactForcesT<LaneVec3> out =
+            model::evaluate_touching<kN, kT, kR, kC>(c, g, h, history_dt);
+        const LaneVec3 shear_moment = nrm.cross(out.shear);
+        const LaneVec3 partner_torque = -out.rolling_moment - lever_j * shear_moment;
+        const LaneVec3 row_torque = out.rolling_moment - lever_i * shear_moment;
+        for (int l = 0; l < lanes; ++l) {
+          const int k = k0 + l, q = batch_pair[k];
+          pair_history[q] = {h.shear.lane(l), h.rolling.lane(l)};
+          partner_load[q] = {out.force_on_b.lane(l), partner_torque.lane(l)};
+          batch_torque[k] = row_torque.lane(l);
           if constexpr (kE) {
-            tally.add_dissipation(out);
+            model::ContactForces lane_out;
+            lane_out.normal_dashpot = out.normal_dashpot[l];
+            lane_out.shear_dashpot = out.shear_dashpot[l];
+            lane_out.sliding = out.sliding[l];
+            lane_out.rolling_slip = out.rolling_slip[l];
+            tally.add_dissipation(lane_out);
           }
+        }
+      }
+      // 3. The row particles' shares, summed in the pairs' order.
+      for (int i = b * kBlock, k = 0; i < end; ++i) {
+        Vec3 row_force = Vec3::Zero(), row_torque = Vec3::Zero();
+        for (int q = row_begin[i]; q < row_begin[i + 1]; ++q) {
+          const std::uint8_t what = kind[q - first_pair];
+          if (what == 0) continue;
+          row_force -= partner_load[q].force;
+          if (what == 2) row_torque += batch_torque[k++];
         }
         row_force_[i] = row_force;
         row_torque_[i] = row_torque;

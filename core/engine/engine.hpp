@@ -113,6 +113,20 @@ class Engine {
   };
   std::vector<PartnerLoad> partner_load_;
   std::vector<Vec3> row_force_, row_torque_;
+  // A thread's touching contacts of one block, evaluated four at a time (model/lanes.hpp) after
+  // the block's pairs are classified; `kind` per pair of the block (0 apart, 1 vdW only, 2
+  // touching) and the touching contacts' torque on the row particle let the row sums be taken
+  // afterwards in the pairs' order.
+  struct TouchingBatch {
+    std::vector<int> pair, row, partner;
+    std::vector<double> dist, dx, dy, dz;
+    std::vector<Vec3> row_torque;
+    std::vector<std::uint8_t> kind;
+    void reserve(std::size_t pairs);
+  };
+  std::vector<TouchingBatch> batches_;  // one per thread
+  std::size_t block_pairs_ = 0;         // most pairs in one block
+  void prepare_batches();
   std::vector<Vec3> reference_x_;
   std::vector<Vec3> reference_wall_shift_;
   std::vector<EnergyTally> block_tally_;

@@ -4,6 +4,7 @@
 
 #include "core/model/adhesion.hpp"
 #include "core/model/damping.hpp"
+#include "core/model/lanes.hpp"
 #include "core/model/normal.hpp"
 #include "core/model/rolling.hpp"
 #include "core/model/tangential.hpp"
@@ -68,34 +69,43 @@ struct PairConstants {
   double req, kn, eta_n;
 };
 
-// Coefficients of one contact, from the mixed material and the two bodies.
-struct ContactCoefficients {
-  double kn = 0.0, ks = 0.0, eta_n = 0.0, eta_s = 0.0, kr = 0.0;
-  double friction = 0.0, rolling_friction = 0.0, req = 0.0, hamaker = 0.0, z0 = 0.0;
+// Coefficients of one contact, from the mixed material and the two bodies. (R: double, or
+// Lane4 for four contacts at once; the same for the structs below, see lanes.hpp.)
+template <class R>
+struct ContactCoefficientsT {
+  R kn{}, ks{}, eta_n{}, eta_s{}, kr{};
+  R friction{}, rolling_friction{}, req{}, hamaker{}, z0{};
 };
+using ContactCoefficients = ContactCoefficientsT<double>;
 
 // Contact state carried across steps and neighbour-list rebuilds.
-struct ContactHistory {
-  Vec3 shear = Vec3::Zero();    // elastic shear spring force on b
-  Vec3 rolling = Vec3::Zero();  // rolling moment on a
+template <class V>
+struct ContactHistoryT {
+  V shear = V::Zero();    // elastic shear spring force on b
+  V rolling = V::Zero();  // rolling moment on a
 };
+using ContactHistory = ContactHistoryT<Vec3>;
 
 // What one contact evaluation produces. Torques from the shear force are the caller's
 // (they need the lever arms); `rolling_moment` acts on a, its opposite on b.
-struct ContactForces {
-  Vec3 force_on_b = Vec3::Zero();
-  Vec3 shear = Vec3::Zero();
-  Vec3 rolling_moment = Vec3::Zero();
+template <class V>
+struct ContactForcesT {
+  V force_on_b = V::Zero();
+  V shear = V::Zero();
+  V rolling_moment = V::Zero();
   // energy dissipated this step, per channel
-  double normal_dashpot = 0.0, shear_dashpot = 0.0, sliding = 0.0, rolling_slip = 0.0;
+  Real<V> normal_dashpot{}, shear_dashpot{}, sliding{}, rolling_slip{};
 };
+using ContactForces = ContactForcesT<Vec3>;
 
-struct ContactGeometry {
-  Vec3 n;               // unit normal from a to b
-  double overlap;       // Ra + Rb - d (> 0 in contact), surface gap = -overlap
-  Vec3 v_contact;       // velocity of b relative to a at the contact point, rotation included
-  Vec3 w_relative;      // wa - wb
+template <class V>
+struct ContactGeometryT {
+  V n;                  // unit normal from a to b
+  Real<V> overlap;      // Ra + Rb - d (> 0 in contact), surface gap = -overlap
+  V v_contact;          // velocity of b relative to a at the contact point, rotation included
+  V w_relative;         // wa - wb
 };
+using ContactGeometry = ContactGeometryT<Vec3>;
 
 // Pair mixing [choice, documented in docs/model.md]: moduli in series, restitution, stiffness
 // ratio, friction, rolling friction and z0 as arithmetic means, Hamaker A12 = sqrt(A1 A2).
@@ -140,50 +150,59 @@ ContactCoefficients pair_coefficients(const MixedMaterial& m, double ra, double 
 // kn = 4 Ec R [a choice, docs/model.md].
 ContactCoefficients wall_coefficients(const MixedMaterial& m, double r, double mass);
 
-// One contact: the composition of the laws. Pure apart from the history it updates.
-// kClipped (profile yade_viscel): the total normal force is clipped at zero and is what the
-// Coulomb cap uses. normal_load is the normal force the Coulomb and rolling caps scale with:
-// the elastic part, or with kClipped the clipped total.
+// A touching contact (overlap > 0): the composition of the laws. Pure apart from the history
+// it updates. kClipped (profile yade_viscel): the total normal force is clipped at zero and is
+// what the Coulomb cap uses. normal_load is the normal force the Coulomb and rolling caps scale
+// with: the elastic part, or with kClipped the clipped total. V: Vec3, or LaneVec3 for four
+// contacts at once (the engine's pair pass), rounding alike lane by lane.
+template <bool kNormal, bool kTangential, bool kRolling, bool kClipped, class V>
+FF_INLINE ContactForcesT<V> evaluate_touching(const ContactCoefficientsT<Real<V>>& c,
+                                              const ContactGeometryT<V>& g, ContactHistoryT<V>& h,
+                                              double dt) {
+  using R = Real<V>;
+  ContactForcesT<V> out;
+  const R overlap_rate = -g.v_contact.dot(g.n);
+  R normal_load = constant<R>(0.0);
+  if constexpr (kNormal) {
+    const NormalForceT<R> fn = linear_normal_force<R>(c.kn, c.eta_n, g.overlap, overlap_rate);
+    if constexpr (kClipped) {
+      const R total = select(fn.total > 0.0, fn.total, constant<R>(0.0));
+      normal_load = total;
+      out.force_on_b = g.n * total;
+      out.normal_dashpot = (total - fn.elastic) * overlap_rate * dt;  // work of the non-elastic part
+    } else {
+      normal_load = fn.elastic;
+      out.force_on_b = g.n * fn.total;
+      out.normal_dashpot = c.eta_n * overlap_rate * overlap_rate * dt;
+    }
+  }
+  if constexpr (kTangential) {
+    const V v_t = g.v_contact - g.n * g.v_contact.dot(g.n);
+    const TangentialResultT<V> t = incremental_coulomb<V>(h.shear, g.n, v_t, c.ks, c.eta_s, c.friction,
+                                                          normal_load, dt);
+    out.shear = t.force;
+    out.force_on_b += t.force;
+    out.sliding = t.slip_dissipation;
+    out.shear_dashpot = select(t.sliding, constant<R>(0.0), c.eta_s * v_t.squaredNorm() * dt);
+  }
+  if constexpr (kRolling) {
+    const RollingResultT<V> r = rolling_spring_slider<V>(h.rolling, g.n, g.w_relative, c.kr,
+                                                         c.rolling_friction, c.req, normal_load, dt);
+    out.rolling_moment = r.moment;
+    out.rolling_slip = r.slip_dissipation;
+  }
+  return out;
+}
+
+// One contact, touching or not: the composition of the laws (see evaluate_touching).
 template <bool kNormal, bool kTangential, bool kRolling, bool kAdhesion, bool kClipped = false>
 FF_INLINE ContactForces evaluate_contact(const ContactCoefficients& c, const ContactGeometry& g,
-                                      ContactHistory& h, double dt) {
+                                         ContactHistory& h, double dt) {
+  if (g.overlap > 0.0) return evaluate_touching<kNormal, kTangential, kRolling, kClipped>(c, g, h, dt);
   ContactForces out;
-  if (g.overlap > 0.0) {
-    const double overlap_rate = -g.v_contact.dot(g.n);
-    double normal_load = 0.0;
-    if constexpr (kNormal) {
-      const NormalForce fn = linear_normal_force(c.kn, c.eta_n, g.overlap, overlap_rate);
-      if constexpr (kClipped) {
-        const double total = fn.total > 0.0 ? fn.total : 0.0;
-        normal_load = total;
-        out.force_on_b = total * g.n;
-        out.normal_dashpot = (total - fn.elastic) * overlap_rate * dt;  // work of the non-elastic part
-      } else {
-        normal_load = fn.elastic;
-        out.force_on_b = fn.total * g.n;
-        out.normal_dashpot = c.eta_n * overlap_rate * overlap_rate * dt;
-      }
-    }
-    if constexpr (kTangential) {
-      const Vec3 v_t = g.v_contact - g.n * g.v_contact.dot(g.n);
-      const TangentialResult t = incremental_coulomb(h.shear, g.n, v_t, c.ks, c.eta_s, c.friction,
-                                                     normal_load, dt);
-      out.shear = t.force;
-      out.force_on_b += t.force;
-      out.sliding = t.slip_dissipation;
-      if (!t.sliding) out.shear_dashpot = c.eta_s * v_t.squaredNorm() * dt;
-    }
-    if constexpr (kRolling) {
-      const RollingResult r = rolling_spring_slider(h.rolling, g.n, g.w_relative, c.kr,
-                                                    c.rolling_friction, c.req, normal_load, dt);
-      out.rolling_moment = r.moment;
-      out.rolling_slip = r.slip_dissipation;
-    }
-  } else {
-    h = ContactHistory{};  // the mechanical contact has ended: its springs are released
-    if constexpr (kAdhesion) {
-      out.force_on_b = -vdw_force(c.hamaker, c.req, c.z0, -g.overlap) * g.n;
-    }
+  h = ContactHistory{};  // the mechanical contact has ended: its springs are released
+  if constexpr (kAdhesion) {
+    out.force_on_b = -vdw_force(c.hamaker, c.req, c.z0, -g.overlap) * g.n;
   }
   return out;
 }
