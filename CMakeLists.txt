@@ -40,6 +40,7 @@ add_library(fineflow_core
   core/engine/engine.cpp
   core/io/units.cpp
   core/io/json_reader.cpp
+  core/io/json_shapes.cpp
   core/io/canonical.cpp
   core/io/snapshot.cpp
   core/io/vtk.cpp

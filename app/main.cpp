@@ -14,6 +14,7 @@
 #include "core/cases/cases.hpp"
 #include "core/cases/case_file.hpp"
 #include "core/io/checkpoint.hpp"
+#include "core/io/json_shapes.hpp"
 #include "core/io/provenance.hpp"
 #include "core/io/run_folder.hpp"
 #include "core/io/snapshot.hpp"
@@ -167,14 +168,6 @@ int metrics_command(const std::string& run_dir, const std::string& out_file) {
   }
 }
 
-io::json material_json(const model::Material& m) {
-  return {{"name", m.name},         {"density", m.density},   {"modulus", m.modulus},
-          {"restitution", m.restitution}, {"stiffness_ratio", m.stiffness_ratio}, {"friction", m.friction},
-          {"rolling_friction", m.rolling_friction}, {"hamaker", m.hamaker}, {"z0", m.z0}};
-}
-
-io::json vec_json(const Vec3& v) { return {v.x(), v.y(), v.z()}; }
-
 io::json mixed_json(const model::MixedMaterial& m) {
   return {{"modulus", m.modulus},   {"modulus_b", m.modulus_b},   {"beta", m.beta},
           {"stiffness_ratio", m.stiffness_ratio}, {"friction", m.friction}, {"rolling_friction", m.rolling_friction},
@@ -216,9 +209,9 @@ void write_contact_coefficients(const std::string& file, const World& w, model::
 // flag and motion (times in s; `end` null = never stops).
 io::json world_json(const World& w, model::Profile profile) {
   io::json out = {{"species", io::json::array()}, {"wall_materials", io::json::array()}, {"walls", io::json::array()},
-                  {"gravity", vec_json(w.gravity)}, {"particles", w.particles.size()}};
-  for (const auto& m : w.species) out["species"].push_back(material_json(m));
-  for (const auto& m : w.wall_materials) out["wall_materials"].push_back(material_json(m));
+                  {"gravity", io::vec3_json(w.gravity)}, {"particles", w.particles.size()}};
+  for (const auto& m : w.species) out["species"].push_back(io::material_json(m));
+  for (const auto& m : w.wall_materials) out["wall_materials"].push_back(io::material_json(m));
   // the mixed materials the engine uses (model::mix for the case's profile): species x species
   // and species x wall material
   out["mixed_materials"] = io::json::array(), out["wall_mixed_materials"] = io::json::array();
@@ -228,21 +221,7 @@ io::json world_json(const World& w, model::Profile profile) {
     for (const auto& b : w.wall_materials) walls.push_back(mixed_json(model::mix(a, b, profile)));
     out["mixed_materials"].push_back(pairs), out["wall_mixed_materials"].push_back(walls);
   }
-  for (const Wall& wall : w.walls) {
-    io::json j = {{"name", wall.name}, {"type", wall_type_name(wall.type)}, {"material", wall.material},
-                  {"adhesion", wall.adhesion}, {"active", wall.active}};
-    switch (wall.type) {
-      case WallType::Plane: j["point"] = vec_json(wall.point), j["normal"] = vec_json(wall.normal); break;
-      case WallType::Box:
-        if (!wall.axes.isIdentity()) throw std::invalid_argument("wall " + wall.name + ": rotated boxes are not exported");
-        j["center"] = vec_json(wall.center), j["half_extents"] = vec_json(wall.half_extents);
-        break;
-      case WallType::Cylinder: j["center"] = vec_json(wall.center), j["radius"] = wall.radius, j["height"] = wall.height; break;
-    }
-    j["motion"] = {{"velocity", vec_json(wall.motion.velocity)}, {"start", wall.motion.start},
-                   {"end", std::isfinite(wall.motion.end) ? io::json(wall.motion.end) : io::json(nullptr)}};
-    out["walls"].push_back(j);
-  }
+  for (const Wall& wall : w.walls) out["walls"].push_back(io::wall_json(wall, io::WallForm::World));
   return out;
 }
 

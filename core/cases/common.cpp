@@ -1,5 +1,7 @@
 #include "core/cases/common.hpp"
 
+#include "core/io/json_shapes.hpp"
+
 
 namespace ff::cases {
 
@@ -23,21 +25,12 @@ model::Laws read_model(ObjectReader& root) {
   return laws;
 }
 
+// a material's own keys are the shared shape's (io::read_material); the names, the default
+// "steel" and the lookup are the case file's
 model::Material read_material(const json& object, const std::string& name, const std::string& path,
                               json& canon) {
   ObjectReader r(object, path, canon);
-  model::Material m;
-  m.name = name;
-  m.density = r.number("density", Dimension::Density, 5500.0, positive());
-  m.modulus = r.number("modulus", Dimension::Pressure, 10e6, positive());
-  m.restitution = r.number("restitution", Dimension::Dimensionless, 0.6, {0.0, 1.0, true, false});
-  m.stiffness_ratio = r.number("stiffness_ratio", Dimension::Dimensionless, 2.0, positive());
-  m.friction = r.number("friction", Dimension::Dimensionless, 0.35, non_negative());
-  m.rolling_friction = r.number("rolling_friction", Dimension::Dimensionless, 0.2, non_negative());
-  m.hamaker = r.number("hamaker", Dimension::Energy, 1.6e-19, non_negative());
-  m.z0 = r.number("z0", Dimension::Length, 0.7e-9, positive());
-  r.finish();
-  return m;
+  return io::read_material(r, name);
 }
 
 }  // namespace
@@ -104,62 +97,6 @@ CommonSpec read_common(ObjectReader& root, const std::string& case_type) {
     r.finish();
   }
   return c;
-}
-
-namespace {
-WallMotion read_motion(ObjectReader& parent) {
-  WallMotion m;
-  const json* object = parent.object("motion", false);
-  const json empty = json::object();
-  ObjectReader r(object ? *object : empty, parent.path_of("motion"), parent.canonical_slot("motion"));
-  m.velocity = r.vector("velocity", Dimension::Velocity, Vec3::Zero());
-  m.start = r.number("start", Dimension::Time, 0.0, non_negative());
-  const double end = r.number("end", Dimension::Time, -1.0);  // -1: never stops
-  if (end >= 0.0) {
-    if (end < m.start) throw InputError(r.path_of("end"), "must be >= start");
-    m.end = end;
-  } else if (end != -1.0) {
-    throw InputError(r.path_of("end"), "must be >= 0, or -1 for a motion that never stops");
-  }
-  r.finish();
-  return m;
-}
-}  // namespace
-
-Wall read_wall(const json& object, const std::string& path, json& canon, int index,
-               const std::map<std::string, int>& wall_material_index) {
-  ObjectReader r(object, path, canon);
-  Wall w;
-  w.name = r.text("name", "wall" + std::to_string(index));
-  const std::string type = r.text("type", {}, {"plane", "box", "cylinder"});
-  if (type == "plane") {
-    w.type = WallType::Plane;
-    w.point = r.vector("point", Dimension::Length);
-    const Vec3 n = r.vector("normal", Dimension::Dimensionless);
-    if (!(n.norm() > 0.0)) throw InputError(r.path_of("normal"), "must be a non-zero vector");
-    w.normal = n.normalized();
-  } else if (type == "box") {
-    w.type = WallType::Box;
-    w.center = r.vector("center", Dimension::Length);
-    w.half_extents = r.vector("half_extents", Dimension::Length);
-    if (!(w.half_extents.minCoeff() > 0.0))
-      throw InputError(r.path_of("half_extents"), "every half extent must be > 0");
-  } else {
-    w.type = WallType::Cylinder;
-    w.center = r.vector("center", Dimension::Length);
-    w.radius = r.number("radius", Dimension::Length, {}, positive());
-    w.height = r.number("height", Dimension::Length, {}, positive());
-  }
-  // particle-blade and particle-cylinder vdW off by default, the bed's on (docs/model.md [choice])
-  w.adhesion = r.boolean("adhesion", w.type == WallType::Plane);
-  w.active = r.boolean("active", true);
-  const std::string material = r.text("material", wall_material_index.begin()->first);
-  const auto it = wall_material_index.find(material);
-  if (it == wall_material_index.end()) throw InputError(r.path_of("material"), "unknown material \"" + material + "\"");
-  w.material = it->second;
-  w.motion = read_motion(r);
-  r.finish();
-  return w;
 }
 
 EngineOptions engine_options(const CommonSpec& common, const model::TimestepBound& bound) {

@@ -60,10 +60,6 @@ std::map<std::string, model::Material> read_materials(ObjectReader& root);
 const model::Material& find_material(const std::map<std::string, model::Material>& materials,
                                      const std::string& name, const std::string& path);
 
-// One wall of a case file; its material is named and resolved through `wall_material_index`.
-Wall read_wall(const json& object, const std::string& path, json& canon, int index,
-               const std::map<std::string, int>& wall_material_index);
-
 
 // A sub-object read with its own reader; absent means all defaults.
 struct SubObject {

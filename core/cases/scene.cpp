@@ -6,6 +6,7 @@
 #include <map>
 #include <sstream>
 
+#include "core/io/json_shapes.hpp"
 #include "core/io/run_folder.hpp"
 
 namespace ff::cases {
@@ -165,9 +166,12 @@ SceneCase read_scene(ObjectReader& root) {
     const json* list = root.array("walls", false);
     if (list)
       for (std::size_t i = 0; i < list->size(); ++i) {
+        // the shared wall shape in its case-file form: units, defaults, material by name
         json entry;
-        world.walls.push_back(read_wall((*list)[i], root.path_of("walls[" + std::to_string(i) + "]"),
-                                        entry, int(i), wall_material_index));
+        ObjectReader r((*list)[i], root.path_of("walls[" + std::to_string(i) + "]"), entry);
+        Wall wall;
+        io::read_wall(r, io::WallForm::CaseFile, wall, {int(i), &wall_material_index});
+        world.walls.push_back(wall);
         canon.push_back(entry);
       }
   }

@@ -4,14 +4,12 @@
 #include <cstdio>
 #include <fstream>
 
+#include "core/io/json_shapes.hpp"
 #include "fineflow_version.hpp"
 
 namespace ff::io {
 
 namespace {
-json vec(const Vec3& v) { return {v.x(), v.y(), v.z()}; }
-Vec3 vec(const json& j) { return Vec3(j.at(0).get<double>(), j.at(1).get<double>(), j.at(2).get<double>()); }
-
 json history_json(const std::vector<std::pair<std::uint64_t, model::ContactHistory>>& h) {
   json out = json::array();
   for (const auto& [key, c] : h)
@@ -41,14 +39,9 @@ void write_checkpoint(const std::string& file, const Checkpoint& c) {
   j["stages"] = c.stages;
   j["record"] = c.record;
   j["time"] = c.world.time;
-  j["gravity"] = vec(c.world.gravity);
+  j["gravity"] = vec3_json(c.world.gravity);
   j["walls"] = json::array();
-  for (const Wall& w : c.world.walls)
-    j["walls"].push_back({{"name", w.name},
-                          {"active", w.active},
-                          {"velocity", vec(w.motion.velocity)},
-                          {"start", w.motion.start},
-                          {"end", std::isfinite(w.motion.end) ? json(w.motion.end) : json(nullptr)}});
+  for (const Wall& w : c.world.walls) j["walls"].push_back(wall_json(w, WallForm::State));
   json& jp = j["particles"];
   jp["id"] = p.id;
   jp["species"] = p.species;
@@ -58,7 +51,7 @@ void write_checkpoint(const std::string& file, const Checkpoint& c) {
   jp["inv_inertia"] = p.inv_inertia;
   for (const auto& [name, field] : {std::pair{"x", &p.x}, {"v", &p.v}, {"w", &p.w}, {"f", &p.f}, {"t", &p.t}}) {
     json a = json::array();
-    for (const Vec3& v : *field) a.push_back(vec(v));
+    for (const Vec3& v : *field) a.push_back(vec3_json(v));
     jp[name] = a;
   }
   const EngineCheckpoint& e = c.engine;
@@ -96,16 +89,15 @@ Checkpoint read_checkpoint(const std::string& file, const std::string& expected_
     c.stages = j.at("stages").get<std::vector<std::string>>();
     c.record = j.at("record");
     world.time = j.at("time").get<double>();
-    world.gravity = vec(j.at("gravity"));
+    // the shared shape readers name the JSON path in the file: "FILE: $.walls[1].velocity"
+    const std::string root = file + ": $";
+    world.gravity = read_vec3(j.at("gravity"), root + ".gravity");
     const json& walls = j.at("walls");
     if (walls.size() != world.walls.size()) throw InputError(file, "holds " + std::to_string(walls.size()) + " walls, the case has " + std::to_string(world.walls.size()));
     for (std::size_t k = 0; k < walls.size(); ++k) {
-      Wall& w = world.walls[k];
-      if (walls[k].at("name").get<std::string>() != w.name) throw InputError(file, "wall " + std::to_string(k) + " is not " + w.name);
-      w.active = walls[k].at("active").get<bool>();
-      w.motion.velocity = vec(walls[k].at("velocity"));
-      w.motion.start = walls[k].at("start").get<double>();
-      w.motion.end = walls[k].at("end").is_null() ? INFINITY : walls[k].at("end").get<double>();
+      json scratch;
+      ObjectReader r(walls[k], root + ".walls[" + std::to_string(k) + "]", scratch, Units::si_only);
+      read_wall(r, WallForm::State, world.walls[k]);
     }
     const json& jp = j.at("particles");
     Particles& p = world.particles;
@@ -116,8 +108,7 @@ Checkpoint read_checkpoint(const std::string& file, const std::string& expected_
     p.inv_mass = jp.at("inv_mass").get<std::vector<double>>();
     p.inv_inertia = jp.at("inv_inertia").get<std::vector<double>>();
     for (const auto& [name, field] : {std::pair{"x", &p.x}, {"v", &p.v}, {"w", &p.w}, {"f", &p.f}, {"t", &p.t}}) {
-      field->clear();
-      for (const auto& e : jp.at(name)) field->push_back(vec(e));
+      *field = read_vec3_list(jp.at(name), root + ".particles." + name);
       if (field->size() != p.id.size()) throw InputError(file, std::string("particles.") + name + " has the wrong length");
     }
     for (auto* v : {&p.radius, &p.mass, &p.inv_mass, &p.inv_inertia})

@@ -1,5 +1,7 @@
 #include "core/io/json_reader.hpp"
 
+#include "core/io/json_shapes.hpp"
+
 #include <fstream>
 #include <sstream>
 
@@ -20,8 +22,8 @@ bool Range::contains(double v) const {
   return true;
 }
 
-ObjectReader::ObjectReader(const json& object, std::string path, json& canonical)
-    : object_(object), path_(std::move(path)), canonical_(canonical) {
+ObjectReader::ObjectReader(const json& object, std::string path, json& canonical, Units units)
+    : object_(object), path_(std::move(path)), canonical_(canonical), units_(units) {
   if (!object_.is_object()) throw InputError(path_, "must be an object");
   if (!canonical_.is_object()) canonical_ = json::object();
 }
@@ -30,6 +32,7 @@ const json& ObjectReader::get(const std::string& key) const { return object_.at(
 
 double ObjectReader::scalar(const json& value, const std::string& path, Dimension d) const {
   if (value.is_number()) return value.get<double>();
+  if (units_ == Units::si_only) throw InputError(path, std::string("must be a number (SI, ") + dimension_name(d) + ")");
   if (value.is_string()) {
     try {
       return parse_quantity(value.get<std::string>(), d);
@@ -65,16 +68,19 @@ Vec3 ObjectReader::vector(const std::string& key, Dimension d, std::optional<Vec
   read_.insert(key);
   Vec3 v;
   if (!has(key)) {
-    if (!fallback) throw InputError(path_of(key), "is required (an array of 3 values)");
+    if (!fallback)
+      throw InputError(path_of(key), units_ == Units::si_only ? "is required (an array of 3 numbers)"
+                                                              : "is required (an array of 3 values)");
     v = *fallback;
+  } else if (units_ == Units::si_only) {
+    v = read_vec3(get(key), path_of(key));
   } else {
-    const json& a = get(key);
-    if (!a.is_array() || a.size() != 3) throw InputError(path_of(key), "must be an array of 3 values");
-    for (int k = 0; k < 3; ++k) v[k] = scalar(a[k], path_of(key) + "[" + std::to_string(k) + "]", d);
+    const ScalarReader with_units = [&](const json& value, const std::string& path) { return scalar(value, path, d); };
+    v = read_vec3(get(key), path_of(key), &with_units);
   }
   for (int k = 0; k < 3; ++k)
     if (!std::isfinite(v[k])) throw InputError(path_of(key), "must be finite");
-  canonical_[key] = {v[0], v[1], v[2]};
+  canonical_[key] = vec3_json(v);
   return v;
 }
 
@@ -143,6 +149,11 @@ std::array<bool, 3> ObjectReader::flags3(const std::string& key, std::array<bool
   }
   canonical_[key] = {v[0], v[1], v[2]};
   return v;
+}
+
+bool ObjectReader::null(const std::string& key) {
+  read_.insert(key);
+  return has(key) && get(key).is_null();
 }
 
 const json* ObjectReader::object(const std::string& key, bool required) {

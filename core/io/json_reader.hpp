@@ -1,4 +1,5 @@
 #pragma once
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <set>
@@ -35,16 +36,21 @@ struct Range {
 inline Range positive() { return {0.0, std::nullopt, true, false}; }
 inline Range non_negative() { return {0.0, std::nullopt, false, false}; }
 
+// Case files take a number or a string with a unit; the files fineflow writes (snapshots, the
+// exported world, checkpoints) hold plain SI numbers only.
+enum class Units { allowed, si_only };
+
 // Reads one JSON object: every key read is checked for type, unit and range, and written in
 // SI (defaults filled in) to `canonical`; finish() refuses keys nobody read.
 class ObjectReader {
  public:
-  ObjectReader(const json& object, std::string path, json& canonical);
+  ObjectReader(const json& object, std::string path, json& canonical, Units units = Units::allowed);
   ObjectReader(const ObjectReader&) = delete;
 
   bool has(const std::string& key) const { return object_.contains(key); }
   bool has_object(const std::string& key) const { return has(key) && object_.at(key).is_object(); }
   const std::string& path() const { return path_; }
+  Units units() const { return units_; }
   std::string path_of(const std::string& key) const { return path_ + "." + key; }
 
   double number(const std::string& key, Dimension d, std::optional<double> fallback = {},
@@ -56,6 +62,8 @@ class ObjectReader {
   std::string text(const std::string& key, std::optional<std::string> fallback = {},
                    const std::vector<std::string>& allowed = {});
   std::array<bool, 3> flags3(const std::string& key, std::array<bool, 3> fallback);
+  // Whether `key` is there and null (the stored forms' "never", e.g. a motion's end).
+  bool null(const std::string& key);
 
   // Sub-object and array access: the caller reads them with their own readers.
   const json* object(const std::string& key, bool required);
@@ -71,6 +79,7 @@ class ObjectReader {
   const json& object_;
   std::string path_;
   json& canonical_;
+  Units units_;
   std::set<std::string> read_;
 };
 

@@ -6,12 +6,12 @@
 #include <fstream>
 #include <numeric>
 #include <sstream>
+#include "core/io/json_shapes.hpp"
 #include "core/model/sphere.hpp"
 
 namespace ff::io {
 
 namespace {
-json vec(const Vec3& v) { return {v[0], v[1], v[2]}; }
 const char* kColumns = "id,species,radius,mass,x,y,z,vx,vy,vz,wx,wy,wz";
 }  // namespace
 
@@ -24,34 +24,11 @@ json snapshot_header(const World& world, const std::string& stage, std::int64_t 
   h["stage"] = stage;
   h["time"] = world.time;
   h["step"] = step;
-  h["box"] = {{"lo", vec(world.box.lo)},
-              {"hi", vec(world.box.hi)},
+  h["box"] = {{"lo", vec3_json(world.box.lo)},
+              {"hi", vec3_json(world.box.hi)},
               {"periodic", {world.box.periodic[0], world.box.periodic[1], world.box.periodic[2]}}};
   h["walls"] = json::array();
-  for (const Wall& w : world.walls) {
-    json j;
-    j["name"] = w.name;
-    j["type"] = wall_type_name(w.type);
-    const Vec3 shift = w.motion.displacement(world.time);
-    switch (w.type) {
-      case WallType::Plane:
-        j["point"] = vec(w.point + shift);
-        j["normal"] = vec(w.normal);
-        break;
-      case WallType::Box:
-        j["center"] = vec(w.center + shift);
-        j["half_extents"] = vec(w.half_extents);
-        break;
-      case WallType::Cylinder:
-        j["center"] = vec(w.center + shift);
-        j["radius"] = w.radius;
-        j["height"] = w.height;
-        break;
-    }
-    j["velocity"] = vec(w.velocity_at(world.time));
-    j["active"] = w.active;
-    h["walls"].push_back(j);
-  }
+  for (const Wall& w : world.walls) h["walls"].push_back(wall_json(w, WallForm::Snapshot, world.time));
   h["species"] = json::array();
   for (const auto& s : world.species) h["species"].push_back(s.name);
   return h;
@@ -121,46 +98,51 @@ Snapshot read_snapshot(const std::string& file) {
   return s;
 }
 
+PeriodicBox snapshot_box(const json& header, const std::string& file) {
+  json scratch;
+  ObjectReader h(header, file + " header", scratch, Units::si_only);
+  const json* object = h.object("box", true);
+  ObjectReader r(*object, h.path_of("box"), scratch["box"], Units::si_only);
+  PeriodicBox box;
+  box.lo = r.vector("lo", Dimension::Length);
+  box.hi = r.vector("hi", Dimension::Length);
+  const json* flags = r.array("periodic", true);
+  if (flags->size() != 3) throw InputError(r.path_of("periodic"), "must be an array of 3 booleans");
+  for (int k = 0; k < 3; ++k) {
+    if (!(*flags)[k].is_boolean()) throw InputError(r.path_of("periodic"), "must be an array of 3 booleans");
+    box.periodic[k] = (*flags)[k].get<bool>();
+    if (box.periodic[k] && !(box.hi[k] > box.lo[k])) throw InputError(r.path(), "a periodic axis needs hi > lo");
+  }
+  return box;
+}
+
+std::vector<Wall> snapshot_walls(const json& header, const std::string& file) {
+  json scratch;
+  ObjectReader h(header, file + " header", scratch, Units::si_only);
+  const json* list = h.array("walls", true);
+  std::vector<Wall> walls;
+  for (std::size_t i = 0; i < list->size(); ++i) {
+    json entry;
+    ObjectReader r((*list)[i], h.path_of("walls[" + std::to_string(i) + "]"), entry, Units::si_only);
+    Wall w;
+    read_wall(r, WallForm::Snapshot, w);
+    walls.push_back(w);
+  }
+  return walls;
+}
+
 World snapshot_world(const Snapshot& snapshot, const std::string& file) {
   const json& h = snapshot.header;
-  auto vec3 = [&](const json& j, const std::string& what) {
-    if (!j.is_array() || j.size() != 3) throw InputError(file, what + " must be an array of 3 numbers");
-    return Vec3(j.at(0).get<double>(), j.at(1).get<double>(), j.at(2).get<double>());
-  };
   World w;
+  w.box = snapshot_box(h, file);
+  w.walls = snapshot_walls(h, file);
+  w.wall_materials = {model::Material{}};
   try {
     w.time = h.at("time").get<double>();
-    w.box.lo = vec3(h.at("box").at("lo"), "box.lo");
-    w.box.hi = vec3(h.at("box").at("hi"), "box.hi");
-    for (int k = 0; k < 3; ++k) w.box.periodic[k] = h.at("box").at("periodic").at(k).get<bool>();
     for (const auto& name : h.at("species")) {
       model::Material m;
       m.name = name.get<std::string>();
       w.species.push_back(m);
-    }
-    w.wall_materials = {model::Material{}};
-    for (const auto& j : h.at("walls")) {
-      Wall wall;
-      wall.name = j.at("name").get<std::string>();
-      wall.active = j.at("active").get<bool>();
-      const std::string type = j.at("type").get<std::string>();
-      if (type == wall_type_name(WallType::Plane)) {
-        wall.type = WallType::Plane;
-        wall.point = vec3(j.at("point"), "walls[].point");
-        wall.normal = vec3(j.at("normal"), "walls[].normal");
-      } else if (type == wall_type_name(WallType::Box)) {
-        wall.type = WallType::Box;
-        wall.center = vec3(j.at("center"), "walls[].center");
-        wall.half_extents = vec3(j.at("half_extents"), "walls[].half_extents");
-      } else if (type == wall_type_name(WallType::Cylinder)) {
-        wall.type = WallType::Cylinder;
-        wall.center = vec3(j.at("center"), "walls[].center");
-        wall.radius = j.at("radius").get<double>();
-        wall.height = j.at("height").get<double>();
-      } else {
-        throw InputError(file, "wall '" + wall.name + "': unknown type '" + type + "'");
-      }
-      w.walls.push_back(wall);
     }
   } catch (const json::exception& e) {
     throw InputError(file, std::string("snapshot header: ") + e.what());

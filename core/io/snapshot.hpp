@@ -32,6 +32,12 @@ void write_snapshot(const std::string& file, const Snapshot& snapshot);
 // Reads and checks a snapshot; a corrupt file or unknown version is an InputError naming it.
 Snapshot read_snapshot(const std::string& file);
 
+// The header's box and walls, for every reader of snapshots (snapshot_world, the metrics): the
+// walls at their pose of the snapshot, motionless, inactive ones included. A malformed entry is an
+// InputError naming the file and the JSON path ("FILE header.walls[1].center").
+PeriodicBox snapshot_box(const json& header, const std::string& file);
+std::vector<Wall> snapshot_walls(const json& header, const std::string& file);
+
 // The state a snapshot shows, as a World for output (VTK): particles, box, species names, and the
 // walls where they stand (motionless; materials are defaults). `file` names it in errors.
 World snapshot_world(const Snapshot& snapshot, const std::string& file);

@@ -19,10 +19,8 @@ struct Region {
 };
 
 Particles particles_from_snapshot(const io::Snapshot& snapshot);
-PeriodicBox box_from_header(const io::json& header, const std::string& where);
-// Walls at their pose of the snapshot (at rest, evaluated at t = 0), inactive ones included;
-// a malformed entry is an InputError naming `where` and the wall.
-std::vector<Wall> walls_from_header(const io::json& header, const std::string& where);
+// The box and walls of a snapshot are read by io::snapshot_box and io::snapshot_walls (the walls
+// at their pose of the snapshot, at rest: evaluated at t = 0).
 // The wall called `name`, or nullptr.
 const Wall* find_wall(const std::vector<Wall>& walls, const std::string& name);
 

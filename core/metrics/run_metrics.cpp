@@ -82,8 +82,8 @@ Stage load_stage(const fs::path& file, const std::string& name) {
   s.name = name;
   s.snapshot = io::read_snapshot(file.string());
   s.particles = particles_from_snapshot(s.snapshot);
-  s.box = box_from_header(s.snapshot.header, file.string());
-  s.walls = walls_from_header(s.snapshot.header, file.string());
+  s.box = io::snapshot_box(s.snapshot.header, file.string());
+  s.walls = io::snapshot_walls(s.snapshot.header, file.string());
   return s;
 }
 
