@@ -3,7 +3,6 @@ flagged beyond the per-metric tolerance (drift_tolerances.json) and the seed-to-
 from __future__ import annotations
 
 import csv
-import json
 import math
 import subprocess
 from dataclasses import dataclass
@@ -13,6 +12,7 @@ from scipy import stats as st
 
 from . import db as results
 from .points import point_key, point_label
+from .runner import read_option_json
 
 DEFAULT_TOLERANCES = Path(__file__).with_name("drift_tolerances.json")
 
@@ -23,12 +23,7 @@ class DriftError(ValueError):
 
 def load_tolerances(path: Path | None) -> dict:
     path = Path(path or DEFAULT_TOLERANCES)
-    try:
-        config = json.loads(path.read_text())
-    except OSError as e:
-        raise DriftError(f"--tolerances: cannot read {path}: {e}") from None
-    except ValueError as e:
-        raise DriftError(f"--tolerances: {path} is not JSON: {e}") from None
+    config = read_option_json(path, "--tolerances", DriftError)
     for key in ("default", "noise_confidence"):
         if key not in config:
             raise DriftError(f"--tolerances: {path}: missing key {key!r}")

@@ -4,7 +4,6 @@ with it against the reference's own seed spread (docs/pipeline.md, "drift agains
 reference"). This is the one reader and the one writer of reference.json."""
 from __future__ import annotations
 
-import json
 import math
 import platform
 import time
@@ -15,7 +14,7 @@ from scipy import stats as st
 
 from . import db as results
 from .points import point_label
-from .runner import write_json_atomic
+from .runner import read_option_json, write_json_atomic
 from .sweeps import SINGLE_SEED_SWEEPS
 
 FORMAT = "fineflow-drift-reference"
@@ -83,12 +82,7 @@ def write_reference(doc: dict, out_dir: Path) -> Path:
 
 def read_reference(ref_dir: Path) -> dict:
     path = Path(ref_dir) / FILE
-    try:
-        doc = json.loads(path.read_text())
-    except OSError as e:
-        raise ReferenceError(f"--reference: cannot read {path}: {e}") from None
-    except ValueError as e:
-        raise ReferenceError(f"--reference: {path} is not JSON: {e}") from None
+    doc = read_option_json(path, "--reference", ReferenceError)
     if not isinstance(doc, dict) or doc.get("format") != FORMAT:
         raise ReferenceError(f"--reference: {path}: format is {doc.get('format') if isinstance(doc, dict) else doc!r}, "
                              f"allowed {FORMAT!r}")

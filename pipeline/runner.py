@@ -39,6 +39,17 @@ def write_json_atomic(path: Path, data) -> None:
     os.replace(partial, path)
 
 
+def read_option_json(path: Path, option: str, error: type[Exception]):
+    """A JSON file named by a command-line option (--tolerances, --reference); unreadable or not
+    JSON is `error` naming the option and the file."""
+    try:
+        return json.loads(Path(path).read_text())
+    except OSError as e:
+        raise error(f"{option}: cannot read {path}: {e}") from None
+    except ValueError as e:
+        raise error(f"{option}: {path} is not JSON: {e}") from None
+
+
 @dataclass
 class Job:
     spec: CaseSpec

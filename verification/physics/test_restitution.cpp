@@ -6,33 +6,10 @@
 
 #include "core/engine/engine.hpp"
 #include "core/model/calibration.hpp"
+#include "verification/physics/impact.hpp"
 
 namespace ff {
 namespace {
-
-World two_body_world(double r1, double r2, double speed, bool wall, double gap) {
-  World w;
-  w.gravity = Vec3::Zero();
-  model::Material steel;
-  steel.name = "steel";
-  w.species = {steel};
-  w.wall_materials = {steel};
-  w.box.lo = Vec3(-1, -1, -1);
-  w.box.hi = Vec3(1, 1, 1);
-  if (wall) {
-    Wall floor;
-    floor.name = "floor";
-    floor.point = Vec3::Zero();
-    floor.normal = Vec3::UnitZ();
-    w.walls.push_back(floor);
-    w.particles.add(0, 0, r1, steel.density, Vec3(0, 0, r1 + gap), Vec3(0, 0, -speed), Vec3::Zero());
-  } else {
-    w.particles.add(0, 0, r1, steel.density, Vec3(0, 0, 0), Vec3(0.5 * speed, 0, 0), Vec3::Zero());
-    w.particles.add(1, 0, r2, steel.density, Vec3(r1 + r2 + gap, 0, 0), Vec3(-0.5 * speed, 0, 0),
-                    Vec3::Zero());
-  }
-  return w;
-}
 
 struct Measured {
   double restitution, duration, expected_duration;
@@ -43,16 +20,11 @@ struct Measured {
 Measured collide(double r1, double r2, double speed, bool wall) {
   model::Laws laws;
   laws.adhesion = false;
-  model::Material m;
-  const double m1 = 4.0 / 3.0 * M_PI * r1 * r1 * r1 * m.density;
-  const double m2 = 4.0 / 3.0 * M_PI * r2 * r2 * r2 * m.density;
-  const model::MixedMaterial mix = model::mix(m, m);
-  const model::ContactCoefficients c = wall ? model::wall_coefficients(mix, r1, m1)
-                                            : model::pair_coefficients(mix, r1, r2, m1, m2);
-  const double mc = wall ? m1 : m1 * m2 / (m1 + m2);
-  const double tc = model::collision_time(c.kn, mc, mix.beta);
+  model::Material steel;
+  steel.name = "steel";
+  const double tc = test_support::impact_collision_time(steel, r1, r2, wall);
   // start just apart: the approach takes a twentieth of the contact
-  World world = two_body_world(r1, r2, speed, wall, 0.05 * speed * tc);
+  World world = test_support::impact_world(steel, r1, r2, speed, wall, 0.05 * speed * tc);
   EngineOptions opt;
   opt.dt = tc / 2000.0;
   Engine e(std::move(world), laws, opt);

@@ -12,6 +12,7 @@
 
 #include "core/engine/engine.hpp"
 #include "core/model/calibration.hpp"
+#include "verification/physics/impact.hpp"
 
 namespace ff {
 namespace {
@@ -31,33 +32,10 @@ double restitution(const Impact& impact, int steps_per_contact, double phase) {
   model::Material m;
   m.name = "steel";
   m.restitution = impact.restitution;
-  const double m1 = 4.0 / 3.0 * M_PI * r1 * r1 * r1 * m.density;
-  const double m2 = 4.0 / 3.0 * M_PI * r2 * r2 * r2 * m.density;
-  const model::MixedMaterial mix = model::mix(m, m);
-  const model::ContactCoefficients c = impact.wall ? model::wall_coefficients(mix, r1, m1)
-                                                   : model::pair_coefficients(mix, r1, r2, m1, m2);
-  const double mc = impact.wall ? m1 : m1 * m2 / (m1 + m2);
-  const double tc = model::collision_time(c.kn, mc, mix.beta);
+  const double tc = test_support::impact_collision_time(m, r1, r2, impact.wall);
   const double dt = tc / steps_per_contact;
   const double gap = speed * dt * (3.0 + phase);  // contact begins 3 + phase steps in
-
-  World w;
-  w.gravity = Vec3::Zero();
-  w.species = {m};
-  w.wall_materials = {m};
-  w.box.lo = Vec3(-1, -1, -1);
-  w.box.hi = Vec3(1, 1, 1);
-  if (impact.wall) {
-    Wall floor;
-    floor.name = "floor";
-    floor.point = Vec3::Zero();
-    floor.normal = Vec3::UnitZ();
-    w.walls.push_back(floor);
-    w.particles.add(0, 0, r1, m.density, Vec3(0, 0, r1 + gap), Vec3(0, 0, -speed), Vec3::Zero());
-  } else {
-    w.particles.add(0, 0, r1, m.density, Vec3(0, 0, 0), Vec3(0.5 * speed, 0, 0), Vec3::Zero());
-    w.particles.add(1, 0, r2, m.density, Vec3(r1 + r2 + gap, 0, 0), Vec3(-0.5 * speed, 0, 0), Vec3::Zero());
-  }
+  World w = test_support::impact_world(m, r1, r2, speed, impact.wall, gap);
   model::Laws laws;
   laws.adhesion = false;
   EngineOptions opt;
