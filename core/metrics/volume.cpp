@@ -7,6 +7,8 @@
 #include <limits>
 #include <numbers>
 
+#include "core/model/sphere.hpp"
+
 namespace ff::metrics {
 
 namespace {
@@ -47,7 +49,7 @@ double sphere_cap_volume(double radius, double height) {
 double lens_volume(double ra, double rb, double d) {
   if (d >= ra + rb) return 0.0;
   const double r_small = std::min(ra, rb);
-  if (d <= std::abs(ra - rb)) return 4.0 / 3.0 * kPi * r_small * r_small * r_small;
+  if (d <= std::abs(ra - rb)) return model::sphere_volume(r_small);
   const double s = ra + rb - d;
   return kPi * s * s * (d * d + 2.0 * d * (ra + rb) - 3.0 * (ra - rb) * (ra - rb)) / (12.0 * d);
 }
@@ -119,7 +121,7 @@ double sphere_box_volume(const Vec3& c, double radius, const Vec3& lo, const Vec
   };
   // each piece to 1e-11 of its own estimate (a floor of 1e-15 of the sphere for empty pieces),
   // so even a thin sliver is exact to ~1e-9 relative
-  const double floor = 1e-15 * 4.0 / 3.0 * kPi * radius * radius * radius;
+  const double floor = 1e-15 * model::sphere_volume(radius);
   double volume = 0.0;
   for (std::size_t k = 0; k + 1 < cuts.size(); ++k) {
     const double a = cuts[k], b = cuts[k + 1];
