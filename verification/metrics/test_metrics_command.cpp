@@ -8,6 +8,7 @@
 #include <numbers>
 
 #include "core/cases/case_file.hpp"
+#include "core/io/json_shapes.hpp"
 #include "core/io/snapshot.hpp"
 #include "core/metrics/run_metrics.hpp"
 #include "core/model/calibration.hpp"
@@ -20,6 +21,7 @@ namespace {
 namespace fs = std::filesystem;
 using ff::Vec3;
 using ff::io::json;
+using ff::io::vec3_json;  // headers written as the core writes them
 using ff::test_support::kPi;
 constexpr double kG = 9.81, kA = 1.6e-19, kZ0 = 0.7e-9;
 
@@ -40,7 +42,6 @@ std::string read_text(const fs::path& f) {
   return std::string(std::istreambuf_iterator<char>(in), {});
 }
 
-json vec(const Vec3& v) { return {v.x(), v.y(), v.z()}; }
 double mass(double r) { return 4.0 / 3.0 * kPi * r * r * r * 5500.0; }
 
 struct Folder {
@@ -58,7 +59,7 @@ struct Folder {
   void snapshot(const std::string& stage, const json& walls, const Vec3& lo, const Vec3& hi, std::array<bool, 3> periodic) {
     ff::io::Snapshot s;
     s.header = {{"format", "fineflow-snapshot"}, {"version", 1}, {"solver", "core"}, {"stage", stage},
-                {"time", 0.0}, {"step", 0}, {"box", {{"lo", vec(lo)}, {"hi", vec(hi)}, {"periodic", periodic}}},
+                {"time", 0.0}, {"step", 0}, {"box", {{"lo", vec3_json(lo)}, {"hi", vec3_json(hi)}, {"periodic", periodic}}},
                 {"walls", walls}, {"species", {"coarse", "fine"}}};
     s.particles = rows;
     ff::io::write_snapshot((dir / "snapshots" / (stage + ".csv")).string(), s);
@@ -80,8 +81,8 @@ double value(const json& doc, const std::string& name, const std::string& stage)
 
 json blade_wall(const ff::cases::SpreadingCase& s, double front_x) {
   return {{"name", "blade"}, {"type", "box"},
-          {"center", vec(Vec3(front_x - 0.5 * s.blade_thickness, 0.5 * s.width, 0.5 * (s.blade_gap + s.blade_height)))},
-          {"half_extents", vec(Vec3(0.5 * s.blade_thickness, 0.5 * s.width, 0.5 * (s.blade_height - s.blade_gap)))},
+          {"center", vec3_json(Vec3(front_x - 0.5 * s.blade_thickness, 0.5 * s.width, 0.5 * (s.blade_gap + s.blade_height)))},
+          {"half_extents", vec3_json(Vec3(0.5 * s.blade_thickness, 0.5 * s.width, 0.5 * (s.blade_height - s.blade_gap)))},
           {"velocity", {s.blade_speed, 0, 0}}, {"active", true}};
 }
 json bed_wall() {
