@@ -1,6 +1,6 @@
 // The engine evaluates touching contacts four at a time (core/model/lanes.hpp). Each lane must
 // give exactly the bits of the one-contact evaluation, in the baseline instruction set and in
-// the x86-64-v3 (AVX2) one the engine's dispatched clone uses, so results do not depend on the
+// the x86-64-v3 (AVX2) and x86-64-v4 (AVX-512) ones of the engine's dispatched clones, so results do not depend on the
 // CPU or on how contacts fall into groups of four.
 #include <gtest/gtest.h>
 
@@ -69,6 +69,10 @@ template <bool kN, bool kT, bool kR, bool kC>
 __attribute__((target("arch=x86-64-v3"))) void evaluate_four_v3(const Contact* in, Result* res, double dt) {
   evaluate_four<kN, kT, kR, kC>(in, res, dt);
 }
+template <bool kN, bool kT, bool kR, bool kC>
+__attribute__((target("arch=x86-64-v4"))) void evaluate_four_v4(const Contact* in, Result* res, double dt) {
+  evaluate_four<kN, kT, kR, kC>(in, res, dt);
+}
 
 bool same_bits(const Vec3& a, const Vec3& b) { return std::memcmp(a.data(), b.data(), sizeof(double) * 3) == 0; }
 bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
@@ -128,13 +132,15 @@ std::vector<Contact> contacts(std::uint64_t seed, int count) {
 }
 
 template <bool kN, bool kT, bool kR, bool kC>
-void expect_lanes_match_scalar(bool use_v3) {
+void expect_lanes_match_scalar(int level) {
   const double dt = 1.1e-7;
   const std::vector<Contact> list = contacts(7 + kN + 2 * kT + 4 * kR + 8 * kC, 6000);
   int sliding = 0, slipping = 0;
   for (std::size_t k0 = 0; k0 < list.size(); k0 += kLanes) {
     Result lanes[kLanes];
-    (use_v3 ? evaluate_four_v3<kN, kT, kR, kC> : evaluate_four_baseline<kN, kT, kR, kC>)(&list[k0], lanes, dt);
+    (level == 4   ? evaluate_four_v4<kN, kT, kR, kC>
+     : level == 3 ? evaluate_four_v3<kN, kT, kR, kC>
+                  : evaluate_four_baseline<kN, kT, kR, kC>)(&list[k0], lanes, dt);
     for (int l = 0; l < kLanes; ++l) {
       Contact one = list[k0 + l];
       const model::ContactForces out = model::evaluate_touching<kN, kT, kR, kC>(one.c, one.g, one.h, dt);
@@ -158,21 +164,26 @@ void expect_lanes_match_scalar(bool use_v3) {
   if (kR) EXPECT_GT(slipping, 100);
 }
 
-bool has_v3() { return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma"); }
+bool has_v3() { return __builtin_cpu_supports("x86-64-v3"); }
+bool has_v4() { return __builtin_cpu_supports("x86-64-v4"); }
 
-TEST(ContactLanes, FourAtOnceEqualOneByOneBaseline) {
-  expect_lanes_match_scalar<true, true, true, false>(false);
-  expect_lanes_match_scalar<true, true, false, false>(false);
-  expect_lanes_match_scalar<true, false, true, false>(false);
-  expect_lanes_match_scalar<true, true, false, true>(false);
+void expect_every_law_combination(int level) {
+  expect_lanes_match_scalar<true, true, true, false>(level);
+  expect_lanes_match_scalar<true, true, false, false>(level);
+  expect_lanes_match_scalar<true, false, true, false>(level);
+  expect_lanes_match_scalar<true, true, false, true>(level);
 }
+
+TEST(ContactLanes, FourAtOnceEqualOneByOneBaseline) { expect_every_law_combination(1); }
 
 TEST(ContactLanes, FourAtOnceEqualOneByOneAvx2) {
   if (!has_v3()) GTEST_SKIP() << "this CPU has no x86-64-v3 (AVX2) instructions";
-  expect_lanes_match_scalar<true, true, true, false>(true);
-  expect_lanes_match_scalar<true, true, false, false>(true);
-  expect_lanes_match_scalar<true, false, true, false>(true);
-  expect_lanes_match_scalar<true, true, false, true>(true);
+  expect_every_law_combination(3);
+}
+
+TEST(ContactLanes, FourAtOnceEqualOneByOneAvx512) {
+  if (!has_v4()) GTEST_SKIP() << "this CPU has no x86-64-v4 (AVX-512) instructions";
+  expect_every_law_combination(4);
 }
 
 }  // namespace
