@@ -1,5 +1,6 @@
 #include "core/cases/spreading.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -145,9 +146,10 @@ RunSummary run_spreading(const SpreadingCase& c, io::RunFolder& folder, io::RunR
 namespace {
 // A smaller scale shrinks the domain, never the experiment (docs/case_files.md, "Scales"): the
 // pile keeps the paper's height over the gap, and the gap, blade speed and bed thickness stay the
-// paper's. `quick` narrows the periodic width to just over two largest diameters and halves the
-// pile's length along x at the paper's height (a quarter-width, half-length slice of the paper's
-// pile). `smoke` shrinks every side (a pile ~1.6 gaps tall: an unfaithful layer, for tests only).
+// paper's. `quick` halves the pile's length along x and its periodic width at the paper's height
+// (a half-length, half-width slice of the paper's pile: at a quarter width, 2.3 largest diameters,
+// a jam under the blade spanned the whole width in 1 of 4 seeds). `smoke` shrinks every side
+// (a pile ~1.6 gaps tall: an unfaithful layer, for tests only).
 constexpr double kPaperPileSide = 1400e-6;  // L = W of the paper's pile
 struct SpreadingScale {
   double pile_length, width;
@@ -156,7 +158,7 @@ struct SpreadingScale {
 };
 SpreadingScale spreading_scale(const std::string& scale) {
   if (scale == "paper") return {kPaperPileSide, kPaperPileSide, true, true};
-  if (scale == "quick") return {0.5 * kPaperPileSide, 0.25 * kPaperPileSide, true, true};
+  if (scale == "quick") return {0.5 * kPaperPileSide, 0.5 * kPaperPileSide, true, true};
   return {0.25 * kPaperPileSide, 0.25 * kPaperPileSide, false, false};
 }
 }  // namespace
@@ -175,11 +177,14 @@ SpreadingCase read_spreading(ObjectReader& root) {
     s.width = r.number("width", Dimension::Length, scale.width, positive());
     // The paper's pile: solid volume 0.40 L^3 over an L x L footprint. At the paper's height the
     // volume over a pile_length x width footprint is 0.40 L^2 (pile_length x width) / pile_length^3
-    // in units of pile_length^3 (exactly 0.40 for quick's half length and quarter width).
+    // in units of pile_length^3 (0.40 for the paper's pile, 0.80 for quick's half length and width).
     const double paper_height_factor =
         0.40 * (kPaperPileSide / s.pile_length) * (s.width / s.pile_length);
+    // At most 1.5 x the paper's pile height for this footprint (0.6 for the paper's L = W = 1400
+    // um), so a wider or shorter pile keeps its paper-height default.
+    const double most_factor = std::max(0.6, 1.5 * paper_height_factor);
     s.pile_volume_factor = r.number("pile_volume_factor", Dimension::Dimensionless,
-                                    scale.paper_height ? paper_height_factor : 0.40, {0.0, 0.6, true, false});
+                                    scale.paper_height ? paper_height_factor : 0.40, {0.0, most_factor, true, false});
     if (s.width < 2.0 * s.powder.d_max)
       throw InputError(r.path_of("width"), "must be at least twice the largest diameter (" + std::to_string(s.powder.d_max) + " m)");
     // the settled pile fits in the container only below random close packing

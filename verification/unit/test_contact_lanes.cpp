@@ -160,8 +160,12 @@ void expect_lanes_match_scalar(int level) {
     }
   }
   // the sample reaches both sides of both caps
-  if (kT) EXPECT_GT(sliding, 100);
-  if (kR) EXPECT_GT(slipping, 100);
+  if (kT) {
+    EXPECT_GT(sliding, 100);
+  }
+  if (kR) {
+    EXPECT_GT(slipping, 100);
+  }
 }
 
 bool has_v3() { return __builtin_cpu_supports("x86-64-v3"); }

@@ -47,6 +47,32 @@ TEST(SpreadingCase, ScalesShrinkTheDomainNotThePhysics) {
   EXPECT_NE(smoke.case_id, paper.case_id);
 }
 
+// quick is a half-length, half-width slice of the paper's pile at the paper's height: the solid
+// volume per unit footprint (pile_volume_factor L^3 / (L W)) is the paper's 0.40 x 1400 um, and
+// so is the most a pile may hold relative to it (1.5x), whatever L and W are.
+TEST(SpreadingCase, QuickIsAHalfLengthHalfWidthSliceAtThePapersHeight) {
+  const SpreadingCase paper = *parse_case(json{{"case_type", "spreading"}, {"scale", "paper"}}).spreading;
+  const SpreadingCase quick = *parse_case(json{{"case_type", "spreading"}, {"scale", "quick"}}).spreading;
+  EXPECT_DOUBLE_EQ(quick.pile_length, 700e-6);
+  EXPECT_DOUBLE_EQ(quick.width, 700e-6);
+  const auto solid_height = [](const SpreadingCase& s) {
+    return s.pile_volume_factor * std::pow(s.pile_length, 3) / (s.pile_length * s.width);
+  };
+  EXPECT_NEAR(solid_height(paper), 0.40 * 1400e-6, 1e-15);
+  EXPECT_NEAR(solid_height(quick), solid_height(paper), 1e-15);
+  EXPECT_NEAR(quick.pile_volume_factor, 0.80, 1e-12);
+  EXPECT_EQ(quick.sampling_trailing_margin, paper.sampling_trailing_margin);
+  // a narrower slice keeps the height too, and a pile above 1.5x the paper's height is refused
+  const SpreadingCase narrow = *parse_case(json{{"case_type", "spreading"}, {"scale", "quick"},
+                                                {"geometry", {{"width", "350 um"}}}}).spreading;
+  EXPECT_NEAR(solid_height(narrow), solid_height(paper), 1e-15);
+  parse_case(json{{"case_type", "spreading"}, {"scale", "quick"}, {"geometry", {{"pile_volume_factor", 1.2}}}});
+  expect_error({{"case_type", "spreading"}, {"scale", "quick"}, {"geometry", {{"pile_volume_factor", 1.21}}}},
+               "$.geometry.pile_volume_factor", "allowed");
+  expect_error({{"case_type", "spreading"}, {"scale", "paper"}, {"geometry", {{"pile_volume_factor", 0.61}}}},
+               "$.geometry.pile_volume_factor", "allowed");
+}
+
 TEST(SpreadingCase, CanonicalFormHoldsTheTableSoTheIdFollowsItsContent) {
   const CaseFile named = parse_case(json{{"case_type", "spreading"}});
   const json inline_table = named.canonical["powders"]["coarse"]["psd"];
