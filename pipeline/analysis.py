@@ -340,35 +340,41 @@ def repose_powder(run: Run) -> str:
 
 def _repose_row(runs: list[Run], powder: str) -> Comparison:
     """Fig. 5 for one powder: z0 = 0.5 nm clumps (a steeper heap, more of the powder left
-    standing in the cylinder's footprint) and 1.0 nm flows. Reproduced when both the angle and
-    the retained fraction are higher at 0.5 nm beyond the seed noise."""
+    standing in the cylinder's footprint) and 1.0 nm flows. The angle judged is atan(2H/D): a
+    clumped heap of fines is a plug with few profile bins between 10% and 90% of its height, so
+    the line fit there is the noisier measure; the fit is reported beside it. Reproduced when
+    both atan(2H/D) and the retained fraction are higher at 0.5 nm beyond the seed noise."""
     sweep = repose_sweep(powder)
     mine = [r for r in runs if r.sweep == sweep and repose_powder(r) == powder]
     name = f"repose {powder}, z0 0.5 vs 1.0 nm (Fig. 5)"
-    angle = {p.x: p for p in sweep_points(mine, sweep, q.REPOSE_ANGLE) if p.estimate is not None}
-    kept = {p.x: p for p in sweep_points(mine, sweep, q.REPOSE_RETAINED) if p.estimate is not None}
+
+    def by_z0(quantity):
+        return {p.x: p for p in sweep_points(mine, sweep, quantity) if p.estimate is not None}
+
+    angle, fitted, kept = by_z0(q.REPOSE_ANGLE_2H_D), by_z0(q.REPOSE_ANGLE), by_z0(q.REPOSE_RETAINED)
     if 0.5 not in angle or 1.0 not in angle:
         return Comparison(name, "no data", paper.REPOSE_STATEMENT, None, None)
     from .stats import difference
-    signs, parts = [], []
-    for label, pts, fmt in (("angle", angle, "{:.3g} deg"), ("retained fraction", kept, "{:.3g}")):
+    measures = (("angle atan(2H/D)", angle, "{:.3g}", True), ("retained fraction", kept, "{:.3g}", True),
+                ("angle (fit, not judged)", fitted, "{:.3g}", False))
+    signs, parts, ours = [], [], []
+    for label, pts, fmt, judged in measures:
         if 0.5 not in pts or 1.0 not in pts:
             continue
         a, b = pts[0.5].estimate, pts[1.0].estimate
         d, hw = difference(b, a)  # value at 0.5 nm minus value at 1.0 nm
-        signs.append(None if hw is None or abs(d) <= hw else d > 0)
+        if judged:
+            signs.append(None if hw is None or abs(d) <= hw else d > 0)
         parts.append(f"{label} 0.5 - 1.0 nm: {d:+.3g}" + ("" if hw is None else f" ± {hw:.2g} (95%, Welch)"))
-    ours = "; ".join(f"{label} {a.estimate.text(fmt)} vs {b.estimate.text(fmt)}" for label, pts, fmt in
-                     (("angle", angle, "{:.3g}"), ("retained", kept, "{:.3g}"))
-                     if 0.5 in pts and 1.0 in pts for a, b in [(pts[0.5], pts[1.0])])
+        ours.append(f"{label} {a.text(fmt)} vs {b.text(fmt)}")
     if signs and all(s is True for s in signs):
         verdict = REPRODUCED
     elif any(s is False for s in signs):
         verdict = NOT_REPRODUCED
     else:
         verdict = INCONCLUSIVE
-    return Comparison(name, ours, paper.REPOSE_STATEMENT, bool(signs) and signs[0] is not False, None,
-                      "agree = steeper heap at 0.5 nm; reproduced = steeper and more retained, beyond the noise",
+    return Comparison(name, "; ".join(ours), paper.REPOSE_STATEMENT, bool(signs) and signs[0] is not False, None,
+                      "agree = steeper heap (atan(2H/D)) at 0.5 nm; reproduced = steeper and more retained, beyond the noise",
                       verdict, "; ".join(parts), support([angle[0.5], angle[1.0]]))
 
 

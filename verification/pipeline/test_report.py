@@ -105,3 +105,29 @@ def test_compare_sets_the_two_solvers_side_by_side(fineflow, tmp_path):
     speed = [l for l in throughput.splitlines() if l.startswith("| tap-off")]
     assert len(speed) == 3 and all(l.rstrip(" |").endswith("| 1") for l in speed), "the fake's rates are equal"
     assert (tmp_path / "report" / "compare.md").exists(), "study --solver both writes the comparison beside the report"
+
+
+def _repose_run(z0_nm, seed, angle_2h_d, angle_fit, retained):
+    return Run(run_id=seed * 1000 + int(z0_nm * 10), case_id=f"r{z0_nm}-{seed}", case_type="repose", case_name="r",
+               seed=seed, scale="smoke", fine_fraction=None, z0=z0_nm * 1e-9,
+               canonical={"case_type": "repose", "powders": {"coarse": {"psd": {"name": "fines"}}}},
+               sweep="repose_fines", solver="core", solver_version="x", code_version="v", commit="", dirty=False,
+               build_type="", host="", threads=1, started="", ended="", wall_seconds=1.0, steps=1, particles=1,
+               particle_steps_per_second=1.0, status="completed", error=None, run_dir="",
+               metrics={("repose_angle_2h_d", "final"): (angle_2h_d, "deg", None),
+                        ("repose_angle_fit", "final"): (angle_fit, "deg", None),
+                        ("repose_retained_fraction", "final"): (retained, "1", None)})
+
+
+def test_repose_row_judges_atan_2h_d_and_retention_and_reports_the_fit_beside():
+    spread = ((1, -1.0), (2, 0.0), (3, 1.0))
+    def runs(steep_at_low_z0):
+        high, low = (47.0, 37.0) if steep_at_low_z0 else (37.0, 47.0)
+        return ([_repose_run(0.5, s, high + d, 20.0 + 8 * d, 0.9 + 0.01 * d) for s, d in spread] +
+                [_repose_run(1.0, s, low + d, 21.0 - 8 * d, 0.6 + 0.01 * d) for s, d in spread])
+    row = {r.quantity: r for r in analysis.comparison_table(runs(True))}["repose fines, z0 0.5 vs 1.0 nm (Fig. 5)"]
+    # the fit's difference is inside its noise, and the fit is not judged: reproduced on the other two
+    assert row.verdict == analysis.REPRODUCED and row.agree is True
+    assert "atan(2H/D)" in row.ours and "fit, not judged" in row.basis
+    flipped = {r.quantity: r for r in analysis.comparison_table(runs(False))}["repose fines, z0 0.5 vs 1.0 nm (Fig. 5)"]
+    assert flipped.verdict == analysis.NOT_REPRODUCED and flipped.agree is False
