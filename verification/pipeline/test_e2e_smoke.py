@@ -3,7 +3,9 @@ ingest`, then the report: every sweep of the smoke study but `repose_fines` (its
 set a 2-15x smaller dt: minutes per case) with one seed, two cases at a time (28 cases, 2.5 min
 on the 2-core VM, measured 2026-12-13). FINEFLOW_E2E_ESCAPE_ONLY=1 runs
 only the escape sweep (one real case, seconds). A `fineflow` that cannot run the study is a
-failure, never a skip."""
+failure, never a skip. The full run is also the drift gate: its metrics are compared with the
+committed smoke reference (data/reference/smoke, 3 seeds per point) by `pipeline drift
+--reference`, which fails on a shift beyond the reference's own seed spread."""
 import json
 import os
 
@@ -31,3 +33,10 @@ def test_smoke_study_end_to_end(fineflow, tmp_path):
     escape = [r for r in rows if r.startswith("| escape radius vs Eq. 12 |")]
     assert escape and "| yes |" in escape[0], f"the simulated escape radius must be within 2% of Eq. 12: {escape}"
     assert "## Cost of each case" in md and "| escape test |" in md
+    if full:
+        reference = REPO / "data" / "reference" / "smoke"
+        assert (reference / "reference.json").is_file(), f"the drift gate needs {reference}/reference.json"
+        drift = pipeline(["drift", "--reference", reference, "--db", tmp_path / "smoke.db",
+                          "--out", tmp_path / "drift"], cwd=REPO, timeout=600)
+        assert drift.returncode == 0, ("metrics drifted beyond the smoke reference's seed spread "
+                                       "(docs/pipeline.md, drift):\n" + drift.stdout[-4000:] + drift.stderr[-2000:])
