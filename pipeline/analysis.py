@@ -84,6 +84,7 @@ class Comparison:
     verdict: str = INCONCLUSIVE
     basis: str = "no data"
     support: str = ""
+    paper_scale: str = ""  # the paper-scale reference runs' values of the row's metric (pipeline/paper_scale.py)
 
 
 def support(points: list[Point]) -> str:
@@ -253,7 +254,27 @@ def _beside(row: Comparison, label: str, points: list[Point], scale: float = 1.0
     return row
 
 
-def comparison_table(runs: list[Run]) -> list[Comparison]:
+# The rows whose metric the paper-scale reference runs also have: (metric@stage, unit scale, unit).
+PAPER_SCALE_ROWS = {
+    "psi (Fig. 13a)": (q.PSI, 1.0, ""), "xi (Fig. 13b)": (q.XI, 1.0, ""),
+    "alpha within zmax (Fig. 13c)": (q.ALPHA, 1.0, ""), "PI literal (Fig. 15)": (q.PI, 1.0, ""),
+    "gamma_f (Fig. 16a)": (q.GAMMA_F, 1.0, ""), "gamma_e (Fig. 16b)": (q.GAMMA_E, 1.0, ""),
+    "Rbar_eq at Psi = 0 (Fig. 18b)": (q.RBAR_EQ, 1e6, "um"), "Rbar_eq at Psi = 4% (Fig. 18b)": (q.RBAR_EQ, 1e6, "um"),
+}
+
+
+def comparison_table(runs: list[Run], paper_scale_runs: list | None = None) -> list[Comparison]:
+    """The comparison with the paper; `paper_scale_runs` (pipeline/paper_scale.py) fill the
+    rows' paper-scale column."""
+    rows = _comparison_rows(runs)
+    from .paper_scale import column
+    for row in rows:
+        if paper_scale_runs and row.quantity in PAPER_SCALE_ROWS:
+            row.paper_scale = column(paper_scale_runs, *PAPER_SCALE_ROWS[row.quantity])
+    return rows
+
+
+def _comparison_rows(runs: list[Run]) -> list[Comparison]:
     spread = {k: sweep_points(runs, "spreading", v) for k, v in
               {"psi": q.PSI, "xi": q.XI, "alpha": q.ALPHA, "pi": q.PI, "rbar": q.RBAR_EQ,
                "comoving": q.COMOVING, "lambda": q.LAMBDA, "alpha_overlap": q.ALPHA_OVERLAP,

@@ -9,6 +9,7 @@ from pathlib import Path
 
 from . import db as results
 from . import paper_values as paper
+from . import paper_scale
 from .analysis import comparison_table, select_runs, sweep_x
 from .solvers import same_code_version
 
@@ -44,7 +45,7 @@ def build(db_path: Path, out_dir: Path, study: str | None = None, solver: str = 
     if paper_comparison:
         from .figures import draw_all  # matplotlib: loaded only when there are figures to draw
         figures, figure_errors = draw_all(chosen, db_path, out_dir / "figures")
-        rows = comparison_table(chosen)
+        rows = comparison_table(chosen, paper_scale.load())
 
     compilers = {(v["code_version"], v["commit_sha"], v["dirty"], v["build_type"]): v["compiler"]
                  for v in results.fr.code_versions(db_path)}
@@ -84,11 +85,13 @@ def build(db_path: Path, out_dir: Path, study: str | None = None, solver: str = 
                "(`quick` keeps the paper's experiment, validated against paper-scale runs; `smoke` does "
                "not: its spreading pile is about 1.6 gaps tall and lays a starved layer, so smoke bed "
                "metrics are not the paper's; docs/case_files.md, \"Scales and costs\").", "",
-               "| quantity | ours | paper | agree | within seed noise | verdict | statistical basis | scale, seeds | note |",
-               "|---|---|---|---|---|---|---|---|---|"]
+               "'Paper scale': our paper-scale reference runs (data/reference/paper_scale, one seed each, "
+               "metrics of the same code), against which the reduced scale was validated.", "",
+               "| quantity | ours | paper | paper scale (our reference runs) | agree | within seed noise | verdict | statistical basis | scale, seeds | note |",
+               "|---|---|---|---|---|---|---|---|---|---|"]
         for c in rows:
-            md.append(f"| {c.quantity} | {c.ours} | {c.paper} | {_yes_no(c.agree)} | {_yes_no(c.within_noise)} | "
-                      f"**{c.verdict}** | {c.basis} | {c.support} | {c.note} |")
+            md.append(f"| {c.quantity} | {c.ours} | {c.paper} | {c.paper_scale or '-'} | {_yes_no(c.agree)} | "
+                      f"{_yes_no(c.within_noise)} | **{c.verdict}** | {c.basis} | {c.support} | {c.note} |")
         counts = {v: sum(c.verdict == v for c in rows) for v in ("reproduced", "not reproduced", "inconclusive")}
         md += ["", "Verdicts: " + ", ".join(f"{n} {v}" for v, n in counts.items()) + f" of {len(rows)} rows."]
         md += ["", "## Figures", ""]

@@ -131,3 +131,23 @@ def test_repose_row_judges_atan_2h_d_and_retention_and_reports_the_fit_beside():
     assert "atan(2H/D)" in row.ours and "fit, not judged" in row.basis
     flipped = {r.quantity: r for r in analysis.comparison_table(runs(False))}["repose fines, z0 0.5 vs 1.0 nm (Fig. 5)"]
     assert flipped.verdict == analysis.NOT_REPRODUCED and flipped.agree is False
+
+
+def test_paper_scale_reference_runs_fill_their_column(tmp_path):
+    from pipeline import paper_scale
+    refs = paper_scale.load()
+    psi0 = [r for r in refs if r.fine_fraction_percent == 0.0]
+    assert psi0 and psi0[0].metrics[("psi", "final")] > 0.4, "the committed Psi = 0 paper-scale run"
+    shape = {0.0: 0.46, 1.0: 0.47, 2.0: 0.47}
+    runs = [_run(p, s, v) for p, v in shape.items() for s in (1, 2, 3)]
+    rows = {r.quantity: r for r in analysis.comparison_table(runs, refs)}
+    assert rows["psi (Fig. 13a)"].paper_scale.startswith("Psi 0%: 0.477") and "(seed 1)" in rows["psi (Fig. 13a)"].paper_scale
+    assert rows["Rbar_eq at Psi = 0 (Fig. 18b)"].paper_scale.endswith("um (seed 1)")
+    assert rows["psi optimum (Fig. 13a)"].paper_scale == ""  # a row without one metric value stays empty
+    bad = tmp_path / "broken-run"
+    bad.mkdir()
+    for name in ("case.json", "run.json"):
+        (bad / name).write_text("{}")
+    (bad / "metrics.json").write_text("{not json")
+    with pytest.raises(ValueError, match=r"broken-run/metrics.json: not valid JSON"):
+        paper_scale.load(tmp_path)

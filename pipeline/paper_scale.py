@@ -1,0 +1,49 @@
+"""The paper-scale reference runs kept in data/reference/paper_scale/<run>/ (case.json, run.json,
+metrics.json of `fineflow run` and `fineflow metrics`; the folder's README.md says how to add
+one): their metrics by Psi and seed, for the report's column beside the paper's values and our
+intervals. Read only here."""
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+REFERENCE_DIR = Path(__file__).resolve().parent.parent / "data" / "reference" / "paper_scale"
+
+
+@dataclass
+class PaperScaleRun:
+    name: str
+    fine_fraction_percent: float
+    seed: int | None
+    code_version: str
+    metrics: dict  # (name, stage) -> value
+
+
+def _read(path: Path) -> dict:
+    try:
+        with open(path) as f:
+            return json.load(f)
+    except OSError as e:
+        raise ValueError(f"{path}: cannot read the paper-scale reference run: {e.strerror}") from None
+    except ValueError as e:
+        raise ValueError(f"{path}: not valid JSON ({e})") from None
+
+
+def load(directory: Path = REFERENCE_DIR) -> list[PaperScaleRun]:
+    """Every run folder under `directory` (none if it does not exist), in name order."""
+    runs = []
+    for folder in sorted(p for p in Path(directory).glob("*") if p.is_dir()):
+        case, run, metrics = (_read(folder / f) for f in ("case.json", "run.json", "metrics.json"))
+        try:
+            values = {(m["name"], m["stage"]): m["value"] for m in metrics["metrics"]}
+        except (KeyError, TypeError):
+            raise ValueError(f"{folder / 'metrics.json'}: $.metrics must list objects with name, stage and value") from None
+        runs.append(PaperScaleRun(folder.name, round(100.0 * float(case.get("fine_fraction", 0.0)), 6),
+                                  run.get("seed"), str(run.get("code_version", "")), values))
+    return runs
+
+
+def column(runs: list[PaperScaleRun], quantity: tuple, unit_scale: float = 1.0, unit: str = "") -> str:
+    """The reference values of one metric@stage, e.g. "Psi 0%: 0.477 (seed 1)"; "" when none has it."""
+    parts = [f"Psi {r.fine_fraction_percent:g}%: {r.metrics[quantity] * unit_scale:.4g}{(' ' + unit) if unit else ''}"
+             f" (seed {r.seed})" for r in runs if r.metrics.get(quantity) is not None]
+    return "; ".join(parts)
