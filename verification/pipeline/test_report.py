@@ -60,14 +60,17 @@ def test_report_has_provenance_comparison_figures_failures_and_cost(small_db):
     assert "code version `fake-v1`" in md and "solver core `fake-1`" in md
     table = [l for l in md.splitlines() if l.startswith("| ") and " | " in l]
     rows = {l.split(" | ")[0][2:]: l.split(" | ") for l in table}
+    header = next(l.split(" | ") for l in table if l.startswith("| quantity | ours"))
+    AGREE = header.index("agree")
+    assert rows["psi (Fig. 13a)"][header.index("paper scale (our reference runs)")].startswith("Psi 0%: 0.477")
     # the fake's psi is 0.505 + 0.004 Psi%: inside the paper's axis, rising (no optimum at 1.5%)
-    assert rows["psi (Fig. 13a)"][3] == "yes"
+    assert rows["psi (Fig. 13a)"][AGREE] == "yes"
     # its seed noise (0.003) is near the step between neighbouring points (0.002), so the
     # maximum lies somewhere in the upper half of the sweep, never near the paper's 1.5%
-    assert rows["psi optimum (Fig. 13a)"][3] == "no"
+    assert rows["psi optimum (Fig. 13a)"][AGREE] == "no"
     assert float(re.search(r"maximum at Psi = ([0-9.]+)%", rows["psi optimum (Fig. 13a)"][1]).group(1)) >= 2.5
-    assert rows["PI trend (Fig. 15)"][3] == "yes", "the fake's PI rises by 0.15 per % against a noise of 0.02"
-    assert rows["Rbar_eq trend (Fig. 18b)"][3] == "yes"
+    assert rows["PI trend (Fig. 15)"][AGREE] == "yes", "the fake's PI rises by 0.15 per % against a noise of 0.02"
+    assert rows["Rbar_eq trend (Fig. 18b)"][AGREE] == "yes"
     assert "tapoff-pdc-smoke-s2" in md or "tap-off pdc" in md
     assert "fake failure for the test" in md
     cost = md.split("## Cost of each case")[1]
