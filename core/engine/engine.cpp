@@ -324,8 +324,9 @@ void Engine::TouchingBatch::reserve(std::size_t pairs) {
 
 // Runtime dispatch: an AVX-512 (x86-64-v4) or AVX2 (x86-64-v3) clone where the CPU has it, the
 // baseline elsewhere, so the default build stays portable. FMA contraction is off (CMakeLists),
-// so every clone rounds alike. The AVX-512 clone is faster even with four-wide lanes (+12% on
-// the bench bed with vdW): its 32 vector registers hold the lanes' state that spills in AVX2.
+// so every clone rounds alike. The AVX-512 clone is faster even with four-wide lanes (+6.5% over
+// the AVX2 one-by-one kernel on the bench bed with vdW, medians of 3 alternated runs): its 32
+// vector registers hold the lanes' state that spills in AVX2.
 template <bool kN, bool kT, bool kR, bool kA, bool kE, bool kC>
 __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
 void Engine::compute_forces(double history_dt, double kick) {

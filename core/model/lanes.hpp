@@ -6,6 +6,7 @@
 // every lane performs exactly the scalar operations in the scalar order: the results are
 // bit-identical to evaluating the contacts one by one (tested).
 #include <cstdint>
+#include <type_traits>
 
 #include "core/model/vec.hpp"
 
@@ -35,7 +36,7 @@ FF_INLINE bool any(bool c) { return c; }
 
 // The scalar type's broadcast of a constant: double stays double.
 template <class R> FF_INLINE R constant(double v) {
-  if constexpr (sizeof(R) == sizeof(double)) return v;
+  if constexpr (std::is_same_v<R, double>) return v;
   else return splat(v);
 }
 
@@ -55,16 +56,10 @@ struct LaneVec3 {
   FF_INLINE LaneVec3 operator-(const LaneVec3& o) const { return {x - o.x, y - o.y, z - o.z}; }
   FF_INLINE LaneVec3 operator-() const { return {-x, -y, -z}; }
   FF_INLINE LaneVec3& operator+=(const LaneVec3& o) { return *this = *this + o; }
-  FF_INLINE LaneVec3& operator-=(const LaneVec3& o) { return *this = *this - o; }
   FF_INLINE LaneVec3 operator*(Lane4 s) const { return {x * s, y * s, z * s}; }
   FF_INLINE LaneVec3 operator*(double s) const { return {x * s, y * s, z * s}; }
-  // Lane k as a Vec3, and back.
+  // Lane k as a Vec3.
   FF_INLINE Vec3 lane(int k) const { return Vec3(x[k], y[k], z[k]); }
-  FF_INLINE void set_lane(int k, const Vec3& v) {
-    x[k] = v.x();
-    y[k] = v.y();
-    z[k] = v.z();
-  }
 };
 FF_INLINE LaneVec3 operator*(Lane4 s, const LaneVec3& v) { return v * s; }
 FF_INLINE LaneVec3 operator*(double s, const LaneVec3& v) { return v * s; }

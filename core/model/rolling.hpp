@@ -23,14 +23,12 @@ FF_INLINE RollingResultT<V> rolling_spring_slider(V& moment, const Same<V>& n, c
                                                   Same<Real<V>> req, Same<Real<V>> normal_load,
                                                   double dt) {
   using R = Real<V>;
-  const R zero = constant<R>(0.0);
   const V w_r = w_relative - n * n.dot(w_relative);
   const V trial = rotate_into_tangent_plane<V>(moment, n) - kr * dt * w_r;
-  const R limit = mu_r * req * select(normal_load > 0.0, normal_load, zero);
-  const R squared = trial.squaredNorm();
-  const auto slipping = squared > limit * limit;  // selected without a branch, as the shear cap
-  moment = trial * select(slipping, limit / sqrt_of(squared), constant<R>(1.0));
-  return {moment, slipping, select(slipping, (trial - moment).dot(moment) / kr, zero)};
+  const CappedT<V> capped =
+      cap_spring<V>(trial, mu_r * req * select(normal_load > 0.0, normal_load, constant<R>(0.0)), kr);
+  moment = capped.value;
+  return {moment, capped.capped, capped.dissipation};
 }
 
 }  // namespace ff::model
