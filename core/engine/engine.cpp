@@ -162,6 +162,8 @@ void Engine::setup() {
   if (const char* law = model::viscel_conflict(laws_))
     throw std::invalid_argument(std::string("model.") + law + ": " + model::kViscelRule);
   if (species_count_ == 0) throw std::invalid_argument("species: at least one species is required");
+  if (species_count_ > 255)  // pair_mix_index_ holds species x species in 16 bits
+    throw std::invalid_argument("species: at most 255 species are supported, got " + std::to_string(species_count_));
   for (std::size_t i = 0; i < p.size(); ++i) {
     if (p.species[i] < 0 || p.species[i] >= species_count_)
       throw std::invalid_argument("particle " + std::to_string(p.id[i]) + ": species index out of range");
@@ -283,15 +285,26 @@ void Engine::rebuild_with(const HistoryMap& pair_history, const HistoryMap& wall
     }
   }
 
-  list_.constants.resize(list_.pair_count());
+  const std::size_t pairs = list_.pair_count();
+  list_.constants.resize(pairs);
+  pair_screen_.resize(pairs);
+  pair_mix_index_.resize(pairs);
+  pair_kind_.resize(pairs);
   for (int i = 0; i < int(p.size()); ++i)
     for (int q = list_.row_begin[i]; q < list_.row_begin[i + 1]; ++q) {
       const int j = list_.partner[q];
-      list_.constants[q] = model::pair_constants(pair_mix_[p.species[i] * species_count_ + p.species[j]],
-                                                 p.radius[i], p.radius[j], p.mass[i], p.mass[j]);
+      const int mix = p.species[i] * species_count_ + p.species[j];
+      const model::PairConstants k =
+          model::pair_constants(pair_mix_[mix], p.radius[i], p.radius[j], p.mass[i], p.mass[j]);
+      list_.constants[q] = k;
+      const double contact = p.radius[i] + p.radius[j];
+      const double reach = contact + model::interaction_range(laws_, k.req);
+      pair_screen_[q] = {contact, reach * reach, k.req};
+      pair_mix_index_[q] = std::uint16_t(mix);
+      pair_kind_[q] = has_history(list_.history[q]) ? 2 : 0;  // loads start at zero
     }
 
-  partner_load_.assign(list_.pair_count(), PartnerLoad{});
+  partner_load_.assign(pairs, PartnerLoad{});
   std::size_t block_pairs = 0;
   for (int b = 0; b * kBlock < int(p.size()); ++b)
     block_pairs = std::max<std::size_t>(
@@ -315,11 +328,10 @@ void Engine::prepare_batches() {
 }
 
 void Engine::TouchingBatch::reserve(std::size_t pairs) {
-  if (kind.size() >= pairs) return;
+  if (pair.size() >= pairs) return;
   for (auto* v : {&pair, &row, &partner}) v->resize(pairs);
   for (auto* v : {&dist, &dx, &dy, &dz}) v->resize(pairs);
   row_torque.resize(pairs);
-  kind.resize(pairs);
 }
 
 // Runtime dispatch: an AVX-512 (x86-64-v4) or AVX2 (x86-64-v3) clone where the CPU has it, the
@@ -336,7 +348,6 @@ void Engine::compute_forces(double history_dt, double kick) {
   const int blocks = (n + kBlock - 1) / kBlock;
   const double t_now = world_.time;
   const Vec3 gravity = world_.gravity;
-  const int species = species_count_;
   const int wall_materials = int(world_.wall_materials.size());
   if constexpr (kE) block_tally_.assign(2 * blocks, EnergyTally{});
   if (int(batches_.size()) < omp_get_max_threads()) prepare_batches();
@@ -358,11 +369,14 @@ void Engine::compute_forces(double history_dt, double kick) {
     const Vec3* const v = p.v.data();
     const Vec3* const w = p.w.data();
     const double* const radius = p.radius.data();
-    const int* const species_of = p.species.data();
     const int* const row_begin = list.row_begin.data();
     const int* const partner = list.partner.data();
     const std::uint8_t* const image = list.image.data();
     const model::PairConstants* const pair_constants = list.constants.data();
+    const PairScreen* const screen = pair_screen_.data();
+    const std::uint16_t* const mix_index = pair_mix_index_.data();
+    std::uint8_t* const kind = pair_kind_.data();
+    const model::MixedMaterial* const pair_mix = pair_mix_.data();
     model::ContactHistory* const pair_history = history.data();
     PartnerLoad* const partner_load = partner_load_.data();
     TouchingBatch& batch = batches_[omp_get_thread_num()];
@@ -374,45 +388,41 @@ void Engine::compute_forces(double history_dt, double kick) {
     double* const batch_dy = batch.dy.data();
     double* const batch_dz = batch.dz.data();
     Vec3* const batch_torque = batch.row_torque.data();
-    std::uint8_t* const kind = batch.kind.data();
     for (int b = block_begin; b < block_end; ++b) {
       EnergyTally tally;
       const int end = std::min(n, (b + 1) * kBlock);
-      const int first_pair = row_begin[b * kBlock];
       // 1. Classify the block's pairs: apart (released), within the vdW range only (a central
       // force, evaluated here), touching (queued for the lanes).
       int touching = 0;
       for (int i = b * kBlock; i < end; ++i) {
         const Vec3 xi = x[i];
-        const double ri = radius[i];
-        const model::MixedMaterial* mix_row = &pair_mix_[species_of[i] * species];
         for (int q = row_begin[i]; q < row_begin[i + 1]; ++q) {
           const int j = partner[q];
           const Vec3 d = x[j] + list.shifts[image[q]] - xi;
-          const double sum = ri + radius[j];
-          const model::PairConstants& constants = pair_constants[q];
-          const double reach = kA ? sum + model::vdw_range(constants.req) : sum;
+          const PairScreen& s = screen[q];
           const double dist2 = d.squaredNorm();
-          if (dist2 > reach * reach || (!kA && dist2 >= sum * sum)) {
-            if (has_history(pair_history[q])) pair_history[q] = model::ContactHistory{};
-            partner_load[q] = PartnerLoad{};
-            kind[q - first_pair] = 0;
+          const std::uint8_t before = kind[q];
+          // a touching contact's springs are released when it ends (only a touching contact
+          // can hold any); an apart pair's load is already zero unless it was not apart before
+          if (dist2 > s.reach2 || (!kA && dist2 >= s.reach2)) {
+            if (before == 2 && has_history(pair_history[q])) pair_history[q] = model::ContactHistory{};
+            if (before != 0) partner_load[q] = PartnerLoad{};
+            kind[q] = 0;
             continue;
           }
           const double dist = std::sqrt(dist2);
-          const double overlap = sum - dist;
+          const double overlap = s.contact - dist;
           if (overlap <= 0.0) {
             // within the vdW range only (kA): a central force, no springs, no torques
-            model::ContactHistory& h = pair_history[q];
-            if (has_history(h)) h = model::ContactHistory{};
-            const model::MixedMaterial& mix = mix_row[species_of[j]];
+            if (before == 2 && has_history(pair_history[q])) pair_history[q] = model::ContactHistory{};
+            const model::MixedMaterial& mix = pair_mix[mix_index[q]];
             const Vec3 nrm = d * (1.0 / dist);
-            const Vec3 force_on_b = -model::vdw_force(mix.hamaker, constants.req, mix.z0, -overlap) * nrm;
+            const Vec3 force_on_b = -model::vdw_force(mix.hamaker, s.req, mix.z0, -overlap) * nrm;
             partner_load[q] = {force_on_b, Vec3::Zero()};
-            kind[q - first_pair] = 1;
+            kind[q] = 1;
             continue;
           }
-          kind[q - first_pair] = 2;
+          kind[q] = 2;
           batch_pair[touching] = q;
           batch_row[touching] = i;
           batch_partner[touching] = j;
@@ -436,8 +446,7 @@ void Engine::compute_forces(double history_dt, double kick) {
           pair_of[l] = batch_pair[pick[l]];
           row_of[l] = batch_row[pick[l]];
           partner_of[l] = batch_partner[pick[l]];
-          cl[l] = model::coefficients(pair_mix_[species_of[row_of[l]] * species + species_of[partner_of[l]]],
-                                      pair_constants[pair_of[l]]);
+          cl[l] = model::coefficients(pair_mix[mix_index[pair_of[l]]], pair_constants[pair_of[l]]);
         }
         const auto lanes_of = [](auto&& value) {
           return Lane4{value(0), value(1), value(2), value(3)};
@@ -502,7 +511,7 @@ void Engine::compute_forces(double history_dt, double kick) {
       for (int i = b * kBlock, k = 0; i < end; ++i) {
         Vec3 row_force = Vec3::Zero(), row_torque = Vec3::Zero();
         for (int q = row_begin[i]; q < row_begin[i + 1]; ++q) {
-          const std::uint8_t what = kind[q - first_pair];
+          const std::uint8_t what = kind[q];
           if (what == 0) continue;
           row_force -= partner_load[q].force;
           if (what == 2) row_torque += batch_torque[k++];

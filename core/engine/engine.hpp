@@ -113,15 +113,27 @@ class Engine {
   };
   std::vector<PartnerLoad> partner_load_;
   std::vector<Vec3> row_force_, row_torque_;
+  // What the pair pass reads of every pair, kept in pair order so it streams: the contact
+  // distance Ra + Rb, the square of the reach (contact plus the vdW range, or contact alone
+  // without adhesion) and Req, all computed at the rebuild; the pair's mixed material's index.
+  // Without them, each pair would fetch its partner's radius and species from wherever the
+  // partner lies.
+  struct PairScreen {
+    double contact, reach2, req;
+  };
+  std::vector<PairScreen> pair_screen_;
+  std::vector<std::uint16_t> pair_mix_index_;
+  // What each pair was at the last force pass: 0 apart (its load and history are zero), 1 within
+  // the vdW range only (its history is zero, its torque too), 2 touching. The passes skip what a
+  // pair's kind says is zero instead of reading it.
+  std::vector<std::uint8_t> pair_kind_;
   // A thread's touching contacts of one block, evaluated four at a time (model/lanes.hpp) after
-  // the block's pairs are classified; `kind` per pair of the block (0 apart, 1 vdW only, 2
-  // touching) and the touching contacts' torque on the row particle let the row sums be taken
-  // afterwards in the pairs' order.
+  // the block's pairs are classified; their torques on the row particle let the row sums be
+  // taken afterwards in the pairs' order.
   struct TouchingBatch {
     std::vector<int> pair, row, partner;
     std::vector<double> dist, dx, dy, dz;
     std::vector<Vec3> row_torque;
-    std::vector<std::uint8_t> kind;
     void reserve(std::size_t pairs);
   };
   std::vector<TouchingBatch> batches_;  // one per thread
