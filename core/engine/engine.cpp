@@ -271,28 +271,21 @@ void Engine::rebuild_with(const HistoryMap& pair_history, const HistoryMap& wall
   }
 
   list_.build(p, world_.box, world_.walls, world_.time, laws_, options_.skin);
-  if (!pair_history.empty() || !wall_history.empty()) {
-    for (int i = 0; i < int(p.size()); ++i) {
-      for (int q = list_.row_begin[i]; q < list_.row_begin[i + 1]; ++q) {
-        const auto it = pair_history.find(pair_key(p.id[i], p.id[list_.partner[q]]));
-        if (it != pair_history.end())
-          list_.history[q] = oriented_by_id(it->second, p.id[i], p.id[list_.partner[q]]);
-      }
-      for (int s = list_.wall_begin[i]; s < list_.wall_begin[i + 1]; ++s) {
-        const auto it = wall_history.find(std::uint64_t(p.id[i]) << 16 | std::uint64_t(list_.wall_index[s]));
-        if (it != wall_history.end()) list_.wall_history[s] = it->second;
-      }
-    }
-  }
-
   const std::size_t pairs = list_.pair_count();
   list_.constants.resize(pairs);
   pair_screen_.resize(pairs);
   pair_mix_index_.resize(pairs);
   pair_kind_.resize(pairs);
-  for (int i = 0; i < int(p.size()); ++i)
+  const int n = int(p.size());
+  // Every row writes only its own pairs (and the maps are only read), so rows run in parallel.
+#pragma omp parallel for schedule(static) if (n > 256)
+  for (int i = 0; i < n; ++i) {
     for (int q = list_.row_begin[i]; q < list_.row_begin[i + 1]; ++q) {
       const int j = list_.partner[q];
+      if (!pair_history.empty()) {
+        const auto it = pair_history.find(pair_key(p.id[i], p.id[j]));
+        if (it != pair_history.end()) list_.history[q] = oriented_by_id(it->second, p.id[i], p.id[j]);
+      }
       const int mix = p.species[i] * species_count_ + p.species[j];
       const model::PairConstants k =
           model::pair_constants(pair_mix_[mix], p.radius[i], p.radius[j], p.mass[i], p.mass[j]);
@@ -303,6 +296,12 @@ void Engine::rebuild_with(const HistoryMap& pair_history, const HistoryMap& wall
       pair_mix_index_[q] = std::uint16_t(mix);
       pair_kind_[q] = has_history(list_.history[q]) ? 2 : 0;  // loads start at zero
     }
+    if (!wall_history.empty())
+      for (int s = list_.wall_begin[i]; s < list_.wall_begin[i + 1]; ++s) {
+        const auto it = wall_history.find(std::uint64_t(p.id[i]) << 16 | std::uint64_t(list_.wall_index[s]));
+        if (it != wall_history.end()) list_.wall_history[s] = it->second;
+      }
+  }
 
   partner_load_.assign(pairs, PartnerLoad{});
   std::size_t block_pairs = 0;
@@ -631,12 +630,18 @@ void Engine::step() {
   const bool timed = options_.time_passes;
   const double started = timed ? seconds_now() : 0.0;
   double max_d2 = 0.0;
-#pragma omp parallel for schedule(static) reduction(max : max_d2) if (n > 4 * kBlock)
-  for (int i = 0; i < n; ++i) {
-    p.v[i] += half * p.inv_mass[i] * p.f[i];
-    p.w[i] += half * p.inv_inertia[i] * p.t[i];
-    p.x[i] += dt * p.v[i];
-    max_d2 = std::max(max_d2, (p.x[i] - reference_x_[i]).squaredNorm());
+#pragma omp parallel reduction(max : max_d2) if (n > 4 * kBlock)
+  {
+    // Each thread drifts the particles whose forces it has just summed (the force passes'
+    // split), while they are in its cache: an even split by count moved them between the cores.
+    const auto [block_begin, block_end] = thread_blocks(list_, n, omp_get_thread_num(), omp_get_num_threads());
+    const int end = std::min(n, block_end * kBlock);
+    for (int i = block_begin * kBlock; i < end; ++i) {
+      p.v[i] += half * p.inv_mass[i] * p.f[i];
+      p.w[i] += half * p.inv_inertia[i] * p.t[i];
+      p.x[i] += dt * p.v[i];
+      max_d2 = std::max(max_d2, (p.x[i] - reference_x_[i]).squaredNorm());
+    }
   }
   world_.time += dt;
   ++steps_;

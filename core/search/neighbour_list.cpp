@@ -5,6 +5,8 @@
 #include <stdexcept>
 #include <string>
 
+#include <omp.h>
+
 namespace ff {
 
 double max_pair_cutoff(const Particles& p, const model::Laws& laws, double skin) {
@@ -96,34 +98,54 @@ void NeighbourList::build(const Particles& p, const PeriodicBox& box,
       for (int i = 0; i < n; ++i) members[fill[cell_of[i]]++] = i;
     }
     std::vector<std::vector<std::pair<int, int>>> stencil(total_cells);
+    for (int i = 0; i < n; ++i)
+      if (stencil[cell_of[i]].empty()) stencil[cell_of[i]] = grid.neighbours(grid.coordinates(p.x[i]));
     struct Found {
       double gap;
       int j, code;
       bool operator<(const Found& o) const { return gap != o.gap ? gap < o.gap : j != o.j ? j < o.j : code < o.code; }
     };
-    std::vector<Found> found;
-    for (int i = 0; i < n; ++i) {
-      auto& cells = stencil[cell_of[i]];
-      if (cells.empty()) cells = grid.neighbours(grid.coordinates(p.x[i]));
-      found.clear();
-      for (const auto& [cell, code] : cells) {
-        const Vec3 s = shifts[code];
-        for (int m = cell_begin[cell]; m < cell_begin[cell + 1]; ++m) {
-          const int j = members[m];
-          if (j <= i) continue;
-          const double cut = pair_cutoff(laws, p.radius[i], p.radius[j], skin);
-          const double d2 = (p.x[j] + s - p.x[i]).squaredNorm();
-          if (d2 < cut * cut) found.push_back({std::sqrt(d2) - p.radius[i] - p.radius[j], j, code});
+    // Rows are independent: each thread finds a contiguous run of them into its own part, and the
+    // parts are joined in row order, so the list is the same for any thread count.
+    struct Part {
+      std::vector<int> partner;
+      std::vector<std::uint8_t> image;
+    };
+    std::vector<Part> parts(std::max(1, omp_get_max_threads()));
+#pragma omp parallel num_threads(int(parts.size())) if (n > 256)
+    {
+      const int t = omp_get_thread_num(), threads = omp_get_num_threads();
+      const int first = int(std::int64_t(n) * t / threads), last = int(std::int64_t(n) * (t + 1) / threads);
+      Part& part = parts[t];
+      std::vector<Found> found;
+      for (int i = first; i < last; ++i) {
+        found.clear();
+        for (const auto& [cell, code] : stencil[cell_of[i]]) {
+          const Vec3 s = shifts[code];
+          for (int m = cell_begin[cell]; m < cell_begin[cell + 1]; ++m) {
+            const int j = members[m];
+            if (j <= i) continue;
+            const double cut = pair_cutoff(laws, p.radius[i], p.radius[j], skin);
+            const double d2 = (p.x[j] + s - p.x[i]).squaredNorm();
+            if (d2 < cut * cut) found.push_back({std::sqrt(d2) - p.radius[i] - p.radius[j], j, code});
+          }
         }
+        // Nearest first: a row's touching pairs, then the vdW-only ones, then the rest, so the
+        // force loop's branches on them run in long predictable stretches.
+        std::sort(found.begin(), found.end());
+        for (const auto& [gap, j, code] : found) {
+          part.partner.push_back(j);
+          part.image.push_back(std::uint8_t(code));
+        }
+        row_begin[i + 1] = int(found.size());  // a count until the prefix sum below
       }
-      // Nearest first: a row's touching pairs, then the vdW-only ones, then the rest, so the
-      // force loop's branches on them run in long predictable stretches.
-      std::sort(found.begin(), found.end());
-      for (const auto& [gap, j, code] : found) {
-        partner.push_back(j);
-        image.push_back(std::uint8_t(code));
-      }
-      row_begin[i + 1] = int(partner.size());
+    }
+    for (int i = 0; i < n; ++i) row_begin[i + 1] += row_begin[i];
+    partner.reserve(row_begin[n]);
+    image.reserve(row_begin[n]);
+    for (const Part& part : parts) {
+      partner.insert(partner.end(), part.partner.begin(), part.partner.end());
+      image.insert(image.end(), part.image.begin(), part.image.end());
     }
   }
   history.assign(partner.size(), model::ContactHistory{});

@@ -3,6 +3,7 @@
 // closed loading cycle, one-contact evaluation = the engine's force, neighbour search = brute
 // force (with periodic images), contact history carried across a neighbour-list rebuild.
 #include <gtest/gtest.h>
+#include <omp.h>
 
 #include <algorithm>
 #include <cmath>
@@ -816,6 +817,34 @@ TEST_P(NeighbourSearch, EqualsBruteForceWithCorrectImages) {
   if (sc.px || sc.py) EXPECT_GT(cross_boundary, 20) << "pairs across the periodic boundary";
   else EXPECT_EQ(cross_boundary, 0);
   (void)total_pairs;
+}
+
+// Threads split the rows of the search: the list must not depend on how many there are (the
+// force passes' sums follow its order).
+TEST(NeighbourSearch, ListIsTheSameForAnyThreadCount) {
+  std::mt19937_64 rng(7);
+  PeriodicBox box;
+  box.lo = Vec3(0.0, 0.0, 0.0);
+  box.hi = Vec3(1.2e-3, 8e-4, 6e-4);
+  box.periodic = {false, true, false};
+  const Particles p = random_particles(600, box, rng);
+  Wall floor;
+  floor.name = "floor";
+  const int before = omp_get_max_threads();
+  std::vector<NeighbourList> lists(3);
+  for (int threads = 1; threads <= 3; ++threads) {
+    omp_set_num_threads(threads);
+    lists[threads - 1].build(p, box, {floor}, 0.0, model::Laws{}, 2.5e-6);
+  }
+  omp_set_num_threads(before);
+  ASSERT_GT(lists[0].pair_count(), 1000u);
+  for (int k = 1; k < 3; ++k) {
+    EXPECT_EQ(lists[k].row_begin, lists[0].row_begin) << k + 1 << " threads";
+    EXPECT_EQ(lists[k].partner, lists[0].partner) << k + 1 << " threads";
+    EXPECT_EQ(lists[k].image, lists[0].image) << k + 1 << " threads";
+    EXPECT_EQ(lists[k].column_pair, lists[0].column_pair) << k + 1 << " threads";
+    EXPECT_EQ(lists[k].wall_index, lists[0].wall_index) << k + 1 << " threads";
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(
