@@ -328,8 +328,8 @@ void Engine::prepare_batches() {
 
 void Engine::TouchingBatch::reserve(std::size_t pairs) {
   if (pair.size() >= pairs) return;
-  for (auto* v : {&pair, &row, &partner}) v->resize(pairs);
-  for (auto* v : {&dist, &dx, &dy, &dz}) v->resize(pairs);
+  for (auto* v : {&pair, &row, &partner, &vdw_pair}) v->resize(pairs);
+  for (auto* v : {&dist2, &dx, &dy, &dz, &vdw_dist2, &vdw_dx, &vdw_dy, &vdw_dz}) v->resize(pairs);
   row_torque.resize(pairs);
 }
 
@@ -382,17 +382,22 @@ void Engine::compute_forces(double history_dt, double kick) {
     int* const batch_pair = batch.pair.data();
     int* const batch_row = batch.row.data();
     int* const batch_partner = batch.partner.data();
-    double* const batch_dist = batch.dist.data();
+    double* const batch_dist2 = batch.dist2.data();
     double* const batch_dx = batch.dx.data();
     double* const batch_dy = batch.dy.data();
     double* const batch_dz = batch.dz.data();
     Vec3* const batch_torque = batch.row_torque.data();
+    int* const vdw_pair = batch.vdw_pair.data();
+    double* const vdw_dist2 = batch.vdw_dist2.data();
+    double* const vdw_dx = batch.vdw_dx.data();
+    double* const vdw_dy = batch.vdw_dy.data();
+    double* const vdw_dz = batch.vdw_dz.data();
     for (int b = block_begin; b < block_end; ++b) {
       EnergyTally tally;
       const int end = std::min(n, (b + 1) * kBlock);
       // 1. Classify the block's pairs: apart (released), within the vdW range only (a central
       // force, evaluated here), touching (queued for the lanes).
-      int touching = 0;
+      int touching = 0, vdw_only = 0;
       for (int i = b * kBlock; i < end; ++i) {
         const Vec3 xi = x[i];
         for (int q = row_begin[i]; q < row_begin[i + 1]; ++q) {
@@ -409,30 +414,53 @@ void Engine::compute_forces(double history_dt, double kick) {
             kind[q] = 0;
             continue;
           }
-          const double dist = std::sqrt(dist2);
-          const double overlap = s.contact - dist;
-          if (overlap <= 0.0) {
-            // within the vdW range only (kA): a central force, no springs, no torques
+          if (!touches(dist2, s.contact)) {
+            // within the vdW range only (kA): a central force, no springs, no torques; queued
             if (before == 2 && has_history(pair_history[q])) pair_history[q] = model::ContactHistory{};
-            const model::MixedMaterial& mix = pair_mix[mix_index[q]];
-            const Vec3 nrm = d * (1.0 / dist);
-            const Vec3 force_on_b = -model::vdw_force(mix.hamaker, s.req, mix.z0, -overlap) * nrm;
-            partner_load[q] = {force_on_b, Vec3::Zero()};
             kind[q] = 1;
+            vdw_pair[vdw_only] = q;
+            vdw_dist2[vdw_only] = dist2;
+            vdw_dx[vdw_only] = d.x();
+            vdw_dy[vdw_only] = d.y();
+            vdw_dz[vdw_only] = d.z();
+            ++vdw_only;
             continue;
           }
           kind[q] = 2;
           batch_pair[touching] = q;
           batch_row[touching] = i;
           batch_partner[touching] = j;
-          batch_dist[touching] = dist;
+          batch_dist2[touching] = dist2;
           batch_dx[touching] = d.x();
           batch_dy[touching] = d.y();
           batch_dz[touching] = d.z();
           ++touching;
         }
       }
-      // 2. The touching contacts, four at a time: every lane rounds as the one-contact
+      const auto lanes_of = [](auto&& value) {
+        return Lane4{value(0), value(1), value(2), value(3)};
+      };
+      // 2. The vdW-only pairs, four at a time (a short last group repeats its first pair in the
+      // spare lanes and stores only its own); each lane rounds as model::vdw_force on one pair.
+      for (int k0 = 0; k0 < vdw_only; k0 += kLanes) {
+        const int lanes = std::min(kLanes, vdw_only - k0);
+        int pair_of[kLanes];
+        for (int l = 0; l < kLanes; ++l) pair_of[l] = vdw_pair[k0 + (l < lanes ? l : 0)];
+        const auto of_pick = [&](const double* value) {
+          return lanes_of([&](int l) { return value[k0 + (l < lanes ? l : 0)]; });
+        };
+        const LaneVec3 d{of_pick(vdw_dx), of_pick(vdw_dy), of_pick(vdw_dz)};
+        const Lane4 dist = sqrt_of(of_pick(vdw_dist2));
+        const Lane4 contact = lanes_of([&](int l) { return screen[pair_of[l]].contact; });
+        const Lane4 req = lanes_of([&](int l) { return screen[pair_of[l]].req; });
+        const Lane4 hamaker = lanes_of([&](int l) { return pair_mix[mix_index[pair_of[l]]].hamaker; });
+        const Lane4 z0 = lanes_of([&](int l) { return pair_mix[mix_index[pair_of[l]]].z0; });
+        const Lane4 overlap = contact - dist;
+        const LaneVec3 nrm = d * (1.0 / dist);
+        const LaneVec3 force_on_b = -model::vdw_force<Lane4>(hamaker, req, z0, -overlap) * nrm;
+        for (int l = 0; l < lanes; ++l) partner_load[pair_of[l]] = {force_on_b.lane(l), Vec3::Zero()};
+      }
+      // 3. The touching contacts, four at a time: every lane rounds as the one-contact
       // evaluation would (model/lanes.hpp). A short last group repeats its first contact in the
       // spare lanes and stores only its own.
       for (int k0 = 0; k0 < touching; k0 += kLanes) {
@@ -447,9 +475,6 @@ void Engine::compute_forces(double history_dt, double kick) {
           partner_of[l] = batch_partner[pick[l]];
           cl[l] = model::coefficients(pair_mix[mix_index[pair_of[l]]], pair_constants[pair_of[l]]);
         }
-        const auto lanes_of = [](auto&& value) {
-          return Lane4{value(0), value(1), value(2), value(3)};
-        };
         const auto vectors_of = [&](auto&& vector) {
           return LaneVec3{lanes_of([&](int l) { return vector(l).x(); }),
                           lanes_of([&](int l) { return vector(l).y(); }),
@@ -464,7 +489,7 @@ void Engine::compute_forces(double history_dt, double kick) {
         c.friction = lanes_of([&](int l) { return cl[l].friction; });
         c.rolling_friction = lanes_of([&](int l) { return cl[l].rolling_friction; });
         c.req = lanes_of([&](int l) { return cl[l].req; });
-        const Lane4 dist = lanes_of([&](int l) { return batch_dist[pick[l]]; });
+        const Lane4 dist = sqrt_of(lanes_of([&](int l) { return batch_dist2[pick[l]]; }));
         const LaneVec3 d{lanes_of([&](int l) { return batch_dx[pick[l]]; }),
                          lanes_of([&](int l) { return batch_dy[pick[l]]; }),
                          lanes_of([&](int l) { return batch_dz[pick[l]]; })};
@@ -506,7 +531,7 @@ void Engine::compute_forces(double history_dt, double kick) {
           }
         }
       }
-      // 3. The row particles' shares, summed in the pairs' order.
+      // 4. The row particles' shares, summed in the pairs' order.
       for (int i = b * kBlock, k = 0; i < end; ++i) {
         Vec3 row_force = Vec3::Zero(), row_torque = Vec3::Zero();
         for (int q = row_begin[i]; q < row_begin[i + 1]; ++q) {

@@ -1,5 +1,6 @@
 #pragma once
 #include <unordered_map>
+#include <cmath>
 #include <cstdint>
 #include <stdexcept>
 #include <string>
@@ -47,6 +48,18 @@ std::vector<model::SpeciesRange> species_ranges(const World& world);
 model::TimestepBound timestep_bound(const World& world, const model::Laws& laws);
 // Why `dt` may not run under `bound` ("" when it may: at or below the bound, or `forced`). The
 // one check and message of the engine, the case runners and `fineflow case`.
+// Whether two spheres whose centres are sqrt(dist2) apart overlap, with contact distance
+// `contact` = Ra + Rb: exactly `contact - sqrt(dist2) > 0`, the test of the force laws, but
+// decided from the square alone outside a band of relative width 1e-14 about contact^2, where
+// the rounded root cannot fall on the other side of `contact`, so the root is not on the
+// classification's critical path (the lanes take it four at a time).
+FF_INLINE bool touches(double dist2, double contact) {
+  const double square = contact * contact;
+  if (dist2 < square * (1.0 - 1e-14)) return true;
+  if (dist2 > square * (1.0 + 1e-14)) return false;
+  return contact - std::sqrt(dist2) > 0.0;
+}
+
 std::string timestep_refusal(double dt, const model::TimestepBound& bound, bool forced);
 
 // The step: forces over the Verlet list, velocity Verlet for translation and rotation, the
@@ -127,13 +140,15 @@ class Engine {
   // the vdW range only (its history is zero, its torque too), 2 touching. The passes skip what a
   // pair's kind says is zero instead of reading it.
   std::vector<std::uint8_t> pair_kind_;
-  // A thread's touching contacts of one block, evaluated four at a time (model/lanes.hpp) after
-  // the block's pairs are classified; their torques on the row particle let the row sums be
-  // taken afterwards in the pairs' order.
+  // A thread's touching contacts and vdW-only pairs of one block, evaluated four at a time
+  // (model/lanes.hpp) after the block's pairs are classified; the touching contacts' torques on
+  // the row particle let the row sums be taken afterwards in the pairs' order.
   struct TouchingBatch {
     std::vector<int> pair, row, partner;
-    std::vector<double> dist, dx, dy, dz;
+    std::vector<double> dist2, dx, dy, dz;
     std::vector<Vec3> row_torque;
+    std::vector<int> vdw_pair;
+    std::vector<double> vdw_dist2, vdw_dx, vdw_dy, vdw_dz;
     void reserve(std::size_t pairs);
   };
   std::vector<TouchingBatch> batches_;  // one per thread

@@ -1,19 +1,22 @@
 #pragma once
+#include "core/model/lanes.hpp"
 #include "core/model/vec.hpp"
 
 namespace ff::model {
 
 // The vdW law acts out to zmax = Req / 4 (Section 2.2).
-FF_INLINE double vdw_range(double req) { return 0.25 * req; }
+template <class R> FF_INLINE R vdw_range(R req) { return 0.25 * req; }
 
 // Eq. 8 with the linear ramp below z0 (Figure 3): attractive magnitude at surface gap z;
-// zero in overlap (z <= 0) and beyond zmax.
-FF_INLINE double vdw_force(double hamaker, double req, double z0, double gap) {
-  if (gap <= 0.0 || gap > vdw_range(req)) return 0.0;
-  if (gap <= z0) return hamaker * req / (6.0 * z0 * z0) * (gap / z0);
-  return hamaker * req / (6.0 * gap * gap);
+// zero in overlap (z <= 0) and beyond zmax. R: double, or Lane4 for four pairs at once (both
+// branches are computed and one selected, lane by lane, as the scalar branches would round).
+template <class R>
+FF_INLINE R vdw_force(R hamaker, R req, R z0, R gap) {
+  const auto in_range = (gap > 0.0) & (gap <= vdw_range(req));
+  const R ramp = hamaker * req / (6.0 * z0 * z0) * (gap / z0);
+  const R tail = hamaker * req / (6.0 * gap * gap);
+  return select(in_range, select(gap <= z0, ramp, tail), constant<R>(0.0));
 }
-
 // Eq. 11, 21: depth of the well, E = A Req/(12 z0) + A Req/6 (1/z0 - 1/zmax).
 FF_INLINE double vdw_well_depth(double hamaker, double req, double z0) {
   return hamaker * req / (12.0 * z0) + hamaker * req / 6.0 * (1.0 / z0 - 1.0 / vdw_range(req));

@@ -190,4 +190,70 @@ TEST(ContactLanes, FourAtOnceEqualOneByOneAvx512) {
   expect_every_law_combination(4);
 }
 
+// The vdW-only pairs are evaluated four at a time too: model::vdw_force on lanes must give the
+// bits of the one-pair law in every regime (overlap, the ramp below z0, the tail, beyond zmax).
+FF_INLINE void vdw_four(const double* a, const double* req, const double* z0, const double* gap, double* out) {
+  const auto lanes = [](const double* v) { return Lane4{v[0], v[1], v[2], v[3]}; };
+  const Lane4 f = model::vdw_force<Lane4>(lanes(a), lanes(req), lanes(z0), lanes(gap));
+  for (int l = 0; l < kLanes; ++l) out[l] = f[l];
+}
+void vdw_four_baseline(const double* a, const double* r, const double* z, const double* g, double* o) {
+  vdw_four(a, r, z, g, o);
+}
+__attribute__((target("arch=x86-64-v3"))) void vdw_four_v3(const double* a, const double* r, const double* z,
+                                                             const double* g, double* o) {
+  vdw_four(a, r, z, g, o);
+}
+__attribute__((target("arch=x86-64-v4"))) void vdw_four_v4(const double* a, const double* r, const double* z,
+                                                             const double* g, double* o) {
+  vdw_four(a, r, z, g, o);
+}
+
+void expect_vdw_lanes_match_the_law(int level) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> pos(0.0, 1.0);
+  const int count = 4000;
+  std::vector<double> a(count), req(count), z0(count), gap(count), got(count);
+  int regime[4] = {0, 0, 0, 0};
+  for (int k = 0; k < count; ++k) {
+    a[k] = 1.6e-19 * (0.5 + pos(rng));
+    req[k] = 5e-6 + 35e-6 * pos(rng);
+    z0[k] = 0.5e-9 + 0.5e-9 * pos(rng);
+    const double zmax = 0.25 * req[k];
+    switch (k % 5) {
+      case 0: gap[k] = -1e-7 * pos(rng); break;        // overlapping
+      case 1: gap[k] = z0[k] * pos(rng); break;         // the ramp
+      case 2: gap[k] = z0[k] + zmax * pos(rng); break;  // the tail (or beyond)
+      case 3: gap[k] = zmax * (1.0 + pos(rng)); break;  // beyond zmax
+      default: gap[k] = k % 2 ? zmax : z0[k];           // on the edges
+    }
+  }
+  for (int k0 = 0; k0 < count; k0 += kLanes)
+    (level == 4 ? vdw_four_v4 : level == 3 ? vdw_four_v3 : vdw_four_baseline)(&a[k0], &req[k0], &z0[k0], &gap[k0],
+                                                                                &got[k0]);
+  for (int k = 0; k < count; ++k) {
+    // Eq. 8 with the ramp, written out with branches
+    const double z = gap[k], zmax = 0.25 * req[k];
+    const double expected = z <= 0.0 || z > zmax ? 0.0
+                            : z <= z0[k]         ? a[k] * req[k] / (6.0 * z0[k] * z0[k]) * (z / z0[k])
+                                                 : a[k] * req[k] / (6.0 * z * z);
+    ++regime[z <= 0.0 ? 0 : z > zmax ? 3 : z <= z0[k] ? 1 : 2];
+    EXPECT_TRUE(same_bits(got[k], expected)) << "pair " << k << ": gap " << z;
+    EXPECT_TRUE(same_bits(model::vdw_force(a[k], req[k], z0[k], z), expected)) << "pair " << k;
+  }
+  for (int r = 0; r < 4; ++r) EXPECT_GT(regime[r], 400) << "regime " << r;
+}
+
+TEST(ContactLanes, VdwFourAtOnceEqualTheLawBaseline) { expect_vdw_lanes_match_the_law(1); }
+
+TEST(ContactLanes, VdwFourAtOnceEqualTheLawAvx2) {
+  if (!has_v3()) GTEST_SKIP() << "this CPU has no x86-64-v3 (AVX2) instructions";
+  expect_vdw_lanes_match_the_law(3);
+}
+
+TEST(ContactLanes, VdwFourAtOnceEqualTheLawAvx512) {
+  if (!has_v4()) GTEST_SKIP() << "this CPU has no x86-64-v4 (AVX-512) instructions";
+  expect_vdw_lanes_match_the_law(4);
+}
+
 }  // namespace

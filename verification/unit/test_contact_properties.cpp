@@ -819,6 +819,30 @@ TEST_P(NeighbourSearch, EqualsBruteForceWithCorrectImages) {
   (void)total_pairs;
 }
 
+// The pair pass decides touching from the squared distance outside a thin band about contact^2;
+// it must agree with the laws' test, contact - sqrt(dist2) > 0, everywhere, the band's edges and
+// the last ulps about contact^2 included.
+TEST(PairClassification, TouchingFromTheSquareAgreesWithTheRoot) {
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> pos(0.0, 1.0);
+  int touching = 0, apart = 0;
+  for (int k = 0; k < 20000; ++k) {
+    const double contact = 20e-6 + 280e-6 * pos(rng);
+    const double square = contact * contact;
+    double dist2 = square;
+    if (k % 4 == 0) dist2 = square * (1.0 + 4e-14 * (pos(rng) - 0.5));  // across the band
+    else if (k % 4 == 1) dist2 = square * (1.0 + 0.2 * (pos(rng) - 0.5));
+    else
+      for (int s = int(64 * pos(rng)) - 32; s != 0; s += s > 0 ? -1 : 1)  // ulps about contact^2
+        dist2 = std::nextafter(dist2, s > 0 ? INFINITY : 0.0);
+    const bool root = contact - std::sqrt(dist2) > 0.0;
+    EXPECT_EQ(touches(dist2, contact), root) << "contact " << contact << ", dist2 " << dist2;
+    (root ? touching : apart)++;
+  }
+  EXPECT_GT(touching, 5000);
+  EXPECT_GT(apart, 5000);
+}
+
 // Threads split the rows of the search: the list must not depend on how many there are (the
 // force passes' sums follow its order).
 TEST(NeighbourSearch, ListIsTheSameForAnyThreadCount) {
