@@ -396,7 +396,7 @@ void Engine::compute_forces(double history_dt, double kick) {
       EnergyTally tally;
       const int end = std::min(n, (b + 1) * kBlock);
       // 1. Classify the block's pairs: apart (released), within the vdW range only (a central
-      // force, evaluated here), touching (queued for the lanes).
+      // force) or touching; both of the latter are queued for the lanes.
       int touching = 0, vdw_only = 0;
       for (int i = b * kBlock; i < end; ++i) {
         const Vec3 xi = x[i];
