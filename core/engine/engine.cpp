@@ -55,24 +55,20 @@ model::ContactHistory oriented_by_id(model::ContactHistory h, std::int64_t id_a,
   return h;
 }
 
-// Blocks [begin, end) of thread `thread` of `threads`: contiguous and about equal in work, counted
-// as one per row plus one per pair.
-std::pair<int, int> thread_blocks(const NeighbourList& list, int n, int thread, int threads) {
-  const int blocks = (n + kBlock - 1) / kBlock;
-  auto work_before = [&](int b) {
-    const int row = std::min(n, b * kBlock);
-    return std::int64_t(list.row_begin[row]) + row;
+// Blocks [begin, end) of thread `thread` of `threads`: contiguous, and about equal in cost by the
+// blocks' cost prefix sums `before` (size blocks + 1).
+std::pair<int, int> share(const std::vector<double>& before, int thread, int threads) {
+  const int blocks = int(before.size()) - 1;
+  const auto first_from = [&](int t) {
+    const double target = before[blocks] * t / threads;
+    return int(std::lower_bound(before.begin(), before.end(), target) - before.begin());
   };
-  auto first_block_from = [&](int t) {
-    const std::int64_t target = work_before(blocks) * t / threads;
-    int lo = 0, hi = blocks;  // smallest b with work_before(b) >= target
-    while (lo < hi) {
-      const int mid = (lo + hi) / 2;
-      (work_before(mid) < target ? lo = mid + 1 : hi = mid);
-    }
-    return lo;
-  };
-  return {first_block_from(thread), thread + 1 == threads ? blocks : first_block_from(thread + 1)};
+  return {std::min(blocks, first_from(thread)), thread + 1 == threads ? blocks : std::min(blocks, first_from(thread + 1))};
+}
+
+void prefix_sums(const std::vector<double>& cost, std::vector<double>& before) {
+  before.assign(cost.size() + 1, 0.0);
+  for (std::size_t b = 0; b < cost.size(); ++b) before[b + 1] = before[b] + cost[b];
 }
 
 double seconds_now() {
@@ -304,6 +300,17 @@ void Engine::rebuild_with(const HistoryMap& pair_history, const HistoryMap& wall
   }
 
   partner_load_.assign(pairs, PartnerLoad{});
+  if (!block_costs_.measured) {
+    // until a pass has been timed, a block costs its rows plus its pairs
+    const int blocks = (n + kBlock - 1) / kBlock;
+    block_costs_.pairs.assign(blocks, 0.0);
+    for (int b = 0; b < blocks; ++b)
+      block_costs_.pairs[b] = list_.row_begin[std::min(n, (b + 1) * kBlock)] - list_.row_begin[b * kBlock] +
+                              std::min(n, (b + 1) * kBlock) - b * kBlock;
+    block_costs_.gather = block_costs_.pairs;
+    prefix_sums(block_costs_.pairs, block_costs_.pairs_before);
+    prefix_sums(block_costs_.gather, block_costs_.gather_before);
+  }
   std::size_t block_pairs = 0;
   for (int b = 0; b * kBlock < int(p.size()); ++b)
     block_pairs = std::max<std::size_t>(
@@ -318,6 +325,18 @@ void Engine::rebuild_with(const HistoryMap& pair_history, const HistoryMap& wall
   rebuild_pending_ = false;
   ++rebuilds_;
   last_rebuild_step_ = steps_;
+}
+
+// A timed pass: the first replaces the initial counts, later ones are averaged in (one block's
+// timing can catch an interrupt).
+void Engine::BlockCosts::update() {
+  for (std::size_t b = 0; b < pairs.size(); ++b) {
+    pairs[b] = measured ? 0.5 * (pairs[b] + pairs_now[b]) : pairs_now[b];
+    gather[b] = measured ? 0.5 * (gather[b] + gather_now[b]) : gather_now[b];
+  }
+  measured = true;
+  prefix_sums(pairs, pairs_before);
+  prefix_sums(gather, gather_before);
 }
 
 // One batch per thread the next parallel region can have (the count may change between steps).
@@ -355,13 +374,26 @@ void Engine::compute_forces(double history_dt, double kick) {
   const bool timed = options_.time_passes;
   double pairs_done = 0.0;
   const double started = timed ? seconds_now() : 0.0;
+  // With more than one thread, every kMeasureEvery-th pass times each block, so the shares follow
+  // what the blocks cost (the kinds of their pairs, their walls, the speed of the core that ran them).
+  const bool measure = blocks > 1 && omp_get_max_threads() > 1 && passes_++ % kMeasureEvery == 0;
+  if (measure) {
+    block_costs_.pairs_now.assign(blocks, 0.0);
+    block_costs_.gather_now.assign(blocks, 0.0);
+  }
+  double* const pair_cost_now = block_costs_.pairs_now.data();
+  double* const gather_cost_now = block_costs_.gather_now.data();
 
 #pragma omp parallel if (blocks > 1)
   {
-    // Each thread takes one contiguous run of blocks, balanced by pair count, in both loops, so
-    // it sums the forces of rows whose pairs it computed, in its own cache. (Results do not
-    // depend on the split: every block's sums are fixed.)
-    const auto [block_begin, block_end] = thread_blocks(list, n, omp_get_thread_num(), omp_get_num_threads());
+    // Each thread takes one contiguous run of blocks in each pass, balanced by the blocks' costs;
+    // the two runs nearly coincide, so a thread mostly sums the forces of rows whose pairs it
+    // computed, in its own cache. (Results do not depend on the split: every block's sums are
+    // fixed.)
+    const auto [block_begin, block_end] =
+        share(block_costs_.pairs_before, omp_get_thread_num(), omp_get_num_threads());
+    const auto [gather_begin, gather_end] =
+        share(block_costs_.gather_before, omp_get_thread_num(), omp_get_num_threads());
     // Raw pointers: the compiler keeps them in registers instead of reloading each vector's
     // data pointer after every store of the loop.
     const Vec3* const x = p.x.data();
@@ -393,6 +425,7 @@ void Engine::compute_forces(double history_dt, double kick) {
     double* const vdw_dy = batch.vdw_dy.data();
     double* const vdw_dz = batch.vdw_dz.data();
     for (int b = block_begin; b < block_end; ++b) {
+      const double block_started = measure ? seconds_now() : 0.0;
       EnergyTally tally;
       const int end = std::min(n, (b + 1) * kBlock);
       // 1. Classify the block's pairs: apart (released), within the vdW range only (a central
@@ -544,11 +577,13 @@ void Engine::compute_forces(double history_dt, double kick) {
         row_torque_[i] = row_torque;
       }
       if constexpr (kE) block_tally_[b] = tally;
+      if (measure) pair_cost_now[b] = seconds_now() - block_started;
     }
 
 #pragma omp barrier
     if (timed && omp_get_thread_num() == 0) pairs_done = seconds_now();
-    for (int b = block_begin; b < block_end; ++b) {
+    for (int b = gather_begin; b < gather_end; ++b) {
+      const double block_started = measure ? seconds_now() : 0.0;
       EnergyTally tally;
       const int end = std::min(n, (b + 1) * kBlock);
       for (int k = b * kBlock; k < end; ++k) {
@@ -605,8 +640,10 @@ void Engine::compute_forces(double history_dt, double kick) {
         p.w[k] += kick * p.inv_inertia[k] * t;
       }
       if constexpr (kE) block_tally_[blocks + b] = tally;
+      if (measure) gather_cost_now[b] = seconds_now() - block_started;
     }
   }
+  if (measure) block_costs_.update();
   if constexpr (kE)
     for (const auto& t : block_tally_) tally_.add(t);
   if (timed) {
@@ -659,7 +696,8 @@ void Engine::step() {
   {
     // Each thread drifts the particles whose forces it has just summed (the force passes'
     // split), while they are in its cache: an even split by count moved them between the cores.
-    const auto [block_begin, block_end] = thread_blocks(list_, n, omp_get_thread_num(), omp_get_num_threads());
+    const auto [block_begin, block_end] =
+        share(block_costs_.gather_before, omp_get_thread_num(), omp_get_num_threads());
     const int end = std::min(n, block_end * kBlock);
     for (int i = block_begin * kBlock; i < end; ++i) {
       p.v[i] += half * p.inv_mass[i] * p.f[i];

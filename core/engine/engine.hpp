@@ -152,6 +152,18 @@ class Engine {
     void reserve(std::size_t pairs);
   };
   std::vector<TouchingBatch> batches_;  // one per thread
+  // What each block of rows cost in the pair pass and in the gather pass, which the threads'
+  // shares balance (the drift takes the gather's shares): at first its rows plus its pairs,
+  // then seconds measured every kMeasureEvery-th pass.
+  struct BlockCosts {
+    std::vector<double> pairs, gather, pairs_now, gather_now;
+    std::vector<double> pairs_before, gather_before;  // prefix sums, size blocks + 1
+    bool measured = false;
+    void update();
+  };
+  static constexpr int kMeasureEvery = 8;
+  BlockCosts block_costs_;
+  std::int64_t passes_ = 0;
   std::size_t block_pairs_ = 0;         // most pairs in one block
   void prepare_batches();
   std::vector<Vec3> reference_x_;
