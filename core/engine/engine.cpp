@@ -300,22 +300,22 @@ void Engine::rebuild_with(const HistoryMap& pair_history, const HistoryMap& wall
   }
 
   partner_load_.assign(pairs, PartnerLoad{});
+  const int blocks = (n + kBlock - 1) / kBlock;
+  std::vector<double> rows_plus_pairs(blocks);
+  block_pairs_ = 0;
+  for (int b = 0; b < blocks; ++b) {
+    const int end = std::min(n, (b + 1) * kBlock);
+    const int block_pair_count = list_.row_begin[end] - list_.row_begin[b * kBlock];
+    block_pairs_ = std::max<std::size_t>(block_pairs_, block_pair_count);
+    rows_plus_pairs[b] = block_pair_count + end - b * kBlock;
+  }
   if (!block_costs_.measured) {
     // until a pass has been timed, a block costs its rows plus its pairs
-    const int blocks = (n + kBlock - 1) / kBlock;
-    block_costs_.pairs.assign(blocks, 0.0);
-    for (int b = 0; b < blocks; ++b)
-      block_costs_.pairs[b] = list_.row_begin[std::min(n, (b + 1) * kBlock)] - list_.row_begin[b * kBlock] +
-                              std::min(n, (b + 1) * kBlock) - b * kBlock;
-    block_costs_.gather = block_costs_.pairs;
+    block_costs_.pairs = rows_plus_pairs;
+    block_costs_.gather = rows_plus_pairs;
     prefix_sums(block_costs_.pairs, block_costs_.pairs_before);
     prefix_sums(block_costs_.gather, block_costs_.gather_before);
   }
-  std::size_t block_pairs = 0;
-  for (int b = 0; b * kBlock < int(p.size()); ++b)
-    block_pairs = std::max<std::size_t>(
-        block_pairs, list_.row_begin[std::min<int>(p.size(), (b + 1) * kBlock)] - list_.row_begin[b * kBlock]);
-  block_pairs_ = block_pairs;
   prepare_batches();
   row_force_.assign(p.size(), Vec3::Zero());
   row_torque_.assign(p.size(), Vec3::Zero());
@@ -440,7 +440,8 @@ void Engine::compute_forces(double history_dt, double kick) {
           const double dist2 = d.squaredNorm();
           const std::uint8_t before = kind[q];
           // a touching contact's springs are released when it ends (only a touching contact
-          // can hold any); an apart pair's load is already zero unless it was not apart before
+          // can hold any); an apart pair's load is already zero unless it was not apart before.
+          // (One release before both branches: 2% slower on the spreading pile, 3 alternated runs.)
           if (dist2 > s.reach2 || (!kA && dist2 >= s.reach2)) {
             if (before == 2 && has_history(pair_history[q])) pair_history[q] = model::ContactHistory{};
             if (before != 0) partner_load[q] = PartnerLoad{};
