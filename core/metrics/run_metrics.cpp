@@ -165,6 +165,7 @@ void bed_metrics(Document& doc, const Stage& s, const std::vector<ClosePair>& pa
   const Roughness r = surface_roughness(p, s.box, region, region.lo.z(), d50);
   doc.metric("xi", st, r.xi, "1", "a single ray");
   doc.metric("coverage", st, r.coverage, "1");
+  doc.metric("top_mean", st, r.mean_elevation, "m");
   std::vector<std::array<double, 2>> fines;
   for (std::size_t i = 0; i < p.size(); ++i)
     if (p.species[i] == 1 && p.x[i].x() >= region.lo.x() && p.x[i].x() < region.hi.x()) {
@@ -187,6 +188,7 @@ void bed_metrics(Document& doc, const Stage& s, const std::vector<ClosePair>& pa
 
 void bed_undefined(Document& doc, const std::string& st, const std::string& note) {
   for (const char* name : {"psi", "alpha_range", "alpha_overlap", "xi", "coverage"}) doc.undefined(name, st, "1", note);
+  doc.undefined("top_mean", st, "m", note);
   for (const char* name : kPiMetrics) doc.undefined(name, st, "1", note);
 }
 

@@ -11,7 +11,7 @@ namespace ff::metrics {
 struct Roughness {
   double xi = 0.0;
   double coverage = 0.0;
-  double mean_elevation = 0.0;  // m
+  double mean_elevation = 0.0;  // m: hbar, the mean top (metric top_mean)
   int nx = 0, ny = 0;
 };
 Roughness surface_roughness(const Particles& p, const PeriodicBox& box, const Region& footprint,

@@ -173,6 +173,7 @@ TEST(MetricsCommand, SpreadingFolderNamesAndValues) {
     const double mean = (4 * h1 + 8 * h2) / 16.0;
     const double ss = 12.0 * (4 * std::pow(h1 - mean, 2) + 8 * std::pow(h2 - mean, 2) + 4 * mean * mean);
     EXPECT_NEAR(value(doc, "xi", "final"), std::sqrt(ss / (n - 1)) / d50, 1e-9);
+    EXPECT_NEAR(value(doc, "top_mean", "final") / mean, 1.0, 1e-9);
   }
   for (const char* name : {"pi", "pi_uncorrected", "pi_uncorrected_uniform", "pi_uncorrected_uniform_sd"}) {
     const json* pi = find_metric(doc, name, "final");

@@ -1,4 +1,4 @@
-// xi and coverage (Eq. 15, 16): a flat monolayer lattice (closed form) and a random monolayer
+// xi, coverage and the mean top (Eq. 15, 16): a flat monolayer lattice (closed form) and a random monolayer
 // (the Boolean model's nearest-centre law).
 #include <gtest/gtest.h>
 
@@ -19,14 +19,14 @@ using ff::test_support::kPi;
 // r^2 = R^2/8 (4 rays of 16), 5R^2/8 (8 rays) or 9R^2/8 (4 rays: miss, bare bed):
 // h = R + sqrt(R^2 - r^2) for the hits.
 struct Expected {
-  double xi, coverage;
+  double xi, coverage, mean;
 };
 Expected monolayer_closed_form(double r, double d50, int cells) {
   const double h1 = r + r * std::sqrt(7.0 / 8.0), h2 = r + r * std::sqrt(3.0 / 8.0);
   const double n = 16.0 * cells;
   const double mean = (4.0 * h1 + 8.0 * h2) / 16.0;
   const double ss = cells * (4.0 * (h1 - mean) * (h1 - mean) + 8.0 * (h2 - mean) * (h2 - mean) + 4.0 * mean * mean);
-  return {std::sqrt(ss / (n - 1.0)) / d50, 0.75};
+  return {std::sqrt(ss / (n - 1.0)) / d50, 0.75, mean};
 }
 
 TEST(Roughness, FlatMonolayerLatticeClosedForm) {
@@ -44,12 +44,14 @@ TEST(Roughness, FlatMonolayerLatticeClosedForm) {
   const Expected e = monolayer_closed_form(r, d50, 60);
   EXPECT_NEAR(s.xi, e.xi, 1e-12);
   EXPECT_DOUBLE_EQ(s.coverage, e.coverage);
+  EXPECT_NEAR(s.mean_elevation, e.mean, 1e-12 * r);
   // shifted by half a ray spacing in y across the periodic seam: the same surface
   ff::Particles q = p;
   for (auto& x : q.x) x.y() = std::fmod(x.y() + 0.5 * a, 6 * a);
   const Roughness t = surface_roughness(q, box, {Vec3(0, 0.5 * a, 0), Vec3(10 * a, 6.5 * a, 0)}, 0.0, d50);
   EXPECT_NEAR(t.xi, e.xi, 1e-12);
   EXPECT_DOUBLE_EQ(t.coverage, 0.75);
+  EXPECT_NEAR(t.mean_elevation, e.mean, 1e-12 * r);
 }
 
 TEST(Roughness, RandomMonolayerMatchesTheBooleanModel) {
@@ -93,6 +95,7 @@ TEST(Roughness, BareBedAndRayCounts) {
   EXPECT_EQ(s.ny, 11);  // round(11.24)
   EXPECT_EQ(s.coverage, 0.0);
   EXPECT_EQ(s.xi, 0.0);
+  EXPECT_EQ(s.mean_elevation, 0.0);
 }
 
 }  // namespace
