@@ -43,7 +43,15 @@ def load(directory: Path = REFERENCE_DIR) -> list[PaperScaleRun]:
 
 
 def column(runs: list[PaperScaleRun], quantity: tuple, unit_scale: float = 1.0, unit: str = "") -> str:
-    """The reference values of one metric@stage, e.g. "Psi 0%: 0.477 (seed 1)"; "" when none has it."""
-    parts = [f"Psi {r.fine_fraction_percent:g}%: {r.metrics[quantity] * unit_scale:.4g}{(' ' + unit) if unit else ''}"
-             f" (seed {r.seed})" for r in runs if r.metrics.get(quantity) is not None]
+    """The reference values of one metric@stage grouped by Psi, seeds in name order, e.g.
+    "Psi 0%: 0.477, 0.480 (seeds 1, 2); Psi 1.5%: 0.489 (seed 1)"; "" when none has it."""
+    groups: dict[float, list[tuple]] = {}
+    for r in runs:
+        if r.metrics.get(quantity) is not None:
+            groups.setdefault(r.fine_fraction_percent, []).append((r.seed, r.metrics[quantity] * unit_scale))
+    parts = []
+    for psi in sorted(groups):
+        values = ", ".join(f"{v:.4g}" for _, v in groups[psi]) + ((" " + unit) if unit else "")
+        seeds = ", ".join(str(s) for s, _ in groups[psi])
+        parts.append(f"Psi {psi:g}%: {values} ({'seeds' if len(groups[psi]) > 1 else 'seed'} {seeds})")
     return "; ".join(parts)

@@ -85,8 +85,8 @@ def build(db_path: Path, out_dir: Path, study: str | None = None, solver: str = 
                "(`quick` keeps the paper's experiment, validated against paper-scale runs; `smoke` does "
                "not: its spreading pile is about 1.6 gaps tall and lays a starved layer, so smoke bed "
                "metrics are not the paper's; docs/case_files.md, \"Scales and costs\").", "",
-               "'Paper scale': our paper-scale reference runs (data/reference/paper_scale, one seed each, "
-               "metrics of the same code), against which the reduced scale was validated.", "",
+               "'Paper scale': our paper-scale reference runs (data/reference/paper_scale, one to three seeds per Psi, "
+               "each with the code version it records), against which the reduced scale was validated.", "",
                "| quantity | ours | paper | paper scale (our reference runs) | agree | within seed noise | verdict | statistical basis | scale, seeds | note |",
                "|---|---|---|---|---|---|---|---|---|---|"]
         for c in rows:

@@ -144,8 +144,14 @@ def test_paper_scale_reference_runs_fill_their_column(tmp_path):
     shape = {0.0: 0.46, 1.0: 0.47, 2.0: 0.47}
     runs = [_run(p, s, v) for p, v in shape.items() for s in (1, 2, 3)]
     rows = {r.quantity: r for r in analysis.comparison_table(runs, refs)}
-    assert rows["psi (Fig. 13a)"].paper_scale.startswith("Psi 0%: 0.477") and "(seed 1)" in rows["psi (Fig. 13a)"].paper_scale
-    assert rows["Rbar_eq at Psi = 0 (Fig. 18b)"].paper_scale.endswith("um (seed 1)")
+    psi_column = rows["psi (Fig. 13a)"].paper_scale
+    assert psi_column.startswith("Psi 0%: 0.4774, 0.4803") and "(seeds 1, 2" in psi_column, psi_column
+    assert "Psi 1.5%: 0.4887" in psi_column and "Psi 3.8%: 0.4766" in psi_column, psi_column
+    assert "um (seeds 1, 2" in rows["Rbar_eq at Psi = 0 (Fig. 18b)"].paper_scale
+    # grouped by Psi, seeds in the order given
+    fake = [paper_scale.PaperScaleRun(f"r{k}", psi, seed, "v", {("psi", "final"): value})
+            for k, (psi, seed, value) in enumerate([(0.0, 1, 0.5), (3.8, 1, 0.25), (0.0, 2, 0.75), (1.5, 1, None)])]
+    assert paper_scale.column(fake, ("psi", "final"), 2.0, "x") == "Psi 0%: 1, 1.5 x (seeds 1, 2); Psi 3.8%: 0.5 x (seed 1)"
     assert rows["psi optimum (Fig. 13a)"].paper_scale == ""  # a row without one metric value stays empty
     bad = tmp_path / "broken-run"
     bad.mkdir()
