@@ -44,7 +44,7 @@ def load(directory: Path = REFERENCE_DIR) -> list[PaperScaleRun]:
 
 def column(runs: list[PaperScaleRun], quantity: tuple, unit_scale: float = 1.0, unit: str = "") -> str:
     """The reference values of one metric@stage grouped by Psi, seeds in name order, e.g.
-    "Psi 0%: 0.477, 0.480 (seeds 1, 2); Psi 1.5%: 0.489 (seed 1)"; "" when none has it."""
+    "Psi 0%: 0.4774, 0.4803 (seeds 1, 2); Psi 1.5%: 0.4887 (seed 1)"; "" when none has it."""
     groups: dict[float, list[tuple]] = {}
     for r in runs:
         if r.metrics.get(quantity) is not None:
