@@ -347,9 +347,8 @@ void Engine::prepare_batches() {
 
 void Engine::TouchingBatch::reserve(std::size_t pairs) {
   if (pair.size() >= pairs) return;
-  for (auto* v : {&pair, &row, &partner, &vdw_pair}) v->resize(pairs);
+  for (auto* v : {&pair, &row, &partner, &vdw_pair, &vdw_row}) v->resize(pairs);
   for (auto* v : {&dist2, &dx, &dy, &dz, &vdw_dist2, &vdw_dx, &vdw_dy, &vdw_dz}) v->resize(pairs);
-  row_torque.resize(pairs);
 }
 
 // Runtime dispatch: an AVX-512 (x86-64-v4) or AVX2 (x86-64-v3) clone where the CPU has it, the
@@ -418,8 +417,10 @@ void Engine::compute_forces(double history_dt, double kick) {
     double* const batch_dx = batch.dx.data();
     double* const batch_dy = batch.dy.data();
     double* const batch_dz = batch.dz.data();
-    Vec3* const batch_torque = batch.row_torque.data();
     int* const vdw_pair = batch.vdw_pair.data();
+    int* const vdw_row = batch.vdw_row.data();
+    Vec3* const row_force = row_force_.data();
+    Vec3* const row_torque = row_torque_.data();
     double* const vdw_dist2 = batch.vdw_dist2.data();
     double* const vdw_dx = batch.vdw_dx.data();
     double* const vdw_dy = batch.vdw_dy.data();
@@ -428,6 +429,9 @@ void Engine::compute_forces(double history_dt, double kick) {
       const double block_started = measure ? seconds_now() : 0.0;
       EnergyTally tally;
       const int end = std::min(n, (b + 1) * kBlock);
+      // The row particles' shares are summed as the lanes store their pairs: the vdW-only
+      // pairs in the row's order, then the touching ones (a fixed order within the block).
+      for (int i = b * kBlock; i < end; ++i) row_force[i] = row_torque[i] = Vec3::Zero();
       // 1. Classify the block's pairs: apart (released), within the vdW range only (a central
       // force) or touching; both of the latter are queued for the lanes.
       int touching = 0, vdw_only = 0;
@@ -453,6 +457,7 @@ void Engine::compute_forces(double history_dt, double kick) {
             if (before == 2 && has_history(pair_history[q])) pair_history[q] = model::ContactHistory{};
             kind[q] = 1;
             vdw_pair[vdw_only] = q;
+            vdw_row[vdw_only] = i;
             vdw_dist2[vdw_only] = dist2;
             vdw_dx[vdw_only] = d.x();
             vdw_dy[vdw_only] = d.y();
@@ -492,7 +497,11 @@ void Engine::compute_forces(double history_dt, double kick) {
         const Lane4 overlap = contact - dist;
         const LaneVec3 nrm = d * (1.0 / dist);
         const LaneVec3 force_on_b = -model::vdw_force<Lane4>(hamaker, req, z0, -overlap) * nrm;
-        for (int l = 0; l < lanes; ++l) partner_load[pair_of[l]] = {force_on_b.lane(l), Vec3::Zero()};
+        for (int l = 0; l < lanes; ++l) {
+          const Vec3 f = force_on_b.lane(l);
+          partner_load[pair_of[l]] = {f, Vec3::Zero()};
+          row_force[vdw_row[k0 + l]] -= f;
+        }
       }
       // 3. The touching contacts, four at a time: every lane rounds as the one-contact
       // evaluation would (model/lanes.hpp). A short last group repeats its first contact in the
@@ -549,12 +558,14 @@ void Engine::compute_forces(double history_dt, double kick) {
             model::evaluate_touching<kN, kT, kR, kC>(c, g, h, history_dt);
         const LaneVec3 shear_moment = nrm.cross(out.shear);
         const LaneVec3 partner_torque = -out.rolling_moment - lever_j * shear_moment;
-        const LaneVec3 row_torque = out.rolling_moment - lever_i * shear_moment;
+        const LaneVec3 own_torque = out.rolling_moment - lever_i * shear_moment;
         for (int l = 0; l < lanes; ++l) {
-          const int k = k0 + l, q = batch_pair[k];
+          const int k = k0 + l, q = batch_pair[k], i = row_of[l];
+          const Vec3 f = out.force_on_b.lane(l);
           pair_history[q] = {h.shear.lane(l), h.rolling.lane(l)};
-          partner_load[q] = {out.force_on_b.lane(l), partner_torque.lane(l)};
-          batch_torque[k] = row_torque.lane(l);
+          partner_load[q] = {f, partner_torque.lane(l)};
+          row_force[i] -= f;
+          row_torque[i] += own_torque.lane(l);
           if constexpr (kE) {
             model::ContactForces lane_out;
             lane_out.normal_dashpot = out.normal_dashpot[l];
@@ -564,18 +575,6 @@ void Engine::compute_forces(double history_dt, double kick) {
             tally.add_dissipation(lane_out);
           }
         }
-      }
-      // 4. The row particles' shares, summed in the pairs' order.
-      for (int i = b * kBlock, k = 0; i < end; ++i) {
-        Vec3 row_force = Vec3::Zero(), row_torque = Vec3::Zero();
-        for (int q = row_begin[i]; q < row_begin[i + 1]; ++q) {
-          const std::uint8_t what = kind[q];
-          if (what == 0) continue;
-          row_force -= partner_load[q].force;
-          if (what == 2) row_torque += batch_torque[k++];
-        }
-        row_force_[i] = row_force;
-        row_torque_[i] = row_torque;
       }
       if constexpr (kE) block_tally_[b] = tally;
       if (measure) pair_cost_now[b] = seconds_now() - block_started;

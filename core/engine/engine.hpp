@@ -119,8 +119,8 @@ class Engine {
   std::vector<model::MixedMaterial> pair_mix_;  // species x species
   std::vector<model::MixedMaterial> wall_mix_;  // species x wall material
   int species_count_ = 0;
-  // What each pair does to its partner (the row particle's share is summed in the pair loop
-  // into row_force_/row_torque_), summed per particle in the fixed column order.
+  // What each pair does to its partner, summed per particle in the fixed column order by the
+  // gather pass; the row particle's share is summed in the pair pass into row_force_/row_torque_.
   struct PartnerLoad {
     Vec3 force = Vec3::Zero(), torque = Vec3::Zero();
   };
@@ -146,8 +146,7 @@ class Engine {
   struct TouchingBatch {
     std::vector<int> pair, row, partner;
     std::vector<double> dist2, dx, dy, dz;
-    std::vector<Vec3> row_torque;
-    std::vector<int> vdw_pair;
+    std::vector<int> vdw_pair, vdw_row;
     std::vector<double> vdw_dist2, vdw_dx, vdw_dy, vdw_dz;
     void reserve(std::size_t pairs);
   };

@@ -38,6 +38,10 @@ double value(const json& doc, const std::string& name, const std::string& stage)
   throw std::runtime_error("no metric " + name + "@" + stage);
 }
 
+// The example's smoke pile holds 1.25x the smoke default's powder (pile_volume_factor 0.5): with
+// the default the blade runs out of powder after about 0.8 mm, which leaves the sampling region
+// (from the pile's front to one pile length behind the blade) empty or a few tens of um long,
+// and whether it exists then depends on rounding. With 0.5 it ends near 1.2 mm.
 TEST(MetricsEndToEnd, SpreadingSmokeInPhysicalRanges) {
   const json one = metrics_of(run_and_measure("spreading_smoke", 1));
   EXPECT_EQ(one["missing_stages"], json::array());
