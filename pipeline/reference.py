@@ -126,6 +126,16 @@ def _finite(values) -> list[float]:
     return [float(v) for v in values if v is not None and math.isfinite(float(v))]
 
 
+def outcome_tail(hits_ref: int, n_ref: int, hits_ours: int, n_ours: int, at_least: bool = True) -> float:
+    """For n_ref + n_ours exchangeable runs of which hits_ref + hits_ours show an outcome (a value
+    off the one every reference run has, or a metric being defined), the probability that the
+    n_ours new runs hold at least (at_least) or at most hits_ours of them: hypergeometric."""
+    total, hits = n_ref + n_ours, hits_ref + hits_ours
+    if at_least:
+        return float(st.hypergeom.sf(hits_ours - 1, total, hits, n_ours))
+    return float(st.hypergeom.cdf(hits_ours, total, hits, n_ours))
+
+
 def gate(doc: dict, db_path: Path, config: dict, code_version: str | None = None, solver: str = "core",
          study: str | None = None) -> tuple[list[GateRow], list[str]]:
     """Compare the database's runs (the newest completed run of each point and seed, of
@@ -139,9 +149,14 @@ def gate(doc: dict, db_path: Path, config: dict, code_version: str | None = None
       point gone astray) passes its t bound at the family confidence, Bonferroni-corrected over
       every test made (so chaotic divergence within the seed spread fails 1 - confidence of the
       time at most);
-    - a metric with zero seed spread (geometry, counts the seed does not change) must equal the
-      reference within zero_spread_abs + zero_spread_rel x |mean|;
-    - a metric the reference has at some point but the runs never define is flagged (missing).
+    - a metric with zero seed spread must equal the reference within zero_spread_abs +
+      zero_spread_rel x |mean| at a point without random input (one seed, SINGLE_SEED_SWEEPS);
+      elsewhere a value can be one the seed rarely changes (a fraction that is nearly always 0),
+      so the number of runs off the reference's value is tested against the reference's own
+      runs, as exchangeable draws (outcome_tail below alpha: flagged; a changed set-up moves
+      every run);
+    - a metric the reference has at some point but the runs never define is flagged (missing)
+      when that is unlikely for exchangeable runs (outcome_tail), or at once without random input.
 
     Returns the rows and warnings (points of the reference not run, per-point definedness)."""
     cfg = config.get("reference", {})
@@ -178,9 +193,18 @@ def gate(doc: dict, db_path: Path, config: dict, code_version: str | None = None
     rows = []
     for (sweep, key), entries in sorted(tests.items()):
         ref_defined = [(label, _finite(ref), _finite(ours), ref, ours) for label, ref, ours in entries]
+        random_input = sweep not in SINGLE_SEED_SWEEPS
         if any(ref for _, ref, _, _, _ in ref_defined) and not any(ours for _, _, ours, _, _ in ref_defined):
-            rows.append(GateRow(sweep, key, 0, None, 0, None, None, None, None, True,
-                                "missing: the reference defines it, these runs never do"))
+            defined_ref = sum(len(ref) for _, ref, _, _, _ in ref_defined)
+            n_ref = sum(len(raw) for _, _, _, raw, _ in ref_defined)
+            n_ours = sum(len(raw) for _, _, _, _, raw in ref_defined)
+            p_missing = outcome_tail(defined_ref, n_ref, 0, n_ours, at_least=False) if random_input else 0.0
+            if p_missing < alpha:
+                rows.append(GateRow(sweep, key, 0, None, 0, None, None, None, None, True,
+                                    "missing: the reference defines it, these runs never do"))
+            else:
+                warnings.append(f"{sweep} {key}: the reference defines it in {defined_ref} of {n_ref} runs, these "
+                                f"{n_ours} runs never do (p = {p_missing:.2g} for exchangeable runs: not flagged)")
             continue
         for label, ref, ours, raw_ref, raw_ours in ref_defined:
             if (not ours) != (not ref) and any(v is not None for v in raw_ours + raw_ref):
@@ -194,16 +218,23 @@ def gate(doc: dict, db_path: Path, config: dict, code_version: str | None = None
         scale = max(abs(sum(ref) / len(ref)) for _, ref, _ in usable)
         if sd is None or sd <= zero_abs + zero_rel * scale:
             # no seed spread: the value must not move
-            worst, worst_point = 0.0, ""
+            worst, worst_point, off = 0.0, "", 0
             for label, ref, ours in usable:
                 mean = sum(ref) / len(ref)
                 for x in ours:
                     excess = abs(x - mean) - (zero_abs + zero_rel * abs(mean))
+                    off += excess > 0.0
                     if excess > worst:
                         worst, worst_point = excess, label
-            rows.append(GateRow(sweep, key, len(usable), sd, dof, None, None, None, None, worst > 0.0,
-                                "changed; the reference has no seed spread" if worst > 0.0 else "no seed spread: unchanged",
-                                worst_point))
+            n_ref, n_ours = sum(len(ref) for _, ref, _ in usable), sum(len(ours) for _, _, ours in usable)
+            p_off = outcome_tail(0, n_ref, off, n_ours) if random_input and off else 0.0
+            flagged = worst > 0.0 and p_off < alpha
+            if not flagged and worst > 0.0:
+                reason = (f"no seed spread in the reference's {n_ref} runs; {off} of {n_ours} runs off it "
+                          f"(p = {p_off:.2g} for exchangeable runs: within chance)")
+            else:
+                reason = "changed; the reference has no seed spread" if flagged else "no seed spread: unchanged"
+            rows.append(GateRow(sweep, key, len(usable), sd, dof, None, None, None, None, flagged, reason, worst_point))
             continue
         z = []
         for label, ref, ours in usable:

@@ -119,3 +119,15 @@ def test_reference_needs_three_seeds_and_a_valid_file(drift_db, tmp_path):
     assert done.returncode == 2 and "psi@final" in done.stderr and "one per seed" in done.stderr
     done = pipeline(["drift", "--reference", bad, "--base", "fake-v1", "--db", drift_db / "study.db"], cwd=REPO)
     assert done.returncode == 2 and "without --base" in done.stderr
+
+
+def test_rare_outcomes_are_judged_against_the_reference_s_own_runs():
+    from pipeline.reference import outcome_tail
+    # one of 11 runs off a value all 33 reference runs share: 11/44 for exchangeable runs (chance)
+    assert abs(outcome_tail(0, 33, 1, 11) - 11 / 44) < 1e-12
+    # every run off it, as a changed set-up gives: C(11,11)/C(44,11)
+    assert outcome_tail(0, 33, 11, 11) < 1e-9
+    # defined in 2 of 30 reference runs and in none of 10 new ones: C(30,2)/C(40,2) = 435/780
+    assert abs(outcome_tail(2, 30, 0, 10, at_least=False) - 435 / 780) < 1e-12
+    # defined in all 30 and in none of 10: a metric gone
+    assert abs(outcome_tail(30, 30, 0, 10, at_least=False) - 1 / 847660528) < 1e-15  # 1/C(40,10)
