@@ -272,6 +272,7 @@ void Engine::rebuild_with(const HistoryMap& pair_history, const HistoryMap& wall
   pair_screen_.resize(pairs);
   pair_mix_index_.resize(pairs);
   pair_kind_.resize(pairs);
+  pair_row_.resize(pairs);
   const int n = int(p.size());
   // Every row writes only its own pairs (and the maps are only read), so rows run in parallel.
 #pragma omp parallel for schedule(static) if (n > 256)
@@ -290,6 +291,7 @@ void Engine::rebuild_with(const HistoryMap& pair_history, const HistoryMap& wall
       const double reach = contact + model::interaction_range(laws_, k.req);
       pair_screen_[q] = {contact, reach * reach, k.req};
       pair_mix_index_[q] = std::uint16_t(mix);
+      pair_row_[q] = i;
       pair_kind_[q] = has_history(list_.history[q]) ? 2 : 0;  // loads start at zero
     }
     if (!wall_history.empty())
@@ -401,6 +403,7 @@ void Engine::compute_forces(double history_dt, double kick) {
     const double* const radius = p.radius.data();
     const int* const row_begin = list.row_begin.data();
     const int* const partner = list.partner.data();
+    const int* const pair_row = pair_row_.data();
     const std::uint8_t* const image = list.image.data();
     const model::PairConstants* const pair_constants = list.constants.data();
     const PairScreen* const screen = pair_screen_.data();
@@ -433,48 +436,50 @@ void Engine::compute_forces(double history_dt, double kick) {
       // pairs in the row's order, then the touching ones (a fixed order within the block).
       for (int i = b * kBlock; i < end; ++i) row_force[i] = row_torque[i] = Vec3::Zero();
       // 1. Classify the block's pairs: apart (released), within the vdW range only (a central
-      // force) or touching; both of the latter are queued for the lanes.
+      // force) or touching; both of the latter are queued for the lanes. One loop over the
+      // block's pairs (rows hold a few pairs each); the branches on the kind stay, since each
+      // row's partners come nearest first (docs/architecture.md has what a branch-free
+      // version measured).
       int touching = 0, vdw_only = 0;
-      for (int i = b * kBlock; i < end; ++i) {
-        const Vec3 xi = x[i];
-        for (int q = row_begin[i]; q < row_begin[i + 1]; ++q) {
-          const int j = partner[q];
-          const Vec3 d = x[j] + list.shifts[image[q]] - xi;
-          const PairScreen& s = screen[q];
-          const double dist2 = d.squaredNorm();
-          const std::uint8_t before = kind[q];
-          // a touching contact's springs are released when it ends (only a touching contact
-          // can hold any); an apart pair's load is already zero unless it was not apart before.
-          // (One release before both branches: 2% slower on the spreading pile, 3 alternated runs.)
-          if (dist2 > s.reach2 || (!kA && dist2 >= s.reach2)) {
-            if (before == 2 && has_history(pair_history[q])) pair_history[q] = model::ContactHistory{};
-            if (before != 0) partner_load[q] = PartnerLoad{};
-            kind[q] = 0;
-            continue;
-          }
-          if (!touches(dist2, s.contact)) {
-            // within the vdW range only (kA): a central force, no springs, no torques; queued
-            if (before == 2 && has_history(pair_history[q])) pair_history[q] = model::ContactHistory{};
-            kind[q] = 1;
-            vdw_pair[vdw_only] = q;
-            vdw_row[vdw_only] = i;
-            vdw_dist2[vdw_only] = dist2;
-            vdw_dx[vdw_only] = d.x();
-            vdw_dy[vdw_only] = d.y();
-            vdw_dz[vdw_only] = d.z();
-            ++vdw_only;
-            continue;
-          }
-          kind[q] = 2;
-          batch_pair[touching] = q;
-          batch_row[touching] = i;
-          batch_partner[touching] = j;
-          batch_dist2[touching] = dist2;
-          batch_dx[touching] = d.x();
-          batch_dy[touching] = d.y();
-          batch_dz[touching] = d.z();
-          ++touching;
+      const int block_pairs_end = row_begin[end];
+      for (int q = row_begin[b * kBlock]; q < block_pairs_end; ++q) {
+        const int i = pair_row[q];
+        const int j = partner[q];
+        const Vec3 d = x[j] + list.shifts[image[q]] - x[i];
+        const PairScreen& s = screen[q];
+        const double dist2 = d.squaredNorm();
+        const std::uint8_t before = kind[q];
+        // a touching contact's springs are released when it ends (only a touching contact can
+        // hold any); an apart pair's load is already zero unless it was not apart before.
+        // (One release before both branches: 2% slower on the spreading pile, 3 alternated runs.)
+        if (dist2 > s.reach2 || (!kA && dist2 >= s.reach2)) {
+          if (before == 2 && has_history(pair_history[q])) pair_history[q] = model::ContactHistory{};
+          if (before != 0) partner_load[q] = PartnerLoad{};
+          kind[q] = 0;
+          continue;
         }
+        if (!touches(dist2, s.contact)) {
+          // within the vdW range only (kA): a central force, no springs, no torques; queued
+          if (before == 2 && has_history(pair_history[q])) pair_history[q] = model::ContactHistory{};
+          kind[q] = 1;
+          vdw_pair[vdw_only] = q;
+          vdw_row[vdw_only] = i;
+          vdw_dist2[vdw_only] = dist2;
+          vdw_dx[vdw_only] = d.x();
+          vdw_dy[vdw_only] = d.y();
+          vdw_dz[vdw_only] = d.z();
+          ++vdw_only;
+          continue;
+        }
+        kind[q] = 2;
+        batch_pair[touching] = q;
+        batch_row[touching] = i;
+        batch_partner[touching] = j;
+        batch_dist2[touching] = dist2;
+        batch_dx[touching] = d.x();
+        batch_dy[touching] = d.y();
+        batch_dz[touching] = d.z();
+        ++touching;
       }
       const auto lanes_of = [](auto&& value) {
         return Lane4{value(0), value(1), value(2), value(3)};
@@ -503,6 +508,12 @@ void Engine::compute_forces(double history_dt, double kick) {
           row_force[vdw_row[k0 + l]] -= f;
         }
       }
+      // The contacts' dissipation, summed lane by lane over the block (a chain of scalar sums
+      // per lane cost 10% of the pair pass on the spreading pile).
+      struct {
+        Lane4 normal_dashpot = splat(0.0), shear_dashpot = splat(0.0), sliding = splat(0.0),
+              rolling_slip = splat(0.0);
+      } dissipated;
       // 3. The touching contacts, four at a time: every lane rounds as the one-contact
       // evaluation would (model/lanes.hpp). A short last group repeats its first contact in the
       // spare lanes and stores only its own.
@@ -566,17 +577,25 @@ void Engine::compute_forces(double history_dt, double kick) {
           partner_load[q] = {f, partner_torque.lane(l)};
           row_force[i] -= f;
           row_torque[i] += own_torque.lane(l);
-          if constexpr (kE) {
-            model::ContactForces lane_out;
-            lane_out.normal_dashpot = out.normal_dashpot[l];
-            lane_out.shear_dashpot = out.shear_dashpot[l];
-            lane_out.sliding = out.sliding[l];
-            lane_out.rolling_slip = out.rolling_slip[l];
-            tally.add_dissipation(lane_out);
-          }
+        }
+        if constexpr (kE) {
+          // spare lanes repeat the first contact: they add nothing
+          const Mask4 live = Mask4{0, 1, 2, 3} < lanes;
+          const Lane4 none = splat(0.0);
+          dissipated.normal_dashpot += select(live, out.normal_dashpot, none);
+          dissipated.shear_dashpot += select(live, out.shear_dashpot, none);
+          dissipated.sliding += select(live, out.sliding, none);
+          dissipated.rolling_slip += select(live, out.rolling_slip, none);
         }
       }
-      if constexpr (kE) block_tally_[b] = tally;
+      if constexpr (kE) {
+        const auto total = [](Lane4 a) { return (a[0] + a[1]) + (a[2] + a[3]); };
+        tally.normal_dashpot = total(dissipated.normal_dashpot);
+        tally.shear_dashpot = total(dissipated.shear_dashpot);
+        tally.sliding = total(dissipated.sliding);
+        tally.rolling = total(dissipated.rolling_slip);
+        block_tally_[b] = tally;
+      }
       if (measure) pair_cost_now[b] = seconds_now() - block_started;
     }
 

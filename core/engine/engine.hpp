@@ -136,6 +136,7 @@ class Engine {
   };
   std::vector<PairScreen> pair_screen_;
   std::vector<std::uint16_t> pair_mix_index_;
+  std::vector<int> pair_row_;  // the row particle of each pair, so a block's pairs are one loop
   // What each pair was at the last force pass: 0 apart (its load and history are zero), 1 within
   // the vdW range only (its history is zero, its torque too), 2 touching. The passes skip what a
   // pair's kind says is zero instead of reading it.
