@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Callable
 
 from . import paper_values as paper
 from . import quantities as q
 from .db import Run
 from .solvers import same_code_version
-from .stats import Estimate, estimate
+from .stats import Estimate, estimate, difference as welch_difference
 from .sweeps import REPOSE_POWDERS, repose_sweep
 
 
@@ -69,6 +70,7 @@ def select_runs(runs: list[Run], solver: str = "core", code_version: str | None 
 # --------------------------------------------------------------------------------------------
 # The comparison table
 REPRODUCED, NOT_REPRODUCED, INCONCLUSIVE = "reproduced", "not reproduced", "inconclusive"
+NO_PAPER_SCALE_RUNS = "no paper-scale runs"  # the paper-scale verdict of a row whose metric no paper-scale run has
 
 
 @dataclass
@@ -85,13 +87,24 @@ class Comparison:
     basis: str = "no data"
     support: str = ""
     paper_scale: str = ""  # the paper-scale reference runs' values of the row's metric (pipeline/paper_scale.py)
+    # the same rule applied to the paper-scale reference runs alone: their verdict, its basis and
+    # support, and whether the paper's value lies inside their interval (None: not a point value)
+    paper_scale_verdict: str = NO_PAPER_SCALE_RUNS
+    paper_scale_basis: str = ""
+    paper_scale_support: str = ""
+    paper_scale_within_noise: bool | None = None
 
 
 def support(points: list[Point]) -> str:
-    """The scale(s) and seeds per point a row rests on, e.g. `smoke, 10 points x 3 seeds`."""
+    """The scale(s) and seeds per point a row rests on, e.g. `smoke, 10 points x 3 seeds`; for
+    the paper-scale reference runs the seeds of each Psi, e.g. `paper, Psi 0% x 3 seeds, 3.8% x 2 seeds`."""
     pts = [p for p in points if p.estimate is not None]
     if not pts:
         return ""
+    from .paper_scale import PaperScaleRun
+    if all(p.runs and all(isinstance(r, PaperScaleRun) for r in p.runs) for p in pts):
+        return "paper, " + ", ".join(f"{'Psi ' if k == 0 else ''}{p.x:g}% x {p.estimate.n} seed{'s' if p.estimate.n > 1 else ''}"
+                                     for k, p in enumerate(pts))
     scales = sorted({r.scale or "?" for p in pts for r in p.runs})
     seeds = sorted({p.estimate.n for p in pts})
     n = f"{seeds[0]}" if len(seeds) == 1 else f"{seeds[0]}-{seeds[-1]}"
@@ -119,11 +132,21 @@ def _in_ci(e: Estimate, value: float) -> bool | None:
     return None if e.half_width is None else abs(e.mean - value) <= e.half_width
 
 
+def _no_data(name: str, paper_text: str, reason: str) -> Comparison:
+    """A row its points cannot judge: inconclusive, and why (the basis)."""
+    return Comparison(name, "no data", paper_text, None, None, basis=reason)
+
+
+def _psi_values(points: list[Point]) -> str:
+    n = sum(p.estimate is not None for p in points)
+    return f"{n} Psi value{'' if n == 1 else 's'}"
+
+
 def _point_row(name: str, points: list[Point], x: float, value: float, unit_scale: float, unit: str) -> Comparison:
     p = _at(points, x)
     paper_text = f"{_fmt(value * unit_scale)} {unit}".rstrip() + f" at Psi = {x:g}%"
     if p is None:
-        return Comparison(name, "no data", paper_text, None, None)
+        return _no_data(name, paper_text, f"no point at Psi = {x:g}%")
     e = p.estimate
     agree = abs(e.mean - value) <= paper.POINT_TOLERANCE * abs(value)
     ours = Estimate(e.mean * unit_scale, None if e.half_width is None else e.half_width * unit_scale, e.n, None)
@@ -150,7 +173,7 @@ def _range_row(name: str, points: list[Point], lo: float, hi: float, unit_scale:
     if x_range:
         paper_text += f" for Psi {x_range[0]:g}-{x_range[1]:g}%"
     if not pts:
-        return Comparison(name, "no data", paper_text, None, None)
+        return _no_data(name, paper_text, "no point" + (f" at Psi {x_range[0]:g}-{x_range[1]:g}%" if x_range else ""))
     means = [p.estimate.mean for p in pts]
     inside = sum(lo <= m <= hi for m in means)
     ours = f"{_fmt(min(means) * unit_scale)} to {_fmt(max(means) * unit_scale)} {unit}".rstrip()
@@ -175,30 +198,35 @@ def _relative_row(name: str, points: list[Point], x: float, change: float) -> Co
     base, at = _at(points, 0.0), _at(points, x)
     paper_text = f"{change:+.2%} vs Psi = 0 at Psi = {x:g}%"
     if base is None or at is None:
-        return Comparison(name, "no data", paper_text, None, None)
-    rel = at.estimate.mean / base.estimate.mean - 1.0
-    # noise of the ratio from the two CIs (first order)
-    noise = None
-    if base.estimate.half_width is not None and at.estimate.half_width is not None:
-        noise = math.hypot(at.estimate.half_width / at.estimate.mean, base.estimate.half_width / base.estimate.mean) * (1 + rel)
+        missing = " and ".join(f"Psi = {v:g}%" for v, p in ((0.0, base), (x, at)) if p is None)
+        return _no_data(name, paper_text, f"no point at {missing}")
+    # the change relative to Psi = 0 and its 95% interval: the Welch interval of the difference
+    # of the means, over Psi = 0's mean
+    change_of_means, half_width = welch_difference(base.estimate, at.estimate)
+    rel = change_of_means / base.estimate.mean
+    noise = None if half_width is None else half_width / abs(base.estimate.mean)
     agree = (rel > 0) == (change > 0)
     ours = f"{rel:+.2%}" + (f" ± {noise:.2%}" if noise is not None else "")
-    # reproduced: the change has the paper's sign beyond its interval; not: the opposite sign
-    # beyond it; inconclusive: the interval holds 0 (or one seed)
+    # not reproduced: the interval excludes the paper's change (its sign or its size);
+    # reproduced: it holds the paper's change and excludes 0; inconclusive: it holds both (or
+    # one seed)
     verdict = INCONCLUSIVE
-    if noise is not None and abs(rel) > noise:
-        verdict = REPRODUCED if agree else NOT_REPRODUCED
+    if noise is not None:
+        if abs(rel - change) > noise:
+            verdict = NOT_REPRODUCED
+        elif abs(rel) > noise:
+            verdict = REPRODUCED
     basis = ("one seed: no interval" if noise is None
-             else f"change 95% interval [{rel - noise:+.2%}, {rel + noise:+.2%}] (first-order, from the two points' CIs)")
+             else f"change 95% interval [{rel - noise:+.2%}, {rel + noise:+.2%}] (Welch, the two points' seeds)")
     return Comparison(name, ours, paper_text, agree, None if noise is None else abs(rel - change) <= noise,
-                      "agree = same sign", verdict, basis, support([base, at]))
+                      "agree = same sign; verdict: whether the interval holds the paper's change", verdict, basis, support([base, at]))
 
 
 def _optimum_row(name: str, points: list[Point], target: float, maximum: bool) -> Comparison:
     pts = [p for p in points if p.estimate is not None and 0.0 <= p.x <= 4.0]
     paper_text = f"{'maximum' if maximum else 'minimum'} at Psi ~ {target:g}%"
     if len(pts) < 3:
-        return Comparison(name, "no data", paper_text, None, None)
+        return _no_data(name, paper_text, f"{_psi_values(pts)} in Psi 0-4%: an optimum needs 3")
     best = (max if maximum else min)(pts, key=lambda p: p.estimate.mean)
     # does the optimum stand out of the noise against the baseline (docs/study.md asks this)?
     base = _at(pts, 0.0)
@@ -222,7 +250,8 @@ def _slope_row(name: str, points: list[Point], sign: int, paper_text: str,
     pts = [p for p in points if p.estimate is not None and isinstance(p.x, (int, float))
            and (x_range is None or x_range[0] - 1e-9 <= p.x <= x_range[1] + 1e-9)]
     if len(pts) < 3:
-        return Comparison(name, "no data", paper_text, None, None)
+        where = f" in Psi {x_range[0]:g}-{x_range[1]:g}%" if x_range else ""
+        return _no_data(name, paper_text, f"{_psi_values(pts)}{where}: a slope needs 3")
     xs = [p.x for p in pts for _ in p.values]
     ys = [v for p in pts for v in p.values]
     from scipy import stats as st
@@ -263,92 +292,106 @@ PAPER_SCALE_ROWS = {
 }
 
 
+@dataclass(frozen=True)
+class Difference:
+    """The per-run difference a - b of two metrics measured on the same run."""
+    a: tuple[str, str]
+    b: tuple[str, str]
+
+
+@dataclass(frozen=True)
+class Row:
+    """One row of the comparison. `judge(name, *points)` gives the row (values, verdict, its basis
+    and support) from one list of points per quantity, whoever ran the points: it is called with
+    the study's points and again with the paper-scale reference runs' (pipeline/paper_scale.py)."""
+    name: str
+    judge: Callable[..., Comparison]
+    sweep: str                            # the study's sweep the points come from
+    quantities: tuple                     # (metric, stage) or a Difference, one list of points each
+    fallback_sweep: str | None = None     # read when `sweep` has no points (lambda: force ratios, else spreading)
+    select: Callable[[Run], bool] | None = None  # the study's runs of the row (repose: one powder's)
+    beside: tuple = ()                    # (label, quantity, unit scale, unit, at Psi or None): ours only, not judged
+
+
+def study_points(runs: list[Run], row: Row) -> list[list[Point]]:
+    """The study's points of each of the row's quantities: one point per swept value, its seeds pooled."""
+    mine = [r for r in runs if row.select is None or row.select(r)]
+
+    def of(sweep: str, quantity) -> list[Point]:
+        if isinstance(quantity, Difference):
+            return difference_points(mine, sweep, quantity.a, quantity.b)
+        return sweep_points(mine, sweep, quantity)
+
+    return [of(row.sweep, qty) or (of(row.fallback_sweep, qty) if row.fallback_sweep else []) for qty in row.quantities]
+
+
+def paper_scale_points(paper_scale_runs: list, row: Row) -> list[list[Point]]:
+    """The paper-scale reference runs' points of each of the row's quantities: one point per Psi."""
+    from . import paper_scale
+    return [paper_scale.points(paper_scale_runs, qty.a, minus=qty.b) if isinstance(qty, Difference)
+            else paper_scale.points(paper_scale_runs, qty) for qty in row.quantities]
+
+
 def comparison_table(runs: list[Run], paper_scale_runs: list | None = None) -> list[Comparison]:
-    """The comparison with the paper; `paper_scale_runs` (pipeline/paper_scale.py) fill the
+    """The comparison with the paper: each row judged on the study's runs and, by the same
+    rule, on the paper-scale reference runs (pipeline/paper_scale.py) alone, which also fill the
     rows' paper-scale column."""
-    rows = _comparison_rows(runs)
     from .paper_scale import column
-    for row in rows:
-        if paper_scale_runs and row.quantity in PAPER_SCALE_ROWS:
-            row.paper_scale = column(paper_scale_runs, *PAPER_SCALE_ROWS[row.quantity])
-    return rows
+    out = []
+    for row in ROWS:
+        c = row.judge(row.name, *study_points(runs, row))
+        for label, quantity, unit_scale, unit, at_x in row.beside:
+            pts = sweep_points(runs, row.sweep, quantity)
+            _beside(c, label, [p for p in pts if at_x is None or p.x == at_x], unit_scale, unit)
+        if paper_scale_runs and row.name in PAPER_SCALE_ROWS:
+            c.paper_scale = column(paper_scale_runs, *PAPER_SCALE_ROWS[row.name])
+        _judge_at_paper_scale(c, row, paper_scale_runs or [])
+        out.append(c)
+    return out
 
 
-def _comparison_rows(runs: list[Run]) -> list[Comparison]:
-    spread = {k: sweep_points(runs, "spreading", v) for k, v in
-              {"psi": q.PSI, "xi": q.XI, "alpha": q.ALPHA, "pi": q.PI, "rbar": q.RBAR_EQ,
-               "comoving": q.COMOVING, "lambda": q.LAMBDA, "alpha_overlap": q.ALPHA_OVERLAP,
-               "pi_corrected": q.PI_CORRECTED, "pi_uniform": q.PI_UNIFORM, "rbar_bed": q.RBAR_EQ_WITH_BED,
-               "coverage": q.COVERAGE}.items()}
-    pi_excess = difference_points(runs, "spreading", q.PI, q.PI_UNIFORM)
-    force = {k: sweep_points(runs, "force_ratios", v) for k, v in
-             {"gf": q.GAMMA_F, "ge": q.GAMMA_E, "lambda": q.LAMBDA}.items()}
-    rows = [
-        _range_row("psi (Fig. 13a)", spread["psi"], *paper.PSI_AXIS),
-        _optimum_row("psi optimum (Fig. 13a)", spread["psi"], paper.PSI_OPTIMUM_PERCENT, True),
-        _relative_row("psi change at the optimum (Fig. 13a)", spread["psi"], paper.PSI_OPTIMUM_PERCENT, paper.PSI_GAIN_AT_OPTIMUM),
-        _relative_row("psi change at Psi = 3.8% (Fig. 13a)", spread["psi"], 3.8, paper.PSI_CHANGE_AT_3P8),
-        _beside(_range_row("xi (Fig. 13b)", spread["xi"], *paper.XI_AXIS), "coverage", spread["coverage"]),
-        _optimum_row("xi optimum (Fig. 13b)", spread["xi"], paper.XI_OPTIMUM_PERCENT, False),
-        _relative_row("xi change at the optimum (Fig. 13b)", spread["xi"], paper.XI_OPTIMUM_PERCENT, paper.XI_CHANGE_AT_OPTIMUM),
-        _beside(_range_row("alpha within zmax (Fig. 13c)", spread["alpha"], *paper.ALPHA_AXIS),
-                "overlap-only (not compared)", spread["alpha_overlap"]),
-        _beside(_beside(_range_row("PI literal (Fig. 15)", spread["pi"], *paper.PI_AXIS, x_range=paper.PI_AXIS_PSI),
-                        "uniform pattern of the same N", spread["pi_uniform"]),
-                "window-corrected (not compared)", spread["pi_corrected"]),
-        _slope_row("PI trend (Fig. 15)", spread["pi"], +1, "rises almost linearly", paper.PI_AXIS_PSI),
-        _slope_row("PI trend beyond a uniform pattern of the same N (Fig. 15)", pi_excess, +1,
-                   "the rise is clustering, not the number of fines", paper.PI_AXIS_PSI),
-        _range_row("gamma_f (Fig. 16a)", force["gf"], *paper.GAMMA_F_AXIS),
-        _point_row("gamma_f at the transition (Fig. 16a)", force["gf"], *paper.GAMMA_F_AT_TRANSITION, 1.0, ""),
-        _slope_row("gamma_f trend (Fig. 16a)", force["gf"], +1, "linear, rising"),
-        _range_row("gamma_e (Fig. 16b)", force["ge"], *paper.GAMMA_E_AXIS),
-        _point_row("gamma_e at the transition (Fig. 16b)", force["ge"], *paper.GAMMA_E_AT_TRANSITION, 1.0, ""),
-        _slope_row("gamma_e trend (Fig. 16b)", force["ge"], +1, "linear, rising"),
-        _beside(_point_row("Rbar_eq at Psi = 0 (Fig. 18b)", spread["rbar"], *paper.RBAR_EQ_LINE[0], 1e6, "um"),
-                "pairs and bed (not compared)", [p for p in spread["rbar_bed"] if p.x == 0.0], 1e6, "um"),
-        _point_row("Rbar_eq at Psi = 4% (Fig. 18b)", spread["rbar"], *paper.RBAR_EQ_LINE[1], 1e6, "um"),
-        _slope_row("Rbar_eq trend (Fig. 18b)", spread["rbar"], -1, "falls linearly"),
-        _lambda_row(force["lambda"] or spread["lambda"]),
-        _comoving_row(spread["comoving"]),
-        *[_repose_row(runs, powder) for powder in REPOSE_POWDERS],
-        _critical_radius_row(runs),
-        _critical_radius_analytic_row(runs),
-        _adhered_row(runs),
-    ]
-    return rows
+def _judge_at_paper_scale(c: Comparison, row: Row, paper_scale_runs: list) -> None:
+    """The row's verdict on the paper-scale runs alone (the same judge as the study's), or
+    NO_PAPER_SCALE_RUNS when none has the row's metric."""
+    points = paper_scale_points(paper_scale_runs, row)
+    if not any(p.estimate is not None for pts in points for p in pts):
+        return
+    judged = row.judge(row.name, *points)
+    c.paper_scale_verdict, c.paper_scale_basis = judged.verdict, judged.basis
+    # a row its points cannot judge still names the runs there are
+    c.paper_scale_support = judged.support or support([p for pts in points for p in pts])
+    c.paper_scale_within_noise = judged.within_noise
 
 
-def _lambda_row(points: list[Point]) -> Comparison:
+def _lambda_row(name: str, points: list[Point]) -> Comparison:
     p = _at(points, paper.TRANSITION_PERCENT)
     paper_text = f"lambda <~ {paper.LAMBDA_AT_TRANSITION_MAX:g} at the transition (Psi = {paper.TRANSITION_PERCENT:g}%)"
     if p is None:
-        return Comparison("lambda at the transition (Fig. 14e)", "no data", paper_text, None, None)
+        return _no_data(name, paper_text, f"no point at Psi = {paper.TRANSITION_PERCENT:g}%")
     bound = paper.LAMBDA_AT_TRANSITION_MAX * (1 + paper.POINT_TOLERANCE)
     e = p.estimate
     verdict = INCONCLUSIVE
     if e.half_width is not None:
         verdict = REPRODUCED if e.high <= bound else (NOT_REPRODUCED if e.low > bound else INCONCLUSIVE)
-    return Comparison("lambda at the transition (Fig. 14e)", e.text(), paper_text, e.mean <= bound, None,
+    return Comparison(name, e.text(), paper_text, e.mean <= bound, None,
                       f"agree = at most {paper.LAMBDA_AT_TRANSITION_MAX:g} + {paper.POINT_TOLERANCE:.0%}", verdict,
                       f"{_interval(e)} against <= {bound:.3g}", support([p]))
 
 
-def _comoving_row(points: list[Point]) -> Comparison:
+def _comoving_row(name: str, points: list[Point]) -> Comparison:
     paper_text = f"jump at Psi ~ {paper.TRANSITION_PERCENT:g}% (pile clumps, moves with the blade)"
     pts = [p for p in points if p.estimate is not None]
     if len(pts) < 2:
-        return Comparison("co-moving fraction (transition)", "no data", paper_text, None, None)
+        return _no_data(name, paper_text, f"{_psi_values(pts)}: a jump needs 2")
     jumps = [(b.estimate.mean - a.estimate.mean, b.x, a, b) for a, b in zip(pts, pts[1:])]
     size, where, a, b = max(jumps, key=lambda j: j[0])
     located = abs(where - paper.TRANSITION_PERCENT) <= paper.OPTIMUM_TOLERANCE_PERCENT
-    from .stats import difference
-    _, hw = difference(a.estimate, b.estimate)
+    _, hw = welch_difference(a.estimate, b.estimate)
     # a jump counts only where it stands out of the noise of its two points
     verdict = INCONCLUSIVE if hw is None or size <= hw else (REPRODUCED if located else NOT_REPRODUCED)
     basis = ("one seed: no interval" if hw is None else
              f"largest rise {size:.3g}, 95% half-width of the difference {hw:.3g} (Welch)")
-    return Comparison("co-moving fraction (transition)", f"largest rise {size:.3g} at Psi = {where:g}%", paper_text,
+    return Comparison(name, f"largest rise {size:.3g} at Psi = {where:g}%", paper_text,
                       located, None, "agree = the largest rise between neighbouring points is at the transition",
                       verdict, basis, support(pts))
 
@@ -359,23 +402,19 @@ def repose_powder(run: Run) -> str:
     return (psd.get("name") if isinstance(psd, dict) else psd) or "baseline"
 
 
-def _repose_row(runs: list[Run], powder: str) -> Comparison:
-    """Fig. 5 for one powder: z0 = 0.5 nm clumps (a steeper heap, more of the powder left
+def _repose_row(name: str, angle_points: list[Point], fitted_points: list[Point], kept_points: list[Point]) -> Comparison:
+    """Fig. 5 for one powder, from its points by z0 of atan(2H/D), the profile fit's angle and
+    the retained fraction: z0 = 0.5 nm clumps (a steeper heap, more of the powder left
     standing in the cylinder's footprint) and 1.0 nm flows. The angle judged is atan(2H/D): a
     clumped heap of fines is a plug with few profile bins between 10% and 90% of its height, so
     the line fit there is the noisier measure; the fit is reported beside it. Reproduced when
     both atan(2H/D) and the retained fraction are higher at 0.5 nm beyond the seed noise."""
-    sweep = repose_sweep(powder)
-    mine = [r for r in runs if r.sweep == sweep and repose_powder(r) == powder]
-    name = f"repose {powder}, z0 0.5 vs 1.0 nm (Fig. 5)"
+    def by_z0(points):
+        return {p.x: p for p in points if p.estimate is not None}
 
-    def by_z0(quantity):
-        return {p.x: p for p in sweep_points(mine, sweep, quantity) if p.estimate is not None}
-
-    angle, fitted, kept = by_z0(q.REPOSE_ANGLE_2H_D), by_z0(q.REPOSE_ANGLE), by_z0(q.REPOSE_RETAINED)
+    angle, fitted, kept = by_z0(angle_points), by_z0(fitted_points), by_z0(kept_points)
     if 0.5 not in angle or 1.0 not in angle:
-        return Comparison(name, "no data", paper.REPOSE_STATEMENT, None, None)
-    from .stats import difference
+        return _no_data(name, paper.REPOSE_STATEMENT, "no point at z0 = 0.5 and 1.0 nm")
     measures = (("angle atan(2H/D)", angle, "{:.3g}", True), ("retained fraction", kept, "{:.3g}", True),
                 ("angle (fit, not judged)", fitted, "{:.3g}", False))
     signs, parts, ours = [], [], []
@@ -383,7 +422,7 @@ def _repose_row(runs: list[Run], powder: str) -> Comparison:
         if 0.5 not in pts or 1.0 not in pts:
             continue
         a, b = pts[0.5].estimate, pts[1.0].estimate
-        d, hw = difference(b, a)  # value at 0.5 nm minus value at 1.0 nm
+        d, hw = welch_difference(b, a)  # value at 0.5 nm minus value at 1.0 nm
         if judged:
             signs.append(None if hw is None or abs(d) <= hw else d > 0)
         parts.append(f"{label} 0.5 - 1.0 nm: {d:+.3g}" + ("" if hw is None else f" ± {hw:.2g} (95%, Welch)"))
@@ -399,41 +438,39 @@ def _repose_row(runs: list[Run], powder: str) -> Comparison:
                       verdict, "; ".join(parts), support([angle[0.5], angle[1.0]]))
 
 
-def _critical_radius_row(runs: list[Run]) -> Comparison:
-    pts = sweep_points(runs, "escape", q.CRITICAL_RADIUS)
+def _critical_radius_row(name: str, pts: list[Point]) -> Comparison:
     z0, r = paper.CRITICAL_RADIUS_EQ12
     paper_text = f"z0 <= {z0 * 1e9:g} nm for r = {r * 1e6:g} um (Eq. 12)"
     if not pts or pts[0].estimate is None:
-        return Comparison("critical radius, escape test (Eq. 12)", "no data", paper_text, None, None)
+        return _no_data(name, paper_text, "no escape run")
     p = pts[0]
     value = p.estimate.mean
     agree = abs(value - r) <= paper.POINT_TOLERANCE * r
-    return Comparison("critical radius, escape test (Eq. 12)", f"{value * 1e6:.4g} um at z0 = {p.x:g} nm", paper_text,
+    return Comparison(name, f"{value * 1e6:.4g} um at z0 = {p.x:g} nm", paper_text,
                       agree, None, "deterministic (one run); the paper's r is at z0 = 0.71 nm, ours at the swept z0",
                       REPRODUCED if agree else NOT_REPRODUCED,
                       f"deterministic: {value * 1e6:.4g} um against {r * 1e6:g} um +-{paper.POINT_TOLERANCE:.0%}", support([p]))
 
 
-def _critical_radius_analytic_row(runs: list[Run]) -> Comparison:
+def _critical_radius_analytic_row(name: str, pts: list[Point]) -> Comparison:
     """Not the paper's number but its equation: the simulated escape radius against Eq. 12's
     inverse (docs/study.md asks for 2%)."""
-    pts = sweep_points(runs, "escape", q.CRITICAL_RADIUS_ERROR)
     paper_text = f"Eq. 12 (the paper's calibration), inverted at our z0"
     if not pts or pts[0].estimate is None:
-        return Comparison("escape radius vs Eq. 12", "no data", paper_text, None, None)
+        return _no_data(name, paper_text, "no escape run")
     err = pts[0].estimate.mean
     agree = abs(err) <= paper.ESCAPE_TOLERANCE
-    return Comparison("escape radius vs Eq. 12", f"{err:+.3%} from the analytic radius", paper_text,
+    return Comparison(name, f"{err:+.3%} from the analytic radius", paper_text,
                       agree, None, f"agree = within {paper.ESCAPE_TOLERANCE:.0%} (the bisection brackets the radius)",
                       REPRODUCED if agree else NOT_REPRODUCED,
                       f"deterministic: {err:+.3%} against +-{paper.ESCAPE_TOLERANCE:.0%}", support(pts[:1]))
 
 
-def _adhered_row(runs: list[Run]) -> Comparison:
-    pts = [p for p in sweep_points(runs, "tapoff", q.ADHERED_MAX_DIAMETER) if p.estimate is not None]
+def _adhered_row(name: str, points: list[Point]) -> Comparison:
+    pts = [p for p in points if p.estimate is not None]
     paper_text = f"no adhering particle with d > {paper.ADHERED_MAX_DIAMETER * 1e6:g} um"
     if not pts:
-        return Comparison("largest adhering diameter (Fig. 8)", "no data", paper_text, None, None)
+        return _no_data(name, paper_text, "no tap-off run")
     worst = max(max(p.values) for p in pts)
     text = ", ".join(f"{p.x}: {p.estimate.mean * 1e6:.3g} um" for p in pts)
     bound = paper.ADHERED_MAX_DIAMETER * (1 + paper.POINT_TOLERANCE)
@@ -441,7 +478,57 @@ def _adhered_row(runs: list[Run]) -> Comparison:
     # a bound on every seed: one seed beyond it refutes; all within, over >= 2 seeds a point, reproduces
     seeds = min(p.estimate.n for p in pts)
     verdict = NOT_REPRODUCED if not agree else (REPRODUCED if seeds >= 2 else INCONCLUSIVE)
-    return Comparison("largest adhering diameter (Fig. 8)", text, paper_text, agree, None,
+    return Comparison(name, text, paper_text, agree, None,
                       f"agree = every seed at most {paper.ADHERED_MAX_DIAMETER * 1e6:g} um + {paper.POINT_TOLERANCE:.0%}",
                       verdict, f"the largest over {sum(len(p.values) for p in pts)} runs: {worst * 1e6:.3g} um against "
                       f"<= {bound * 1e6:.3g} um", support(pts))
+
+
+def _repose_rows() -> list[Row]:
+    return [Row(f"repose {powder}, z0 0.5 vs 1.0 nm (Fig. 5)", _repose_row, repose_sweep(powder),
+                (q.REPOSE_ANGLE_2H_D, q.REPOSE_ANGLE, q.REPOSE_RETAINED),
+                select=lambda r, powder=powder: repose_powder(r) == powder)
+            for powder in REPOSE_POWDERS]
+
+
+# The comparison table's rows, in order: each names its points and the rule that judges them.
+_S, _F = "spreading", "force_ratios"
+ROWS: list[Row] = [
+    Row("psi (Fig. 13a)", lambda n, p: _range_row(n, p, *paper.PSI_AXIS), _S, (q.PSI,)),
+    Row("psi optimum (Fig. 13a)", lambda n, p: _optimum_row(n, p, paper.PSI_OPTIMUM_PERCENT, True), _S, (q.PSI,)),
+    Row("psi change at the optimum (Fig. 13a)",
+        lambda n, p: _relative_row(n, p, paper.PSI_OPTIMUM_PERCENT, paper.PSI_GAIN_AT_OPTIMUM), _S, (q.PSI,)),
+    Row("psi change at Psi = 3.8% (Fig. 13a)", lambda n, p: _relative_row(n, p, 3.8, paper.PSI_CHANGE_AT_3P8), _S, (q.PSI,)),
+    Row("xi (Fig. 13b)", lambda n, p: _range_row(n, p, *paper.XI_AXIS), _S, (q.XI,),
+        beside=(("coverage", q.COVERAGE, 1.0, "", None),)),
+    Row("xi optimum (Fig. 13b)", lambda n, p: _optimum_row(n, p, paper.XI_OPTIMUM_PERCENT, False), _S, (q.XI,)),
+    Row("xi change at the optimum (Fig. 13b)",
+        lambda n, p: _relative_row(n, p, paper.XI_OPTIMUM_PERCENT, paper.XI_CHANGE_AT_OPTIMUM), _S, (q.XI,)),
+    Row("alpha within zmax (Fig. 13c)", lambda n, p: _range_row(n, p, *paper.ALPHA_AXIS), _S, (q.ALPHA,),
+        beside=(("overlap-only (not compared)", q.ALPHA_OVERLAP, 1.0, "", None),)),
+    Row("PI literal (Fig. 15)", lambda n, p: _range_row(n, p, *paper.PI_AXIS, x_range=paper.PI_AXIS_PSI), _S, (q.PI,),
+        beside=(("uniform pattern of the same N", q.PI_UNIFORM, 1.0, "", None),
+                ("window-corrected (not compared)", q.PI_CORRECTED, 1.0, "", None))),
+    Row("PI trend (Fig. 15)", lambda n, p: _slope_row(n, p, +1, "rises almost linearly", paper.PI_AXIS_PSI), _S, (q.PI,)),
+    Row("PI trend beyond a uniform pattern of the same N (Fig. 15)",
+        lambda n, p: _slope_row(n, p, +1, "the rise is clustering, not the number of fines", paper.PI_AXIS_PSI),
+        _S, (Difference(q.PI, q.PI_UNIFORM),)),
+    Row("gamma_f (Fig. 16a)", lambda n, p: _range_row(n, p, *paper.GAMMA_F_AXIS), _F, (q.GAMMA_F,)),
+    Row("gamma_f at the transition (Fig. 16a)",
+        lambda n, p: _point_row(n, p, *paper.GAMMA_F_AT_TRANSITION, 1.0, ""), _F, (q.GAMMA_F,)),
+    Row("gamma_f trend (Fig. 16a)", lambda n, p: _slope_row(n, p, +1, "linear, rising"), _F, (q.GAMMA_F,)),
+    Row("gamma_e (Fig. 16b)", lambda n, p: _range_row(n, p, *paper.GAMMA_E_AXIS), _F, (q.GAMMA_E,)),
+    Row("gamma_e at the transition (Fig. 16b)",
+        lambda n, p: _point_row(n, p, *paper.GAMMA_E_AT_TRANSITION, 1.0, ""), _F, (q.GAMMA_E,)),
+    Row("gamma_e trend (Fig. 16b)", lambda n, p: _slope_row(n, p, +1, "linear, rising"), _F, (q.GAMMA_E,)),
+    Row("Rbar_eq at Psi = 0 (Fig. 18b)", lambda n, p: _point_row(n, p, *paper.RBAR_EQ_LINE[0], 1e6, "um"), _S, (q.RBAR_EQ,),
+        beside=(("pairs and bed (not compared)", q.RBAR_EQ_WITH_BED, 1e6, "um", 0.0),)),
+    Row("Rbar_eq at Psi = 4% (Fig. 18b)", lambda n, p: _point_row(n, p, *paper.RBAR_EQ_LINE[1], 1e6, "um"), _S, (q.RBAR_EQ,)),
+    Row("Rbar_eq trend (Fig. 18b)", lambda n, p: _slope_row(n, p, -1, "falls linearly"), _S, (q.RBAR_EQ,)),
+    Row("lambda at the transition (Fig. 14e)", _lambda_row, _F, (q.LAMBDA,), fallback_sweep=_S),
+    Row("co-moving fraction (transition)", _comoving_row, _S, (q.COMOVING,)),
+    *_repose_rows(),
+    Row("critical radius, escape test (Eq. 12)", _critical_radius_row, "escape", (q.CRITICAL_RADIUS,)),
+    Row("escape radius vs Eq. 12", _critical_radius_analytic_row, "escape", (q.CRITICAL_RADIUS_ERROR,)),
+    Row("largest adhering diameter (Fig. 8)", _adhered_row, "tapoff", (q.ADHERED_MAX_DIAMETER,)),
+]

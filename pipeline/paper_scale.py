@@ -1,8 +1,10 @@
 """The paper-scale reference runs kept in data/reference/paper_scale/<run>/ (case.json, run.json,
 metrics.json of `fineflow run` and `fineflow metrics`; the folder's README.md says how to add
 one): their metrics by Psi and seed, for the report's column beside the paper's values and our
-intervals. Read only here."""
+intervals, and as sweep points (mean and 95% t-interval over the seeds of each Psi, as the
+study's) for the rows' verdict at paper scale. Read only here."""
 import json
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -55,3 +57,22 @@ def column(runs: list[PaperScaleRun], quantity: tuple, unit_scale: float = 1.0, 
         seeds = ", ".join(str(s) for s, _ in groups[psi])
         parts.append(f"Psi {psi:g}%: {values} ({'seeds' if len(groups[psi]) > 1 else 'seed'} {seeds})")
     return "; ".join(parts)
+
+
+def points(runs: list[PaperScaleRun], quantity: tuple, minus: tuple | None = None) -> list:
+    """The runs as sweep points of one metric@stage (less `minus`, measured on the same run, if
+    given), like the study's (pipeline/analysis.py, sweep_points): one per Psi that has values,
+    in Psi order, with the seeds' mean and 95% t-interval (pipeline/stats.py) and the runs it
+    pools."""
+    from .analysis import Point
+    from .stats import estimate
+    groups: dict[float, list[tuple]] = {}
+    for r in runs:
+        value = r.metrics.get(quantity)
+        if minus is not None and value is not None:
+            other = r.metrics.get(minus)
+            value = None if other is None else value - other
+        if isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value):
+            groups.setdefault(r.fine_fraction_percent, []).append((r, float(value)))
+    return [Point(psi, estimate([v for _, v in groups[psi]]), [v for _, v in groups[psi]], [r for r, _ in groups[psi]])
+            for psi in sorted(groups)]

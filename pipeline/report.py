@@ -10,7 +10,7 @@ from pathlib import Path
 from . import db as results
 from . import paper_values as paper
 from . import paper_scale
-from .analysis import comparison_table, select_runs, sweep_x
+from .analysis import NO_PAPER_SCALE_RUNS, Comparison, comparison_table, select_runs, sweep_x
 from .solvers import same_code_version
 
 
@@ -24,6 +24,36 @@ def _seconds(s) -> str:
 
 def _rate(r) -> str:
     return "" if r is None else f"{r:.3g}"
+
+
+VERDICTS = ("reproduced", "not reproduced", "inconclusive")
+
+
+def paper_scale_verdict(c: Comparison) -> str:
+    """The "verdict at paper scale" cell: the verdict, the runs it rests on and its basis."""
+    if c.paper_scale_verdict == NO_PAPER_SCALE_RUNS:
+        return NO_PAPER_SCALE_RUNS
+    inside = {True: "; the paper's value lies inside that interval",
+              False: "; the paper's value lies outside that interval", None: ""}[c.paper_scale_within_noise]
+    runs = f" ({c.paper_scale_support})" if c.paper_scale_support else ""
+    return f"**{c.paper_scale_verdict}**{runs}: {c.paper_scale_basis}{inside}"
+
+
+def comparison_lines(rows: list[Comparison]) -> list[str]:
+    """The comparison table in Markdown, then the count of each verdict (ours, at paper scale)."""
+    md = ["| quantity | ours | paper | paper scale (our reference runs) | agree | within seed noise | verdict | "
+          "statistical basis | scale, seeds | verdict at paper scale | note |",
+          "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for c in rows:
+        md.append(f"| {c.quantity} | {c.ours} | {c.paper} | {c.paper_scale or '-'} | {_yes_no(c.agree)} | "
+                  f"{_yes_no(c.within_noise)} | **{c.verdict}** | {c.basis} | {c.support} | "
+                  f"{paper_scale_verdict(c)} | {c.note} |")
+    counts = {v: sum(c.verdict == v for c in rows) for v in VERDICTS}
+    at_paper = {v: sum(c.paper_scale_verdict == v for c in rows) for v in VERDICTS + (NO_PAPER_SCALE_RUNS,)}
+    md += ["", "Verdicts: " + ", ".join(f"{n} {v}" for v, n in counts.items()) + f" of {len(rows)} rows. "
+           "At paper scale: " + ", ".join(f"{n} {v}" for v, n in at_paper.items() if v != NO_PAPER_SCALE_RUNS)
+           + f"; {at_paper[NO_PAPER_SCALE_RUNS]} rows without paper-scale runs."]
+    return md
 
 
 def build(db_path: Path, out_dir: Path, study: str | None = None, solver: str = "core",
@@ -87,13 +117,13 @@ def build(db_path: Path, out_dir: Path, study: str | None = None, solver: str = 
                "metrics are not the paper's; docs/case_files.md, \"Scales and costs\").", "",
                "'Paper scale': our paper-scale reference runs (data/reference/paper_scale, one to three seeds per Psi, "
                "each with the code version it records), against which the reduced scale was validated.", "",
-               "| quantity | ours | paper | paper scale (our reference runs) | agree | within seed noise | verdict | statistical basis | scale, seeds | note |",
-               "|---|---|---|---|---|---|---|---|---|---|"]
-        for c in rows:
-            md.append(f"| {c.quantity} | {c.ours} | {c.paper} | {c.paper_scale or '-'} | {_yes_no(c.agree)} | "
-                      f"{_yes_no(c.within_noise)} | **{c.verdict}** | {c.basis} | {c.support} | {c.note} |")
-        counts = {v: sum(c.verdict == v for c in rows) for v in ("reproduced", "not reproduced", "inconclusive")}
-        md += ["", "Verdicts: " + ", ".join(f"{n} {v}" for v, n in counts.items()) + f" of {len(rows)} rows."]
+               "'Verdict at paper scale': the row's rule and statistics applied to the paper-scale reference runs "
+               "alone (the mean and 95% t-interval of each Psi's seeds, in place of ours), with the runs it rests "
+               "on and its basis. They are spreading cases at a few Psi values with few seeds: a row that needs a "
+               "Psi value they lack, three Psi values for a trend or two seeds for an interval is inconclusive "
+               "there, and says why; a row whose metric none of them has says 'no paper-scale runs'. It is a "
+               "second judgement beside ours and does not change ours.", ""]
+        md += comparison_lines(rows)
         md += ["", "## Figures", ""]
         for name, paths in figures.items():
             png = os.path.relpath(paths[0], out_dir)

@@ -81,6 +81,12 @@ def test_report_has_provenance_comparison_figures_failures_and_cost(small_db):
             assert path.stat().st_size > 2000, path
         assert f"figures/{name}.png" in html
     assert "<table>" in html and "could not be drawn" not in md
+    # the verdict at paper scale, from the committed paper-scale runs (their gamma_f rises by
+    # about 13 per % against a seed spread below 1), beside ours
+    PAPER_SCALE = header.index("verdict at paper scale")
+    assert rows["gamma_f trend (Fig. 16a)"][PAPER_SCALE].startswith("**reproduced** (paper, Psi 0% x ")
+    assert rows["largest adhering diameter (Fig. 8)"][PAPER_SCALE] == "no paper-scale runs"
+    assert "<th>verdict at paper scale</th>" in html and "At paper scale: " in md
 
 
 def test_report_command_rewrites_the_report(small_db, tmp_path):
@@ -160,3 +166,176 @@ def test_paper_scale_reference_runs_fill_their_column(tmp_path):
     (bad / "metrics.json").write_text("{not json")
     with pytest.raises(ValueError, match=r"broken-run/metrics.json: not valid JSON"):
         paper_scale.load(tmp_path)
+
+
+# --------------------------------------------------------------------------------------------
+# The verdict at paper scale: each row's rule applied to the paper-scale reference runs alone
+
+T2, T1, T4 = 4.302652729911275, 12.706204736174698, 2.7764451051977987  # t(0.975, dof 2, 1, 4), from tables
+
+
+def _paper_scale_dir(root, runs):
+    """A paper-scale reference folder as data/reference/paper_scale/ holds: one folder per
+    (Psi %, seed, {(metric, stage): value})."""
+    import json
+    for psi, seed, metrics in runs:
+        folder = root / f"spreading-psi{psi:g}-s{seed}"
+        folder.mkdir(parents=True)
+        (folder / "case.json").write_text(json.dumps({"case_type": "spreading", "fine_fraction": psi / 100}))
+        (folder / "run.json").write_text(json.dumps({"seed": seed, "code_version": "test"}))
+        (folder / "metrics.json").write_text(json.dumps(
+            {"metrics": [{"name": n, "stage": s, "value": v} for (n, s), v in metrics.items()]}))
+    return root
+
+
+def _psi_dir(root, at_3p8):
+    """psi at Psi = 0: 0.499, 0.500, 0.501 (three seeds); at 3.8%: the two values given."""
+    return _paper_scale_dir(root, [(0.0, s, {("psi", "final"): v}) for s, v in ((1, 0.499), (2, 0.500), (3, 0.501))] +
+                                  [(3.8, s, {("psi", "final"): v}) for s, v in zip((1, 2), at_3p8)])
+
+
+def test_paper_scale_verdict_rests_on_the_paper_scale_runs_alone(tmp_path):
+    from pipeline import paper_scale, report
+    # Psi 0: mean 0.5, sd 0.001 (n 3); Psi 3.8%: mean 0.47, sd 0.001 sqrt 2 (n 2). Change -6%; its
+    # interval (the row's rule): the Welch half-width of the difference over 0.5. Variances of
+    # the means 1e-6/3 and 1e-6, Welch dof (4/3)^2 / ((1/3)^2/2 + 1) = 1.6842, t(0.975) there
+    # 5.1762 (scipy's t quantile at a fractional dof), so 5.1762 sqrt(4/3) 1e-3 / 0.5 = 0.011954:
+    # [-7.20%, -4.80%], below 0 and holding the paper's -5.56%
+    dof = (4 / 3) ** 2 / ((1 / 3) ** 2 / 2 + 1)
+    assert dof == pytest.approx(1.684211, abs=1e-6)
+    from scipy import stats as st
+    noise = st.t.ppf(0.975, dof) * math.sqrt(4 / 3) * 1e-3 / 0.5
+    assert noise == pytest.approx(0.011954, abs=1e-6)
+    refs = paper_scale.load(_psi_dir(tmp_path / "fall", (0.469, 0.471)))
+    rows = {r.quantity: r for r in analysis.comparison_table([], refs)}
+    change = rows["psi change at Psi = 3.8% (Fig. 13a)"]
+    assert change.paper_scale_verdict == analysis.REPRODUCED
+    assert change.paper_scale_basis == f"change 95% interval [{-0.06 - noise:+.2%}, {-0.06 + noise:+.2%}] (Welch, the two points' seeds)"
+    assert change.paper_scale_support == "paper, Psi 0% x 3 seeds, 3.8% x 2 seeds"
+    assert change.paper_scale_within_noise is True
+    assert change.verdict == analysis.INCONCLUSIVE and change.ours == "no data", "no study runs: ours unchanged"
+    cell = report.paper_scale_verdict(change)
+    assert cell == (f"**reproduced** (paper, Psi 0% x 3 seeds, 3.8% x 2 seeds): change 95% interval [{-0.06 - noise:+.2%}, "
+                    f"{-0.06 + noise:+.2%}] (Welch, the two points' seeds); the paper's value lies inside that interval")
+    # the axis row: Psi 0's interval 0.5 +- 0.0025 inside 0.49-0.53, Psi 3.8%'s 0.47 +- 0.0127 wholly below
+    axis = rows["psi (Fig. 13a)"]
+    assert axis.paper_scale_verdict == analysis.NOT_REPRODUCED
+    assert axis.paper_scale_basis.startswith("per-point 95% CIs: 1 inside the axis, 1 wholly outside, 0 across an edge")
+    # what two Psi values cannot judge: inconclusive, with the reason
+    assert rows["psi change at the optimum (Fig. 13a)"].paper_scale_verdict == analysis.INCONCLUSIVE
+    assert rows["psi change at the optimum (Fig. 13a)"].paper_scale_basis == "no point at Psi = 1.5%"
+    assert rows["psi optimum (Fig. 13a)"].paper_scale_basis == "2 Psi values in Psi 0-4%: an optimum needs 3"
+    assert rows["psi optimum (Fig. 13a)"].paper_scale_support == "paper, Psi 0% x 3 seeds, 3.8% x 2 seeds"
+
+    # a rise of 6% instead: the same spreads, so the same half-width: [+4.80%, +7.20%], the paper's
+    # -5.56% outside it
+    rise = {r.quantity: r for r in analysis.comparison_table([], paper_scale.load(_psi_dir(tmp_path / "rise", (0.529, 0.531))))}
+    rise = rise["psi change at Psi = 3.8% (Fig. 13a)"]
+    assert rise.paper_scale_verdict == analysis.NOT_REPRODUCED and rise.paper_scale_within_noise is False
+    assert rise.paper_scale_basis == f"change 95% interval [{0.06 - noise:+.2%}, {0.06 + noise:+.2%}] (Welch, the two points' seeds)"
+    # a fall of 2% (0.489, 0.491): the paper's sign beyond the interval, but not its size: the
+    # interval [-3.20%, -0.80%] excludes -5.56%, so not reproduced
+    small = {r.quantity: r for r in analysis.comparison_table([], paper_scale.load(_psi_dir(tmp_path / "small", (0.489, 0.491))))}
+    small = small["psi change at Psi = 3.8% (Fig. 13a)"]
+    assert small.paper_scale_verdict == analysis.NOT_REPRODUCED and small.paper_scale_within_noise is False
+    # one seed at 3.8%: no interval, so inconclusive
+    single = {r.quantity: r for r in analysis.comparison_table([], paper_scale.load(_psi_dir(tmp_path / "one", (0.47,))))}
+    single = single["psi change at Psi = 3.8% (Fig. 13a)"]
+    assert single.paper_scale_verdict == analysis.INCONCLUSIVE and single.paper_scale_basis == "one seed: no interval"
+    assert single.paper_scale_support == "paper, Psi 0% x 3 seeds, 3.8% x 1 seed"
+
+
+def test_the_same_rule_judges_the_study_and_the_paper_scale_runs(tmp_path):
+    """Study runs with the paper-scale runs' values get the paper-scale runs' verdict and basis:
+    one function judges both; only the support names other runs."""
+    from pipeline import paper_scale
+    refs = paper_scale.load(_psi_dir(tmp_path, (0.469, 0.471)))
+    study = [_run(0.0, s, v) for s, v in ((1, 0.499), (2, 0.500), (3, 0.501))] + [_run(3.8, s, v) for s, v in ((1, 0.469), (2, 0.471))]
+    rows = analysis.comparison_table(study, refs)
+    judged = [r for r in rows if r.quantity.startswith("psi")]
+    assert len(judged) == 4
+    for r in judged:
+        assert (r.verdict, r.basis) == (r.paper_scale_verdict, r.paper_scale_basis), r.quantity
+    change = next(r for r in rows if r.quantity == "psi change at Psi = 3.8% (Fig. 13a)")
+    assert change.support == "smoke, 2 points x 2-3 seeds" and change.paper_scale_support == "paper, Psi 0% x 3 seeds, 3.8% x 2 seeds"
+
+
+def test_paper_scale_trend_needs_three_psi_values(tmp_path):
+    from pipeline import paper_scale
+    # gamma_f = 201 + 10 Psi +- 1 (two seeds a Psi): least squares gives slope 10 exactly; residuals
+    # +-1, so s^2 = 6 / 4; Sxx = 2 (1.7667^2 + 0.2667^2 + 2.0333^2) = 14.653; the slope's 95%
+    # half-width t4 sqrt(1.5 / 14.653) = 0.888: [9.11, 10.9], rising like the paper's
+    xbar = (0 + 1.5 + 3.8) / 3
+    sxx = 2 * sum((x - xbar) ** 2 for x in (0.0, 1.5, 3.8))
+    hw = T4 * math.sqrt(1.5 / sxx)
+    assert hw == pytest.approx(0.8883, abs=1e-4)
+    runs = [(psi, s, {("gamma_f", "deposited"): 201 + 10 * psi + d, ("pi_uncorrected", "final"): 1.2 + 0.1 * psi + d / 100})
+            for psi in (0.0, 1.5, 3.8) for s, d in ((1, -1.0), (2, 1.0))]
+    rows = {r.quantity: r for r in analysis.comparison_table([], paper_scale.load(_paper_scale_dir(tmp_path, runs)))}
+    trend = rows["gamma_f trend (Fig. 16a)"]
+    assert trend.paper_scale_verdict == analysis.REPRODUCED
+    assert trend.paper_scale_basis == f"least-squares slope over 6 runs: 10 per %, 95% CI [{10 - hw:.3g}, {10 + hw:.3g}]"
+    assert f"[{10 - hw:.3g}, {10 + hw:.3g}]" == "[9.11, 10.9]"
+    assert trend.paper_scale_support == "paper, Psi 0% x 2 seeds, 1.5% x 2 seeds, 3.8% x 2 seeds"
+    # PI is judged in Psi 0.5-4% only: two Psi values there, too few for a slope (the support
+    # of a row that cannot be judged names every paper-scale run of its metric)
+    pi = rows["PI trend (Fig. 15)"]
+    assert pi.paper_scale_verdict == analysis.INCONCLUSIVE
+    assert pi.paper_scale_basis == "2 Psi values in Psi 0.5-4%: a slope needs 3"
+    assert pi.paper_scale_support == "paper, Psi 0% x 2 seeds, 1.5% x 2 seeds, 3.8% x 2 seeds"
+    # the point at the transition: no run at Psi = 4%
+    assert rows["gamma_f at the transition (Fig. 16a)"].paper_scale_basis == "no point at Psi = 4%"
+
+
+def test_rows_without_paper_scale_data_say_so(tmp_path):
+    from pipeline import paper_scale, report
+    refs = paper_scale.load(_psi_dir(tmp_path, (0.469, 0.471)))  # psi only
+    rows = {r.quantity: r for r in analysis.comparison_table([], refs)}
+    for name in ("xi (Fig. 13b)", "gamma_f trend (Fig. 16a)", "repose fines, z0 0.5 vs 1.0 nm (Fig. 5)",
+                 "escape radius vs Eq. 12", "largest adhering diameter (Fig. 8)"):
+        assert rows[name].paper_scale_verdict == "no paper-scale runs", name
+        assert rows[name].paper_scale_basis == rows[name].paper_scale_support == ""
+        assert report.paper_scale_verdict(rows[name]) == "no paper-scale runs"
+    # no paper-scale runs at all: every row says so, and the study's verdicts stand as before
+    shape = {0.0: 0.46, 1.0: 0.47, 2.0: 0.47}
+    study = [_run(p, s, v) for p, v in shape.items() for s in (1, 2, 3)]
+    without, with_refs = analysis.comparison_table(study), analysis.comparison_table(study, refs)
+    assert all(r.paper_scale_verdict == "no paper-scale runs" for r in without)
+    assert [(r.verdict, r.basis, r.support) for r in without] == [(r.verdict, r.basis, r.support) for r in with_refs]
+    # the Markdown table and its HTML carry the column
+    lines = report.comparison_lines(analysis.comparison_table(study, refs))
+    header = lines[0].split(" | ")
+    assert header[header.index("verdict") + 3] == "verdict at paper scale"
+    xi = next(l for l in lines if l.startswith("| xi (Fig. 13b) |")).split(" | ")
+    assert xi[header.index("verdict at paper scale")] == "no paper-scale runs"
+    assert "At paper scale: 1 reproduced, 1 not reproduced, 2 inconclusive; 24 rows without paper-scale runs." in lines[-1]
+    assert "<th>verdict at paper scale</th>" in report._markdown_to_html("\n".join(lines), "t")
+
+
+def test_paper_scale_verdict_of_the_committed_runs():
+    """psi at Psi = 3.8% against Psi = 0 from the committed metrics.json files, by hand: the
+    Welch interval of the difference of the seed means over Psi = 0's mean, the row's rule."""
+    import json
+    from scipy import stats as st
+    from pipeline import paper_scale
+    values = {}
+    for path in sorted((REPO / "data" / "reference" / "paper_scale").glob("*/metrics.json")):
+        case = json.loads((path.parent / "case.json").read_text())
+        psi = [m["value"] for m in json.loads(path.read_text())["metrics"] if (m["name"], m["stage"]) == ("psi", "final")]
+        values.setdefault(round(100 * case["fine_fraction"], 6), []).extend(psi)
+
+    def mean_var(xs):
+        m = sum(xs) / len(xs)
+        return m, sum((x - m) ** 2 for x in xs) / (len(xs) - 1) / len(xs), len(xs)
+
+    (m0, v0, n0), (m38, v38, n38) = mean_var(values[0.0]), mean_var(values[3.8])
+    dof = (v0 + v38) ** 2 / (v0 ** 2 / (n0 - 1) + v38 ** 2 / (n38 - 1))
+    rel = (m38 - m0) / m0
+    noise = st.t.ppf(0.975, dof) * math.sqrt(v0 + v38) / m0
+    row = {r.quantity: r for r in analysis.comparison_table([], paper_scale.load())}["psi change at Psi = 3.8% (Fig. 13a)"]
+    assert row.paper_scale_basis == f"change 95% interval [{rel - noise:+.2%}, {rel + noise:+.2%}] (Welch, the two points' seeds)"
+    expected = (analysis.NOT_REPRODUCED if abs(rel + 0.0556) > noise else
+                analysis.REPRODUCED if abs(rel) > noise else analysis.INCONCLUSIVE)
+    assert row.paper_scale_verdict == expected
+    assert row.paper_scale_within_noise == (abs(rel + 0.0556) <= noise)
+    assert row.paper_scale_support == f"paper, Psi 0% x {len(values[0.0])} seeds, 3.8% x {len(values[3.8])} seeds"
