@@ -131,3 +131,22 @@ def test_rare_outcomes_are_judged_against_the_reference_s_own_runs():
     assert abs(outcome_tail(2, 30, 0, 10, at_least=False) - 435 / 780) < 1e-12
     # defined in all 30 and in none of 10: a metric gone
     assert abs(outcome_tail(30, 30, 0, 10, at_least=False) - 1 / 847660528) < 1e-15  # 1/C(40,10)
+
+
+def test_gate_judges_a_metric_the_runs_never_define_against_the_reference_s_runs(drift_db):
+    """The missing rule inside the gate: a metric the reference defines in 1 of its 12 runs and
+    these 12 runs never define is within chance (C(12,1)/C(24,1) = 0.5), a warning; one the
+    reference defines in all 12 is gone (1/C(24,12) = 3.7e-7, below the Bonferroni level)."""
+    from pipeline import reference
+    _, ref_dir = _reference(drift_db)
+    doc = json.loads((ref_dir / "reference.json").read_text())
+    assert sum(len(p["seeds"]) for p in doc["points"]) == 12
+    for k, p in enumerate(doc["points"]):
+        p["metrics"]["rare@final"] = {"values": [0.3 if k == 0 and s == 0 else None for s in range(SEEDS)], "unit": "1"}
+        p["metrics"]["always@final"] = {"values": [0.3] * SEEDS, "unit": "1"}
+    rows, warnings = reference.gate(doc, drift_db / "study.db", {}, code_version="fake-v2")
+    flagged = [r for r in rows if r.flagged]
+    assert [r.metric for r in flagged] == ["always@final"] and flagged[0].reason.startswith("missing"), flagged
+    rare = [w for w in warnings if "rare@final" in w]
+    assert len(rare) == 1 and "in 1 of 12 runs" in rare[0] and "(p = 0.5 " in rare[0], warnings
+    assert "rare@final" not in {r.metric for r in rows}
