@@ -521,28 +521,27 @@ void Engine::compute_forces(double history_dt, double kick) {
         const int lanes = std::min(kLanes, touching - k0);
         int pick[kLanes];
         for (int l = 0; l < kLanes; ++l) pick[l] = k0 + (l < lanes ? l : 0);
-        model::ContactCoefficients cl[kLanes];
+        const model::PairConstants* constants_of[kLanes];
+        const model::MixedMaterial* mix_of[kLanes];
         int row_of[kLanes], partner_of[kLanes], pair_of[kLanes];
         for (int l = 0; l < kLanes; ++l) {
           pair_of[l] = batch_pair[pick[l]];
           row_of[l] = batch_row[pick[l]];
           partner_of[l] = batch_partner[pick[l]];
-          cl[l] = model::coefficients(pair_mix[mix_index[pair_of[l]]], pair_constants[pair_of[l]]);
+          constants_of[l] = &pair_constants[pair_of[l]];
+          mix_of[l] = &pair_mix[mix_index[pair_of[l]]];
         }
         const auto vectors_of = [&](auto&& vector) {
           return LaneVec3{lanes_of([&](int l) { return vector(l).x(); }),
                           lanes_of([&](int l) { return vector(l).y(); }),
                           lanes_of([&](int l) { return vector(l).z(); })};
         };
-        model::ContactCoefficientsT<Lane4> c;
-        c.kn = lanes_of([&](int l) { return cl[l].kn; });
-        c.ks = lanes_of([&](int l) { return cl[l].ks; });
-        c.eta_n = lanes_of([&](int l) { return cl[l].eta_n; });
-        c.eta_s = lanes_of([&](int l) { return cl[l].eta_s; });
-        c.kr = lanes_of([&](int l) { return cl[l].kr; });
-        c.friction = lanes_of([&](int l) { return cl[l].friction; });
-        c.rolling_friction = lanes_of([&](int l) { return cl[l].rolling_friction; });
-        c.req = lanes_of([&](int l) { return cl[l].req; });
+        // the products (ks, eta_s, kr) four at a time
+        const model::ContactCoefficientsT<Lane4> c = model::mechanical_coefficients<Lane4>(
+            lanes_of([&](int l) { return constants_of[l]->kn; }), lanes_of([&](int l) { return constants_of[l]->eta_n; }),
+            lanes_of([&](int l) { return constants_of[l]->req; }), lanes_of([&](int l) { return mix_of[l]->shear_per_normal; }),
+            lanes_of([&](int l) { return mix_of[l]->shear_damping; }), lanes_of([&](int l) { return mix_of[l]->friction; }),
+            lanes_of([&](int l) { return mix_of[l]->rolling_friction; }));
         const Lane4 dist = sqrt_of(lanes_of([&](int l) { return batch_dist2[pick[l]]; }));
         const LaneVec3 d{lanes_of([&](int l) { return batch_dx[pick[l]]; }),
                          lanes_of([&](int l) { return batch_dy[pick[l]]; }),

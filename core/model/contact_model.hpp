@@ -127,17 +127,28 @@ double clipped_damping_ratio(double restitution);
 PairConstants pair_constants(const MixedMaterial& m, double ra, double rb, double ma, double mb);
 PairConstants wall_constants(const MixedMaterial& m, double r, double mass);
 
+// Eq. 1-7: the mechanical coefficients of a contact from its constants (kn, eta_n, Req) and
+// its mixed material's ratios: one contact (R = double), or four at once (R = Lane4, each lane
+// its own contact's values), rounding alike.
+template <class R>
+FF_INLINE ContactCoefficientsT<R> mechanical_coefficients(R kn, R eta_n, R req, R shear_per_normal,
+                                                           R shear_damping, R friction, R rolling_friction) {
+  ContactCoefficientsT<R> c;
+  c.kn = kn;
+  c.ks = kn * shear_per_normal;
+  c.eta_n = eta_n;
+  c.eta_s = eta_n * shear_damping;
+  c.kr = rolling_stiffness<R>(c.ks, req);
+  c.friction = friction;
+  c.rolling_friction = rolling_friction;
+  c.req = req;
+  return c;
+}
+
 // Eq. 1-7: every coefficient of a contact from its constants.
 FF_INLINE ContactCoefficients coefficients(const MixedMaterial& m, const PairConstants& k) {
-  ContactCoefficients c;
-  c.kn = k.kn;
-  c.ks = k.kn * m.shear_per_normal;
-  c.eta_n = k.eta_n;
-  c.eta_s = k.eta_n * m.shear_damping;
-  c.kr = rolling_stiffness(c.ks, k.req);
-  c.friction = m.friction;
-  c.rolling_friction = m.rolling_friction;
-  c.req = k.req;
+  ContactCoefficients c = mechanical_coefficients<double>(k.kn, k.eta_n, k.req, m.shear_per_normal, m.shear_damping,
+                                                          m.friction, m.rolling_friction);
   c.hamaker = m.hamaker;
   c.z0 = m.z0;
   return c;
