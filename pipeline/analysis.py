@@ -284,12 +284,8 @@ def _beside(row: Comparison, label: str, points: list[Point], scale: float = 1.0
 
 
 # The rows whose metric the paper-scale reference runs also have: (metric@stage, unit scale, unit).
-PAPER_SCALE_ROWS = {
-    "psi (Fig. 13a)": (q.PSI, 1.0, ""), "xi (Fig. 13b)": (q.XI, 1.0, ""),
-    "alpha within zmax (Fig. 13c)": (q.ALPHA, 1.0, ""), "PI literal (Fig. 15)": (q.PI, 1.0, ""),
-    "gamma_f (Fig. 16a)": (q.GAMMA_F, 1.0, ""), "gamma_e (Fig. 16b)": (q.GAMMA_E, 1.0, ""),
-    "Rbar_eq at Psi = 0 (Fig. 18b)": (q.RBAR_EQ, 1e6, "um"), "Rbar_eq at Psi = 4% (Fig. 18b)": (q.RBAR_EQ, 1e6, "um"),
-}
+# How the paper-scale column prints a metric: (scale, unit); the others as they are.
+PAPER_SCALE_UNITS = {q.RBAR_EQ: (1e6, "um")}
 
 
 @dataclass(frozen=True)
@@ -343,8 +339,10 @@ def comparison_table(runs: list[Run], paper_scale_runs: list | None = None) -> l
         for label, quantity, unit_scale, unit, at_x in row.beside:
             pts = sweep_points(runs, row.sweep, quantity)
             _beside(c, label, [p for p in pts if at_x is None or p.x == at_x], unit_scale, unit)
-        if paper_scale_runs and row.name in PAPER_SCALE_ROWS:
-            c.paper_scale = column(paper_scale_runs, *PAPER_SCALE_ROWS[row.name])
+        # the paper-scale runs' values of the row's (first) metric, on every row that reads one
+        plain = [qty for qty in row.quantities if not isinstance(qty, Difference)]
+        if paper_scale_runs and plain:
+            c.paper_scale = column(paper_scale_runs, plain[0], *PAPER_SCALE_UNITS.get(plain[0], (1.0, "")))
         _judge_at_paper_scale(c, row, paper_scale_runs or [])
         out.append(c)
     return out

@@ -158,7 +158,10 @@ def test_paper_scale_reference_runs_fill_their_column(tmp_path):
     fake = [paper_scale.PaperScaleRun(f"r{k}", psi, seed, "v", {("psi", "final"): value})
             for k, (psi, seed, value) in enumerate([(0.0, 1, 0.5), (3.8, 1, 0.25), (0.0, 2, 0.75), (1.5, 1, None)])]
     assert paper_scale.column(fake, ("psi", "final"), 2.0, "x") == "Psi 0%: 1, 1.5 x (seeds 1, 2); Psi 3.8%: 0.5 x (seed 1)"
-    assert rows["psi optimum (Fig. 13a)"].paper_scale == ""  # a row without one metric value stays empty
+    # every row that reads psi shows its values; a difference of two metrics shows none
+    assert rows["psi optimum (Fig. 13a)"].paper_scale == psi_column
+    assert rows["psi change at Psi = 3.8% (Fig. 13a)"].paper_scale == psi_column
+    assert rows["PI trend beyond a uniform pattern of the same N (Fig. 15)"].paper_scale == ""
     bad = tmp_path / "broken-run"
     bad.mkdir()
     for name in ("case.json", "run.json"):
