@@ -283,7 +283,6 @@ def _beside(row: Comparison, label: str, points: list[Point], scale: float = 1.0
     return row
 
 
-# The rows whose metric the paper-scale reference runs also have: (metric@stage, unit scale, unit).
 # How the paper-scale column prints a metric: (scale, unit); the others as they are.
 PAPER_SCALE_UNITS = {q.RBAR_EQ: (1e6, "um")}
 

@@ -44,18 +44,28 @@ def load(directory: Path = REFERENCE_DIR) -> list[PaperScaleRun]:
     return runs
 
 
+def _by_psi(runs: list[PaperScaleRun], quantity: tuple, minus: tuple | None = None) -> dict[float, list[tuple]]:
+    """The runs' finite values of one metric@stage (less `minus`, measured on the same run, if
+    given) grouped by Psi, in Psi order, each group as (run, value) in the runs' order."""
+    groups: dict[float, list[tuple]] = {}
+    for r in runs:
+        value = r.metrics.get(quantity)
+        if minus is not None and value is not None:
+            other = r.metrics.get(minus)
+            value = None if other is None else value - other
+        if isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value):
+            groups.setdefault(r.fine_fraction_percent, []).append((r, float(value)))
+    return dict(sorted(groups.items()))
+
+
 def column(runs: list[PaperScaleRun], quantity: tuple, unit_scale: float = 1.0, unit: str = "") -> str:
     """The reference values of one metric@stage grouped by Psi, seeds in name order, e.g.
     "Psi 0%: 0.4774, 0.4803 (seeds 1, 2); Psi 1.5%: 0.4887 (seed 1)"; "" when none has it."""
-    groups: dict[float, list[tuple]] = {}
-    for r in runs:
-        if r.metrics.get(quantity) is not None:
-            groups.setdefault(r.fine_fraction_percent, []).append((r.seed, r.metrics[quantity] * unit_scale))
     parts = []
-    for psi in sorted(groups):
-        values = ", ".join(f"{v:.4g}" for _, v in groups[psi]) + ((" " + unit) if unit else "")
-        seeds = ", ".join(str(s) for s, _ in groups[psi])
-        parts.append(f"Psi {psi:g}%: {values} ({'seeds' if len(groups[psi]) > 1 else 'seed'} {seeds})")
+    for psi, group in _by_psi(runs, quantity).items():
+        values = ", ".join(f"{v * unit_scale:.4g}" for _, v in group) + ((" " + unit) if unit else "")
+        seeds = ", ".join(str(r.seed) for r, _ in group)
+        parts.append(f"Psi {psi:g}%: {values} ({'seeds' if len(group) > 1 else 'seed'} {seeds})")
     return "; ".join(parts)
 
 
@@ -66,13 +76,5 @@ def points(runs: list[PaperScaleRun], quantity: tuple, minus: tuple | None = Non
     pools."""
     from .analysis import Point
     from .stats import estimate
-    groups: dict[float, list[tuple]] = {}
-    for r in runs:
-        value = r.metrics.get(quantity)
-        if minus is not None and value is not None:
-            other = r.metrics.get(minus)
-            value = None if other is None else value - other
-        if isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value):
-            groups.setdefault(r.fine_fraction_percent, []).append((r, float(value)))
-    return [Point(psi, estimate([v for _, v in groups[psi]]), [v for _, v in groups[psi]], [r for r, _ in groups[psi]])
-            for psi in sorted(groups)]
+    return [Point(psi, estimate([v for _, v in group]), [v for _, v in group], [r for r, _ in group])
+            for psi, group in _by_psi(runs, quantity, minus).items()]

@@ -10,7 +10,8 @@ from pathlib import Path
 from . import db as results
 from . import paper_values as paper
 from . import paper_scale
-from .analysis import NO_PAPER_SCALE_RUNS, Comparison, comparison_table, select_runs, sweep_x
+from .analysis import (INCONCLUSIVE, NO_PAPER_SCALE_RUNS, NOT_REPRODUCED, REPRODUCED, Comparison, comparison_table,
+                       select_runs, sweep_x)
 from .solvers import same_code_version
 
 
@@ -26,7 +27,7 @@ def _rate(r) -> str:
     return "" if r is None else f"{r:.3g}"
 
 
-VERDICTS = ("reproduced", "not reproduced", "inconclusive")
+VERDICTS = (REPRODUCED, NOT_REPRODUCED, INCONCLUSIVE)
 
 
 def paper_scale_verdict(c: Comparison) -> str:

@@ -508,8 +508,8 @@ void Engine::compute_forces(double history_dt, double kick) {
           row_force[vdw_row[k0 + l]] -= f;
         }
       }
-      // The contacts' dissipation, summed lane by lane over the block (a chain of scalar sums
-      // per lane cost 10% of the pair pass on the spreading pile).
+      // The contacts' dissipation, summed lane by lane over the block (against a chain of
+      // scalar sums per contact: -6% pair pass on the spreading pile).
       struct {
         Lane4 normal_dashpot = splat(0.0), shear_dashpot = splat(0.0), sliding = splat(0.0),
               rolling_slip = splat(0.0);
