@@ -348,9 +348,9 @@ void Engine::prepare_batches() {
 }
 
 void Engine::TouchingBatch::reserve(std::size_t pairs) {
-  if (pair.size() >= pairs) return;
-  for (auto* v : {&pair, &row, &partner, &vdw_pair, &vdw_row}) v->resize(pairs);
-  for (auto* v : {&dist2, &dx, &dy, &dz, &vdw_dist2, &vdw_dx, &vdw_dy, &vdw_dz}) v->resize(pairs);
+  if (touching.size() >= pairs) return;
+  touching.resize(pairs);
+  vdw_only.resize(pairs);
 }
 
 // Runtime dispatch: an AVX-512 (x86-64-v4) or AVX2 (x86-64-v3) clone where the CPU has it, the
@@ -413,21 +413,10 @@ void Engine::compute_forces(double history_dt, double kick) {
     model::ContactHistory* const pair_history = history.data();
     PartnerLoad* const partner_load = partner_load_.data();
     TouchingBatch& batch = batches_[omp_get_thread_num()];
-    int* const batch_pair = batch.pair.data();
-    int* const batch_row = batch.row.data();
-    int* const batch_partner = batch.partner.data();
-    double* const batch_dist2 = batch.dist2.data();
-    double* const batch_dx = batch.dx.data();
-    double* const batch_dy = batch.dy.data();
-    double* const batch_dz = batch.dz.data();
-    int* const vdw_pair = batch.vdw_pair.data();
-    int* const vdw_row = batch.vdw_row.data();
+    QueuedPair* const touching_queue = batch.touching.data();
+    QueuedPair* const vdw_queue = batch.vdw_only.data();
     Vec3* const row_force = row_force_.data();
     Vec3* const row_torque = row_torque_.data();
-    double* const vdw_dist2 = batch.vdw_dist2.data();
-    double* const vdw_dx = batch.vdw_dx.data();
-    double* const vdw_dy = batch.vdw_dy.data();
-    double* const vdw_dz = batch.vdw_dz.data();
     for (int b = block_begin; b < block_end; ++b) {
       const double block_started = measure ? seconds_now() : 0.0;
       EnergyTally tally;
@@ -462,24 +451,11 @@ void Engine::compute_forces(double history_dt, double kick) {
           // within the vdW range only (kA): a central force, no springs, no torques; queued
           if (before == 2 && has_history(pair_history[q])) pair_history[q] = model::ContactHistory{};
           kind[q] = 1;
-          vdw_pair[vdw_only] = q;
-          vdw_row[vdw_only] = i;
-          vdw_dist2[vdw_only] = dist2;
-          vdw_dx[vdw_only] = d.x();
-          vdw_dy[vdw_only] = d.y();
-          vdw_dz[vdw_only] = d.z();
-          ++vdw_only;
+          vdw_queue[vdw_only++] = {q, i, j, dist2, d.x(), d.y(), d.z()};
           continue;
         }
         kind[q] = 2;
-        batch_pair[touching] = q;
-        batch_row[touching] = i;
-        batch_partner[touching] = j;
-        batch_dist2[touching] = dist2;
-        batch_dx[touching] = d.x();
-        batch_dy[touching] = d.y();
-        batch_dz[touching] = d.z();
-        ++touching;
+        touching_queue[touching++] = {q, i, j, dist2, d.x(), d.y(), d.z()};
       }
       const auto lanes_of = [](auto&& value) {
         return Lane4{value(0), value(1), value(2), value(3)};
@@ -489,12 +465,12 @@ void Engine::compute_forces(double history_dt, double kick) {
       for (int k0 = 0; k0 < vdw_only; k0 += kLanes) {
         const int lanes = std::min(kLanes, vdw_only - k0);
         int pair_of[kLanes];
-        for (int l = 0; l < kLanes; ++l) pair_of[l] = vdw_pair[k0 + (l < lanes ? l : 0)];
-        const auto of_pick = [&](const double* value) {
-          return lanes_of([&](int l) { return value[k0 + (l < lanes ? l : 0)]; });
+        for (int l = 0; l < kLanes; ++l) pair_of[l] = vdw_queue[k0 + (l < lanes ? l : 0)].pair;
+        const auto of_pick = [&](double QueuedPair::*value) {
+          return lanes_of([&](int l) { return vdw_queue[k0 + (l < lanes ? l : 0)].*value; });
         };
-        const LaneVec3 d{of_pick(vdw_dx), of_pick(vdw_dy), of_pick(vdw_dz)};
-        const Lane4 dist = sqrt_of(of_pick(vdw_dist2));
+        const LaneVec3 d{of_pick(&QueuedPair::dx), of_pick(&QueuedPair::dy), of_pick(&QueuedPair::dz)};
+        const Lane4 dist = sqrt_of(of_pick(&QueuedPair::dist2));
         const Lane4 contact = lanes_of([&](int l) { return screen[pair_of[l]].contact; });
         const Lane4 req = lanes_of([&](int l) { return screen[pair_of[l]].req; });
         const Lane4 hamaker = lanes_of([&](int l) { return pair_mix[mix_index[pair_of[l]]].hamaker; });
@@ -505,7 +481,7 @@ void Engine::compute_forces(double history_dt, double kick) {
         for (int l = 0; l < lanes; ++l) {
           const Vec3 f = force_on_b.lane(l);
           partner_load[pair_of[l]] = {f, Vec3::Zero()};
-          row_force[vdw_row[k0 + l]] -= f;
+          row_force[vdw_queue[k0 + l].row] -= f;
         }
       }
       // The contacts' dissipation, summed lane by lane over the block (against a chain of
@@ -525,9 +501,10 @@ void Engine::compute_forces(double history_dt, double kick) {
         const model::MixedMaterial* mix_of[kLanes];
         int row_of[kLanes], partner_of[kLanes], pair_of[kLanes];
         for (int l = 0; l < kLanes; ++l) {
-          pair_of[l] = batch_pair[pick[l]];
-          row_of[l] = batch_row[pick[l]];
-          partner_of[l] = batch_partner[pick[l]];
+          const QueuedPair& queued = touching_queue[pick[l]];
+          pair_of[l] = queued.pair;
+          row_of[l] = queued.row;
+          partner_of[l] = queued.partner;
           constants_of[l] = &pair_constants[pair_of[l]];
           mix_of[l] = &pair_mix[mix_index[pair_of[l]]];
         }
@@ -542,10 +519,10 @@ void Engine::compute_forces(double history_dt, double kick) {
             lanes_of([&](int l) { return constants_of[l]->req; }), lanes_of([&](int l) { return mix_of[l]->shear_per_normal; }),
             lanes_of([&](int l) { return mix_of[l]->shear_damping; }), lanes_of([&](int l) { return mix_of[l]->friction; }),
             lanes_of([&](int l) { return mix_of[l]->rolling_friction; }));
-        const Lane4 dist = sqrt_of(lanes_of([&](int l) { return batch_dist2[pick[l]]; }));
-        const LaneVec3 d{lanes_of([&](int l) { return batch_dx[pick[l]]; }),
-                         lanes_of([&](int l) { return batch_dy[pick[l]]; }),
-                         lanes_of([&](int l) { return batch_dz[pick[l]]; })};
+        const Lane4 dist = sqrt_of(lanes_of([&](int l) { return touching_queue[pick[l]].dist2; }));
+        const LaneVec3 d{lanes_of([&](int l) { return touching_queue[pick[l]].dx; }),
+                         lanes_of([&](int l) { return touching_queue[pick[l]].dy; }),
+                         lanes_of([&](int l) { return touching_queue[pick[l]].dz; })};
         const Lane4 ri = lanes_of([&](int l) { return radius[row_of[l]]; });
         const Lane4 rj = lanes_of([&](int l) { return radius[partner_of[l]]; });
         const LaneVec3 vi = vectors_of([&](int l) -> const Vec3& { return v[row_of[l]]; });
@@ -570,7 +547,7 @@ void Engine::compute_forces(double history_dt, double kick) {
         const LaneVec3 partner_torque = -out.rolling_moment - lever_j * shear_moment;
         const LaneVec3 own_torque = out.rolling_moment - lever_i * shear_moment;
         for (int l = 0; l < lanes; ++l) {
-          const int k = k0 + l, q = batch_pair[k], i = row_of[l];
+          const int q = pair_of[l], i = row_of[l];
           const Vec3 f = out.force_on_b.lane(l);
           pair_history[q] = {h.shear.lane(l), h.rolling.lane(l)};
           partner_load[q] = {f, partner_torque.lane(l)};

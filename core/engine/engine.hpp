@@ -141,14 +141,18 @@ class Engine {
   // the vdW range only (its history is zero, its torque too), 2 touching. The passes skip what a
   // pair's kind says is zero instead of reading it.
   std::vector<std::uint8_t> pair_kind_;
+  // A queued pair: its index, row particle and partner, and the vector from the row particle to
+  // the partner with its square (one record, so the classification loop keeps one pointer per
+  // queue in a register).
+  struct QueuedPair {
+    int pair, row, partner;
+    double dist2, dx, dy, dz;
+  };
   // A thread's touching contacts and vdW-only pairs of one block, evaluated four at a time
   // (model/lanes.hpp) after the block's pairs are classified; the touching contacts' torques on
   // the row particle let the row sums be taken afterwards in the pairs' order.
   struct TouchingBatch {
-    std::vector<int> pair, row, partner;
-    std::vector<double> dist2, dx, dy, dz;
-    std::vector<int> vdw_pair, vdw_row;
-    std::vector<double> vdw_dist2, vdw_dx, vdw_dy, vdw_dz;
+    std::vector<QueuedPair> touching, vdw_only;
     void reserve(std::size_t pairs);
   };
   std::vector<TouchingBatch> batches_;  // one per thread
