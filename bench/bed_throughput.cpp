@@ -2,17 +2,22 @@
 // a floor, periodic in y, the paper model with vdW. Reports particle-steps per second at 1 and 2
 // threads and, in the same run, two reference codes on the same bed: YADE with its built-in ViscEl
 // law (its fastest, no vdW) and LIGGGHTS with hooke/stiffness (linear spring-dashpot, friction,
-// rolling resistance, no vdW), and the ratios. A benchmark, not a test: it asserts nothing.
+// rolling resistance, no vdW), and the ratios. The host's speed drifts over minutes, so the
+// one-thread core run and the references run back to back in rounds, each round gives its own
+// ratios, and the medians over the rounds are the figures. A benchmark, not a test: it asserts
+// nothing.
 #include <omp.h>
 #include <sched.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <chrono>
 #include <ctime>
 #include <cstdio>
 #include <filesystem>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "core/cases/deposition.hpp"
 #include "core/cases/packing.hpp"
@@ -135,6 +140,20 @@ io::json run_reference(const std::string& command, const std::string& tag) {
   return nullptr;
 }
 
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+double rate_of(const io::json& run) { return run["particle_steps_per_second"].get<double>(); }
+
+// One round: the core (paper model with vdW, one thread), then each reference, back to back.
+struct Round {
+  Rate core;
+  io::json yade, liggghts;
+};
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -144,7 +163,7 @@ int main(int argc, char** argv) {
   std::string bed_file, yade_script = std::string(FINEFLOW_SOURCE_DIR) + "/bench/yade_bed.py",
                         liggghts_script = std::string(FINEFLOW_SOURCE_DIR) + "/bench/liggghts_bed.py";
   bool no_yade = false, no_liggghts = false;
-  int cpu = 0;
+  int cpu = 0, rounds = 3;
   app.add_option("--particles", count, "particles in the bed");
   app.add_option("--steps", steps, "timed steps per core run");
   app.add_option("--yade-steps", yade_steps, "timed steps of the YADE run");
@@ -156,6 +175,8 @@ int main(int argc, char** argv) {
   app.add_flag("--no-liggghts", no_liggghts, "skip LIGGGHTS");
   app.add_option("--cpu", cpu, "core the one-thread runs (core, YADE, LIGGGHTS) are pinned to; -1: not pinned")
       ->check(CLI::Range(-1, CPU_SETSIZE - 1));
+  app.add_option("--rounds", rounds, "rounds of core, YADE and LIGGGHTS back to back; the ratios are their medians")
+      ->check(CLI::Range(1, 100));
   CLI11_PARSE(app, argc, argv);
   if (bed_file.empty()) bed_file = "bench_bed_baseline_" + std::to_string(count) + ".csv";
 
@@ -207,45 +228,74 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "--cpu %d: cannot pin to that core (see nproc); pass another or -1\n", cpu);
     return 2;
   }
-  const Rate core1 = run_timed(world, paper, dt, 1, steps, &pairs);
-  const Rate core1_novdw = run_timed(world, no_vdw, dt, 1, steps, nullptr);
-
   // The reference codes inherit the pinning; each takes SNAPSHOT STEPS DT.
   char dt_text[32];
   std::snprintf(dt_text, sizeof dt_text, "%.17g", dt);
   const auto arguments = [&](int n) {
     return " " + bed_file + " " + std::to_string(n) + " " + dt_text + " 2>/dev/null";
   };
-  const io::json yade =
-      no_yade ? nullptr : run_reference("yade -j 1 -n -x " + yade_script + arguments(yade_steps), "YADE_BENCH");
-  const io::json liggghts =
-      no_liggghts ? nullptr
-                  : run_reference("/usr/bin/python3 " + liggghts_script + arguments(liggghts_steps), "LIGGGHTS_BENCH");
+  std::vector<Round> done;
+  for (int r = 0; r < rounds; ++r) {
+    Round round;
+    round.core = run_timed(world, paper, dt, 1, steps, &pairs);
+    round.yade =
+        no_yade ? nullptr : run_reference("yade -j 1 -n -x " + yade_script + arguments(yade_steps), "YADE_BENCH");
+    round.liggghts = no_liggghts ? nullptr
+                                 : run_reference("/usr/bin/python3 " + liggghts_script + arguments(liggghts_steps),
+                                                 "LIGGGHTS_BENCH");
+    std::fprintf(stderr, "round %d of %d done\n", r + 1, rounds);
+    done.push_back(round);
+  }
+  const Rate core1_novdw = run_timed(world, no_vdw, dt, 1, steps, nullptr);
   pinning.release();  // the two-thread run's threads are created now, on every core
   const Rate core2 = run_timed(world, paper, dt, 2, steps, nullptr);
+  std::vector<double> core_rates;
+  for (const Round& r : done) core_rates.push_back(r.core.wall);
+  const double core1 = median(core_rates);
 
   const io::json prov = io::provenance();
   std::printf("\nbed throughput, %zu particles, %zu list pairs, dt = %.3g s, code %s (%s)\n", count, pairs, dt,
               prov["code_version"].get<std::string>().c_str(), prov["build_type"].get<std::string>().c_str());
   if (cpu >= 0) std::printf("one-thread runs pinned to cpu %d\n", cpu);
+  std::printf("  %-5s %14s %14s %14s %10s %10s\n", "round", "core vdW 1 t", "YADE ViscEl", "LIGGGHTS", "core/YADE",
+              "core/LIGGGHTS");
+  std::vector<double> over_yade, over_liggghts;
+  const auto cell = [](const io::json& run) {
+    char text[32] = "-";
+    if (!run.is_null()) std::snprintf(text, sizeof text, "%.3e", rate_of(run));
+    return std::string(text);
+  };
+  const auto ratio_cell = [](const io::json& run, double core, std::vector<double>& all) {
+    char text[32] = "-";
+    if (!run.is_null()) {
+      all.push_back(core / rate_of(run));
+      std::snprintf(text, sizeof text, "%.2f", all.back());
+    }
+    return std::string(text);
+  };
+  for (std::size_t r = 0; r < done.size(); ++r) {
+    const std::string over_y = ratio_cell(done[r].yade, done[r].core.wall, over_yade);
+    const std::string over_l = ratio_cell(done[r].liggghts, done[r].core.wall, over_liggghts);
+    std::printf("  %-5zu %14.3e %14s %14s %10s %10s\n", r + 1, done[r].core.wall, cell(done[r].yade).c_str(),
+                cell(done[r].liggghts).c_str(), over_y.c_str(), over_l.c_str());
+  }
   std::printf("  %-44s %12s %14s\n", "run", "p-steps/s", "per CPU-second");
-  std::printf("  %-44s %12.3e %14.3e\n", "core, paper model with vdW, 1 thread", core1.wall, core1.cpu);
+  std::printf("  %-44s %12.3e %14s  (median of %d rounds)\n", "core, paper model with vdW, 1 thread", core1, "",
+              rounds);
   std::printf("  %-44s %12.3e %14.3e  (wall x%.2f of 1 thread)\n", "core, paper model with vdW, 2 threads",
-              core2.wall, core2.cpu, core2.wall / core1.wall);
+              core2.wall, core2.cpu, core2.wall / core1);
   std::printf("  %-44s %12.3e %14.3e\n", "core, paper model without vdW, 1 thread", core1_novdw.wall, core1_novdw.cpu);
-  const auto reference_row = [](const io::json& run, const char* label) {
-    if (!run.is_null()) std::printf("  %-44s %12.3e\n", label, run["particle_steps_per_second"].get<double>());
+  const auto ratio = [&](const std::vector<double>& all, const char* label) {
+    if (!all.empty())
+      std::printf("ratio core(paper, vdW, 1 thread) / %s = %.2f (median of %zu rounds, %.2f-%.2f; wall time)\n", label,
+                  median(all), all.size(), *std::min_element(all.begin(), all.end()),
+                  *std::max_element(all.begin(), all.end()));
   };
-  reference_row(yade, "YADE ViscEl (no vdW), 1 thread");
-  reference_row(liggghts, "LIGGGHTS (hooke/stiffness, no vdW), 1 thread");
-  const auto ratio = [&](const io::json& run, const char* label) {
-    if (!run.is_null())
-      std::printf("ratio core(paper, vdW, 1 thread) / %s = %.2f (wall time)\n", label,
-                  core1.wall / run["particle_steps_per_second"].get<double>());
-  };
-  ratio(yade, "YADE(ViscEl, 1 thread)");
-  ratio(liggghts, "LIGGGHTS(1 thread)");
-  if (!yade.is_null()) std::printf("YADE run: %s\n", yade.dump().c_str());
-  if (!liggghts.is_null()) std::printf("LIGGGHTS run: %s\n", liggghts.dump().c_str());
+  ratio(over_yade, "YADE(ViscEl, 1 thread)");
+  ratio(over_liggghts, "LIGGGHTS(1 thread)");
+  for (const Round& r : done) {
+    if (!r.yade.is_null()) std::printf("YADE run: %s\n", r.yade.dump().c_str());
+    if (!r.liggghts.is_null()) std::printf("LIGGGHTS run: %s\n", r.liggghts.dump().c_str());
+  }
   return 0;
 }
