@@ -15,7 +15,7 @@ namespace ff {
 
 namespace {
 
-constexpr int kBlock = 64;  // rows per work unit; fixed, so sums never depend on threads
+constexpr int kBlock = 128;  // rows per work unit; fixed, so sums never depend on threads
 
 std::uint64_t spread_bits(std::uint64_t v) {
   v &= 0x1fffff;
