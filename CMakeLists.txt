@@ -69,6 +69,7 @@ add_library(fineflow_core
   core/metrics/flowability.cpp
   core/metrics/lognormal.cpp
   core/metrics/pile.cpp
+  core/metrics/blade_flow.cpp
   core/metrics/repose.cpp
   core/metrics/adhesion.cpp
   core/metrics/run_metrics.cpp

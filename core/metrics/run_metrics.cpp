@@ -13,6 +13,7 @@
 #include "core/io/provenance.hpp"
 #include "core/io/snapshot.hpp"
 #include "core/metrics/adhesion.hpp"
+#include "core/metrics/blade_flow.hpp"
 #include "core/metrics/coordination.hpp"
 #include "core/metrics/flowability.hpp"
 #include "core/metrics/lognormal.hpp"
@@ -214,6 +215,35 @@ std::vector<std::string> expected_stages(const cases::CaseFile& c, const fs::pat
   return out;
 }
 
+// The flow at the blade while it moves (docs/metrics.md): where the pile ahead of it turns from
+// the bed's rest to the blade's speed, and how much solid passes under it.
+void blade_flow(Document& doc, const cases::SpreadingCase& c, const Stage& s, double bed_z, double back, double front) {
+  const double slice = 0.25 * c.powder.d50, gap = c.blade_gap, speed = c.blade_speed;
+  const int slices = int(std::ceil(2.0 * gap / slice));
+  const double width = s.box.hi.y() - s.box.lo.y();
+  const SliceProfile ahead = slice_profile(s.particles, front, front + 2.0 * c.powder.d50, width, bed_z, slice, slices);
+  const SliceProfile under = slice_profile(s.particles, back, front, width, bed_z, slice, slices);
+  const auto over_speed = [&](const SliceProfile& f) {
+    std::vector<double> u;
+    for (double vx : f.mean_vx) u.push_back(vx / speed);
+    return u;
+  };
+  const std::vector<double> u_ahead = over_speed(ahead), u_under = over_speed(under);
+  doc.series("flow_ahead_solid_fraction", s.name, "m", "1", ahead.height, ahead.solid_fraction);
+  doc.series("flow_ahead_vx_over_v", s.name, "m", "1", ahead.height, u_ahead);
+  doc.series("flow_under_solid_fraction", s.name, "m", "1", under.height, under.solid_fraction);
+  doc.series("flow_under_vx_over_v", s.name, "m", "1", under.height, u_under);
+  doc.metric("shear_band_height", s.name, first_crossing(ahead.height, u_ahead, 0.5), "m",
+             "the solid ahead of the blade never reaches half the blade's speed");
+  doc.metric("gap_solid_height", s.name, solid_height(under, slice, gap), "m");
+  // in the blade's frame the solid under it moves back at V - vx: what it leaves per unit area
+  double passed = 0.0;
+  for (std::size_t k = 0; k < under.height.size(); ++k)
+    if (under.height[k] < gap && under.solid_fraction[k] > 0.0)
+      passed += under.solid_fraction[k] * (1.0 - u_under[k]) * std::min(slice, gap - (under.height[k] - 0.5 * slice));
+  doc.metric("gap_passed_height", s.name, passed, "m");
+}
+
 void spreading_stage(Document& doc, const cases::SpreadingCase& c, const Stage& s, const fs::path& file) {
   const Wall& bed = required_wall(s, "bed", file);
   const Wall& blade = required_wall(s, "blade", file);
@@ -230,8 +260,9 @@ void spreading_stage(Document& doc, const cases::SpreadingCase& c, const Stage& 
   doc.metric("comoving_fraction", s.name, pc.comoving_fraction, "1", "no particles ahead of the blade");
   doc.metric("blade_front_x", s.name, front, "m");
   if (s.name == "deposited") return;
-  // the bed: x from the pile's initial front edge to the margin behind the blade's back face
   const double back = blade.center.x() - blade.half_extents.x();
+  if (s.name.rfind("blade_", 0) == 0) blade_flow(doc, c, s, bed_z, back, front);
+  // the bed: x from the pile's initial front edge to the margin behind the blade's back face
   Region region;
   region.lo = Vec3(c.pile_length, s.box.lo.y(), bed_z);
   region.hi = Vec3(back - c.sampling_trailing_margin, s.box.hi.y(), bed_z + c.sampling_height);

@@ -204,6 +204,45 @@ TEST(MetricsCommand, SpreadingFolderNamesAndValues) {
   EXPECT_TRUE(histogram);
 }
 
+// blade_1 by hand: a simple cubic lattice of spheres d50/8 in radius (one layer per slice of
+// d50/4), six layers across the windows at the blade, the lower three at rest and the upper three
+// moving at the blade's speed; the blade is d50 thick, so both windows hold whole lattice periods.
+TEST(MetricsCommand, SpreadingBladeStageFlowByHand) {
+  Folder f;
+  f.dir = scratch("blade_flow");
+  json doc = {{"case_type", "spreading"}, {"scale", "smoke"}};
+  const double d50 = ff::cases::parse_case(doc).spreading->powder.d50;
+  doc["geometry"] = {{"width", 6.0 * d50}};
+  doc["blade"] = {{"thickness", d50}};
+  f.c = ff::cases::parse_case(doc);
+  f.write_case();
+  const ff::cases::SpreadingCase& s = *f.c.spreading;
+  const Vec3 lo(-s.blade_thickness, 0.0, 0.0), hi(s.bed_length, s.width, s.blade_height);
+  const double r = d50 / 8.0, front = 1.3 * d50;
+  for (int i = 0; i < 20; ++i)
+    for (int j = 0; j < 24; ++j)
+      for (int k = 0; k < 6; ++k)
+        f.add(r, Vec3(front - 1.5 * d50 + (2 * i + 1) * r, (2 * j + 1) * r, (2 * k + 1) * r), 0,
+              Vec3(k >= 3 ? s.blade_speed : 0.0, 0, 0));
+  f.snapshot("blade_1", {bed_wall(), blade_wall(s, front)}, lo, hi, {false, true, false});
+  const fs::path log = f.dir / "log.txt";
+  ASSERT_EQ(run_binary("metrics " + f.dir.string(), log), 0) << read_text(log);
+  const json out = json::parse(std::ifstream(f.dir / "metrics.json"));
+  // u/V: 0 in the slices of mid-height 5 r and below, 1 from 7 r: half-way at 6 r
+  EXPECT_NEAR(value(out, "shear_band_height", "blade_1") / (6 * r), 1.0, 1e-12);
+  EXPECT_NEAR(value(out, "gap_solid_height", "blade_1") / (kPi / 6 * 12 * r), 1.0, 1e-9);
+  EXPECT_NEAR(value(out, "gap_passed_height", "blade_1") / (kPi / 6 * 6 * r), 1.0, 1e-9);
+  int profiles = 0;
+  for (const json& series : out["series"])
+    if (series["stage"] == "blade_1" && series["name"].get<std::string>().rfind("flow_", 0) == 0) {
+      ++profiles;
+      ASSERT_EQ(series["x"].size(), std::size_t(std::ceil(2 * s.blade_gap / (d50 / 4)))) << series["name"];
+      if (series["name"].get<std::string>().find("solid_fraction") != std::string::npos)
+        EXPECT_NEAR(series["value"][2].get<double>(), kPi / 6, 1e-9) << series["name"];
+    }
+  EXPECT_EQ(profiles, 4);
+}
+
 TEST(MetricsCommand, CorruptSnapshotIsAClearError) {
   const Folder f = spreading_folder("corrupt");
   {
