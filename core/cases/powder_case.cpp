@@ -83,6 +83,7 @@ PowderSpec read_powder(ObjectReader& root, const std::string& default_coarse, bo
     p.species.push_back(m);
   }
   for (const auto& [name, m] : materials) p.wall_materials.push_back(m);
+  p.materials = materials;
   const std::string wall = root.text("wall_material", materials.begin()->first);
   find_material(materials, wall, root.path_of("wall_material"));
   p.wall_material = int(std::distance(materials.begin(), materials.find(wall)));

@@ -1,6 +1,7 @@
 #pragma once
 #include <chrono>
 #include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -21,6 +22,7 @@ struct PowderSpec {
   double fine_fraction = 0.0;  // Psi = V_fine / V_solid
   std::vector<model::Material> species;  // [coarse, fine]
   std::vector<model::Material> wall_materials;
+  std::map<std::string, model::Material> materials;  // by name; wall_materials is its values in order
   int wall_material = 0;  // index into wall_materials used by the case's walls
   Vec3 gravity = Vec3(0.0, 0.0, -9.81);
   double d50 = 0.0;   // the coarse table's d50, the length unit of the geometry (docs/study.md)

@@ -49,8 +49,8 @@ World spreading_world(const SpreadingCase& c) {
   bed.adhesion = true;  // docs/model.md: the bed is a wall of infinite radius with vdW
   world.walls.push_back(bed);
   // the boxes span more than the periodic width, so no particle sees an edge along y
-  world.walls.push_back(box_wall("blade", Vec3(-t, -0.5 * W, c.blade_gap), Vec3(0.0, 1.5 * W, c.blade_height), m));
-  world.walls.push_back(box_wall("gap_closure", Vec3(-t, -0.5 * W, -margin), Vec3(0.0, 1.5 * W, c.blade_gap), m));
+  world.walls.push_back(box_wall("blade", Vec3(-t, -0.5 * W, c.blade_gap), Vec3(0.0, 1.5 * W, c.blade_height), c.blade_material));
+  world.walls.push_back(box_wall("gap_closure", Vec3(-t, -0.5 * W, -margin), Vec3(0.0, 1.5 * W, c.blade_gap), c.blade_material));
   Wall front;
   front.name = "front_wall";
   front.type = WallType::Plane;
@@ -199,6 +199,14 @@ SpreadingCase read_spreading(ObjectReader& root) {
     s.blade_thickness = r.number("thickness", Dimension::Length, 100e-6, positive());
     s.blade_gap = r.number("gap", Dimension::Length, 3.0 * s.powder.d50, positive());
     s.blade_speed = r.number("speed", Dimension::Velocity, 0.025, positive());
+    // The blade's own material, to vary its contact apart from the bed's. Read only when given,
+    // so the canonical form (and the id) of a case without it stays what it was.
+    s.blade_material = s.powder.wall_material;
+    if (r.has("material")) {
+      const std::string name = r.text("material");
+      find_material(s.powder.materials, name, r.path_of("material"));
+      s.blade_material = int(std::distance(s.powder.materials.begin(), s.powder.materials.find(name)));
+    }
     // tall enough never to be overtopped: above the insertion region
     s.blade_height = r.number("height", Dimension::Length, s.insertion_height + 2.0 * s.powder.d_max, positive());
     if (s.blade_height <= s.insertion_height)

@@ -85,6 +85,31 @@ TEST(SpreadingCase, CanonicalFormHoldsTheTableSoTheIdFollowsItsContent) {
   EXPECT_NE(parse_case(doc).case_id, named.case_id);
 }
 
+// blade.material gives the blade (and the gap closure) a material of its own; without it the
+// blade takes the walls' material and the canonical form (so the id) has no such key.
+TEST(SpreadingCase, BladeMaterialIsItsOwnAndAbsentFromTheCanonicalByDefault) {
+  json doc = {{"case_type", "spreading"}, {"scale", "smoke"}, {"wall_material", "steel"}};
+  doc["materials"] = {{"steel", json::object()}, {"slick", {{"friction", 0.0}}}};
+  const CaseFile plain = parse_case(doc);
+  EXPECT_FALSE(plain.canonical["blade"].contains("material"));
+  doc["blade"] = {{"material", "slick"}};
+  const CaseFile slick = parse_case(doc);
+  EXPECT_EQ(slick.canonical["blade"]["material"], "slick");
+  EXPECT_NE(slick.case_id, plain.case_id);
+  const World w = spreading_world(*slick.spreading);
+  const auto material_of = [&](const std::string& name) {
+    for (const Wall& wall : w.walls)
+      if (wall.name == name) return w.wall_materials.at(wall.material).friction;
+    throw std::runtime_error("no wall " + name);
+  };
+  EXPECT_EQ(material_of("blade"), 0.0);
+  EXPECT_EQ(material_of("gap_closure"), 0.0);
+  EXPECT_GT(material_of("bed"), 0.0);
+  EXPECT_GT(material_of("front_wall"), 0.0);
+  doc["blade"] = {{"material", "gold"}};
+  expect_error(doc, "$.blade.material", "unknown material \"gold\" (defined: slick, steel)");
+}
+
 TEST(SpreadingCase, BadInputNamesThePath) {
   expect_error({{"case_type", "spreading"}, {"fine_fraction", 1.0}}, "$.fine_fraction", "allowed");
   expect_error({{"case_type", "spreading"}, {"fine_fraction", -0.1}}, "$.fine_fraction", "allowed");
