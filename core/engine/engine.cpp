@@ -15,7 +15,8 @@ namespace ff {
 
 namespace {
 
-constexpr int kBlock = 128;  // rows per work unit; fixed, so sums never depend on threads
+constexpr int kBlock = 128;
+constexpr int kSlabsPerCell = 2;  // slabs of the particle order per search cell (below)  // rows per work unit; fixed, so sums never depend on threads
 
 std::uint64_t spread_bits(std::uint64_t v) {
   v &= 0x1fffff;
@@ -30,6 +31,15 @@ std::uint64_t spread_bits(std::uint64_t v) {
 std::uint64_t morton(const std::array<int, 3>& c) {
   return spread_bits(std::uint64_t(c[0])) | spread_bits(std::uint64_t(c[1])) << 1 |
          spread_bits(std::uint64_t(c[2])) << 2;
+}
+
+// The axis along which the particle order runs slab by slab: the most cells, a periodic axis's
+// counting half (ties: the first axis).
+int thread_cut_axis(const CellGrid& grid) {
+  int axis = 0;
+  for (int k = 1; k < 3; ++k)
+    if (grid.cells[k] * (grid.periodic[axis] ? 2 : 1) > grid.cells[axis] * (grid.periodic[k] ? 2 : 1)) axis = k;
+  return axis;
 }
 
 std::uint64_t pair_key(std::int64_t a, std::int64_t b) {
@@ -258,8 +268,17 @@ void Engine::rebuild_with(const HistoryMap& pair_history, const HistoryMap& wall
   for (auto& x : p.x) x = world_.box.wrap(x);
   if (options_.sort_particles && p.size() > 1) {
     const CellGrid grid(p, world_.box, max_pair_cutoff(p, laws_, options_.skin));
-    std::vector<std::uint64_t> code(p.size());
-    for (std::size_t i = 0; i < p.size(); ++i) code[i] = morton(grid.coordinates(p.x[i]));
+    // Slabs half a cell thick across the axis whose cuts meet the fewest pairs (the longest, a
+    // periodic one counting half: its cut is met twice), each slab in Morton order of the
+    // cells. The threads' runs then meet at about a plane: on the spreading pile it cuts 57%
+    // fewer pairs than the boundary of a run of the Morton curve (docs/architecture.md).
+    const int slab_axis = thread_cut_axis(grid);
+    std::vector<std::pair<int, std::uint64_t>> code(p.size());
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const std::array<int, 3> c = grid.coordinates(p.x[i]);
+      const double along = (p.x[i][slab_axis] - grid.origin[slab_axis]) / grid.cell_length[slab_axis];
+      code[i] = {std::clamp(int(std::floor(kSlabsPerCell * along)), 0, kSlabsPerCell * grid.cells[slab_axis] - 1), morton(c)};
+    }
     std::vector<int> order(p.size());
     std::iota(order.begin(), order.end(), 0);
     std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return code[a] < code[b]; });

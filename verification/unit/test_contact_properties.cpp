@@ -962,10 +962,11 @@ TEST(HistoryAcrossRebuild, ForcedRebuildChangesNothing) {
 
 // A rebuild that reverses the order of a sheared pair in the particle store (the space-filling
 // curve reorders them): the list then holds the pair under the other particle, so the stored
-// spring and moment must change sign with the orientation. A particle far from everything is
-// moved so that the cell grid (whose origin is the lowest particle) shifts by one cell under
-// the pair, which sits at a cell corner with its particles in diagonal cells: Morton codes
-// 1 (A) < 2 (B) before, 8 (A) > 3 (B) after.
+// spring and moment must change sign with the orientation. The pair sits at a cell corner with
+// its particles in diagonal cells, A at the lower x and the higher y. The store runs in slabs
+// across the axis with the most cells: x at first (a tie of 2 x 2 cells), so A comes first; a
+// particle far from everything is then moved 5 cells down in y, so y has the most cells and B,
+// at the lower y, comes first.
 TEST(HistoryAcrossRebuild, SurvivesAReorderingOfThePair) {
   Scene s;
   World& w = s.world;
@@ -988,7 +989,7 @@ TEST(HistoryAcrossRebuild, SurvivesAReorderingOfThePair) {
       }(),
       laws, opt.skin);
   const Vec3 corner(cell, cell, 0.0);
-  const Vec3 n = Vec3(-1.0, 1.0, 0.0).normalized();  // from A (x-cell 1, y-cell 0) to B (0, 1)
+  const Vec3 n = Vec3(1.0, -1.0, 0.0).normalized();  // from A (x-cell 0, y-cell 1) to B (1, 0)
   const Vec3 t = Vec3::UnitZ();
   const double d = ra + rb - 0.003 * ra;
   w.particles.add(1, 0, ra, mat.density, corner - 0.5 * d * n, 0.1 * n + 0.2 * t, Vec3(1e3, 2e3, 0.0));
@@ -997,11 +998,11 @@ TEST(HistoryAcrossRebuild, SurvivesAReorderingOfThePair) {
   opt.dt = 0.02 * timestep_bound(w, laws).dt_critical;
   Engine e(w, laws, opt);
   e.run(40);
-  ASSERT_TRUE(pair_is_forward(e, 1, 2)) << "A before B on the curve";
+  ASSERT_TRUE(pair_is_forward(e, 1, 2)) << "A before B in the store";
   ASSERT_GT(pair_history(e, 1, 2)->shear.norm(), 0.0);
   ASSERT_GT(pair_history(e, 1, 2)->rolling.norm(), 0.0);
 
-  e.world().particles.x[e.index_of(3)] = Vec3(-cell, 0.0, 0.0);  // shifts the grid by one cell
+  e.world().particles.x[e.index_of(3)] = Vec3(0.0, -5.0 * cell, 0.0);  // y now has the most cells
   e.walls_changed();
   const std::int64_t rebuilds = e.rebuilds();
   const Expected next = predict_next_step(e, s, opt.dt);
