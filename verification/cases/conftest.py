@@ -2,12 +2,15 @@
 import json
 import os
 import subprocess
+import sys
 from pathlib import Path
 
 import pytest
 
 BINARY = os.environ.get("FINEFLOW_BINARY", "build/release/fineflow")
 SOURCE = Path(os.environ.get("FINEFLOW_SOURCE_DIR", Path(__file__).resolve().parents[2]))
+sys.path.insert(0, str(SOURCE))
+from pipeline import snapshots  # noqa: E402  (the repository's own reader)
 
 
 def run(args, check=True, **kw):
@@ -24,14 +27,12 @@ def write_case(tmp_path, name, document):
 
 
 def read_snapshot(path):
-    """(header, rows) of an interchange snapshot: rows as dicts of floats (docs/formats.md)."""
-    with open(path) as f:
-        first = f.readline()
-        assert first.startswith("# fineflow-snapshot ")
-        header = json.loads(first[len("# fineflow-snapshot "):])
-        columns = f.readline().strip().split(",")
-        rows = [dict(zip(columns, map(float, line.split(",")))) for line in f if line.strip()]
-    return header, rows
+    """(header, rows) of an interchange snapshot, rows as dicts by column, read by the project's
+    one Python snapshot reader (pipeline/snapshots.py)."""
+    snapshot = snapshots.read_snapshot(Path(path))
+    columns = list(snapshot.data)
+    rows = [dict(zip(columns, values)) for values in zip(*(snapshot.data[c].tolist() for c in columns))]
+    return snapshot.header, rows
 
 
 def run_json(folder):
