@@ -15,8 +15,8 @@ namespace ff {
 
 namespace {
 
-constexpr int kBlock = 128;
-constexpr int kSlabsPerCell = 2;  // slabs of the particle order per search cell (below)  // rows per work unit; fixed, so sums never depend on threads
+constexpr int kBlock = 128;  // rows per work unit; fixed, so sums never depend on threads
+constexpr int kSlabsPerCell = 2;  // slabs of the particle order per search cell (rebuild_with)
 
 std::uint64_t spread_bits(std::uint64_t v) {
   v &= 0x1fffff;

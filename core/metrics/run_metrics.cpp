@@ -237,11 +237,10 @@ void blade_flow(Document& doc, const cases::SpreadingCase& c, const Stage& s, do
              "the solid ahead of the blade never reaches half the blade's speed");
   doc.metric("gap_solid_height", s.name, solid_height(under, slice, gap), "m");
   // in the blade's frame the solid under it moves back at V - vx: what it leaves per unit area
-  double passed = 0.0;
+  SliceProfile left_behind = under;
   for (std::size_t k = 0; k < under.height.size(); ++k)
-    if (under.height[k] < gap && under.solid_fraction[k] > 0.0)
-      passed += under.solid_fraction[k] * (1.0 - u_under[k]) * std::min(slice, gap - (under.height[k] - 0.5 * slice));
-  doc.metric("gap_passed_height", s.name, passed, "m");
+    if (under.solid_fraction[k] > 0.0) left_behind.solid_fraction[k] *= 1.0 - u_under[k];
+  doc.metric("gap_passed_height", s.name, solid_height(left_behind, slice, gap), "m");
 }
 
 void spreading_stage(Document& doc, const cases::SpreadingCase& c, const Stage& s, const fs::path& file) {
