@@ -7,9 +7,9 @@ namespace ff::metrics {
 
 // How the powder passes the blade (docs/metrics.md, "Flow at the blade"): in a window x in
 // [x0, x1] across the whole periodic width, slices [k h, (k + 1) h) above the bed, each with its
-// solid fraction (the spheres cut exactly by the slice's planes; overlap lenses, which these
-// piles keep below 1e-3 of the solid, are not subtracted) and the mean vx of its solid, weighted
-// by the volume each sphere has in the slice.
+// solid fraction (the spheres cut exactly by the slice's planes; overlap lenses are not
+// subtracted: 4-6e-12 of the solid in the paper-scale piles) and the mean vx of its solid,
+// weighted by the volume each sphere has in the slice.
 struct SliceProfile {
   std::vector<double> height;          // the slices' mid-heights above the bed, m
   std::vector<double> solid_fraction;  // 1
