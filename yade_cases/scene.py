@@ -41,6 +41,9 @@ class Scene:
             if w["adhesion"] and self.enabled["adhesion"] and w["type"] != "plane":
                 raise CaseFailure("$.walls[%d].adhesion: vdW with a %s wall is not supported by the YADE "
                                   "runner (planes only)" % (i, w["type"]))
+            if w.get("edge_radius", 0.0) > 0.0:
+                raise CaseFailure("$.walls[%d].edge_radius: a box with rounded edges (wall \"%s\") is not supported "
+                                  "by the YADE runner (square edges only)" % (i, w["name"]))
             if w["type"] == "plane":
                 n = w["normal"]
                 axes = [a for a in range(3) if abs(n[a]) > 1e-12]

@@ -50,7 +50,10 @@ World spreading_world(const SpreadingCase& c) {
   world.walls.push_back(bed);
   // the boxes span more than the periodic width, so no particle sees an edge along y
   world.walls.push_back(box_wall("blade", Vec3(-t, -0.5 * W, c.blade_gap), Vec3(0.0, 1.5 * W, c.blade_height), c.blade_material));
-  world.walls.push_back(box_wall("gap_closure", Vec3(-t, -0.5 * W, -margin), Vec3(0.0, 1.5 * W, c.blade_gap), c.blade_material));
+  world.walls.back().edge_radius = c.blade_edge_radius;
+  // up into the blade's rounded edge, so the pile settles against one flat face
+  world.walls.push_back(box_wall("gap_closure", Vec3(-t, -0.5 * W, -margin),
+                                 Vec3(0.0, 1.5 * W, c.blade_gap + c.blade_edge_radius), c.blade_material));
   Wall front;
   front.name = "front_wall";
   front.type = WallType::Plane;
@@ -207,6 +210,10 @@ SpreadingCase read_spreading(ObjectReader& root) {
       find_material(s.powder.materials, name, r.path_of("material"));
       s.blade_material = int(std::distance(s.powder.materials.begin(), s.powder.materials.find(name)));
     }
+    // A rounded bottom edge (up to a half-round for the thickness' half), to measure what the
+    // blade's shape does; read only when given, like the material.
+    if (r.has("edge_radius"))
+      s.blade_edge_radius = r.number("edge_radius", Dimension::Length, {}, {0.0, 0.5 * s.blade_thickness, false, false});
     // tall enough never to be overtopped: above the insertion region
     s.blade_height = r.number("height", Dimension::Length, s.insertion_height + 2.0 * s.powder.d_max, positive());
     if (s.blade_height <= s.insertion_height)

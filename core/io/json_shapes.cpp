@@ -100,6 +100,7 @@ void write_geometry(json& j, const Wall& w, const Vec3* shift) {
     case WallType::Box:
       j["center"] = at(w.center);
       j["half_extents"] = vec3_json(w.half_extents);
+      if (w.edge_radius > 0.0) j["edge_radius"] = w.edge_radius;  // absent = square edges, as before the key existed
       break;
     case WallType::Cylinder:
       j["center"] = at(w.center);
@@ -130,6 +131,7 @@ void read_geometry(ObjectReader& r, Wall& w) {
       w.half_extents = r.vector("half_extents", Dimension::Length);
       if (!(w.half_extents.minCoeff() > 0.0))
         throw InputError(r.path_of("half_extents"), "every half extent must be > 0");
+      w.edge_radius = r.number("edge_radius", Dimension::Length, 0.0, {0.0, w.half_extents.minCoeff(), false, false});
       break;
     case WallType::Cylinder:
       w.center = r.vector("center", Dimension::Length);

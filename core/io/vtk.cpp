@@ -70,6 +70,7 @@ void write_walls_vtp(const std::string& file, const World& world) {
         points.push_back(c + 0.5 * span * (s * a + t * b));
       polys.push_back({base, base + 1, base + 2, base + 3});
     } else if (wall.type == WallType::Box) {
+      // (a box with rounded edges is drawn as its envelope)
       for (int k = 0; k < 8; ++k) {
         const Vec3 corner((k & 1 ? 1 : -1) * wall.half_extents[0], (k & 2 ? 1 : -1) * wall.half_extents[1],
                           (k & 4 ? 1 : -1) * wall.half_extents[2]);

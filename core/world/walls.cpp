@@ -23,22 +23,25 @@ bool Wall::surface_distance(const Vec3& p, double t, Vec3& normal_out, double& d
       return true;
     }
     case WallType::Box: {
+      // a rounded box is its core box (smaller by edge_radius) grown by edge_radius: the distance
+      // to the core less the radius, along the same normal
+      const Vec3 core = half_extents - Vec3::Constant(edge_radius);
       const Vec3 local = axes.transpose() * (p - center - shift);
-      const Vec3 clamped = local.cwiseMax(-half_extents).cwiseMin(half_extents);
+      const Vec3 clamped = local.cwiseMax(-core).cwiseMin(core);
       const Vec3 outside = local - clamped;
       const double d = outside.norm();
       if (d > 0.0) {
-        distance = d;
+        distance = d - edge_radius;
         normal_out = axes * (outside / d);
         return true;
       }
-      // inside: leave through the nearest face
-      const Vec3 depth = half_extents - local.cwiseAbs();
+      // inside the core: leave through its nearest face
+      const Vec3 depth = core - local.cwiseAbs();
       int k = 0;
       depth.minCoeff(&k);
       Vec3 face = Vec3::Zero();
       face[k] = local[k] >= 0.0 ? 1.0 : -1.0;
-      distance = -depth[k];
+      distance = -depth[k] - edge_radius;
       normal_out = axes * face;
       return true;
     }

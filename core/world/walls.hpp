@@ -37,6 +37,9 @@ struct Wall {
   Vec3 center = Vec3::Zero();
   Vec3 half_extents = Vec3::Zero();
   Mat3 axes = Mat3::Identity();
+  // box: edges and corners rounded with this radius (the box is the set of points within
+  // edge_radius of a box smaller by edge_radius on every side); 0 = square edges
+  double edge_radius = 0.0;
   // cylinder (open, axis along z, particles inside): bottom centre `center`, radius, height
   double radius = 0.0;
   double height = 0.0;

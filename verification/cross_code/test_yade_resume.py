@@ -1,6 +1,6 @@
 # A YADE run killed after its first checkpoint and resumed (`run_case.py --resume OUT_DIR`)
 # records exactly what an uninterrupted run records: every snapshot and series.csv byte for
-# byte, and the same metrics.json values.
+# byte, and the same metrics.json values. Also what the YADE runner refuses outright.
 import json
 import os
 import subprocess
@@ -58,3 +58,13 @@ def test_resume_of_a_folder_without_run_record_is_refused(tmp_path):
                        text=True, timeout=300)
     assert r.returncode == 2
     assert "not a run folder" in r.stderr
+
+
+def test_rounded_blade_is_refused_with_the_wall_named(tmp_path):
+    # YADE's boxes have square edges: a case with a rounded blade fails at once, naming the key
+    case = dict(CASE, blade={"edge_radius": "20 um"})
+    f = str(write_case(tmp_path / "rounded.json", case))
+    r = subprocess.run(yade_command(f, str(tmp_path / "out")), env=yade_env(), capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode == 2
+    assert "edge_radius" in r.stderr and "\"blade\"" in r.stderr and "square edges only" in r.stderr, r.stderr[-2000:]

@@ -113,6 +113,7 @@ void expect_same_geometry(const Wall& a, const Wall& b) {
     case WallType::Box:
       EXPECT_EQ(a.center, b.center);
       EXPECT_EQ(a.half_extents, b.half_extents);
+      EXPECT_EQ(a.edge_radius, b.edge_radius);
       break;
     case WallType::Cylinder:
       EXPECT_EQ(a.center, b.center);
@@ -171,6 +172,22 @@ TEST(JsonShapes, WallRoundTripInEveryStoredForm) {
     expect_same_motion(state.motion, w.motion);
     expect_same_motion(read_back(wall_json(forever, WallForm::State), WallForm::State, other).motion, forever.motion);
   }
+}
+
+// A box's rounded edges travel in every form; square edges write no key (the forms written before
+// the key existed read back alike), and a radius beyond the smallest half extent is refused.
+TEST(JsonShapes, BoxEdgeRadiusOnlyWhenRounded) {
+  Wall w = sample_wall(WallType::Box);
+  EXPECT_FALSE(wall_json(w, WallForm::World).contains("edge_radius"));
+  w.edge_radius = 2e-5;
+  for (WallForm form : {WallForm::World, WallForm::Snapshot})
+    EXPECT_EQ(read_back(wall_json(w, form), form).edge_radius, 2e-5);
+  json too_round = wall_json(w, WallForm::World);
+  too_round["edge_radius"] = 6e-5;  // the smallest half extent is 5e-5
+  json scratch;
+  ObjectReader r(too_round, "$.walls[0]", scratch, Units::si_only);
+  Wall back;
+  expect_error(error_of([&] { read_wall(r, WallForm::World, back); }), "$.walls[0].edge_radius", "allowed");
 }
 
 TEST(JsonShapes, CaseFileWallTakesUnitsAndDefaults) {

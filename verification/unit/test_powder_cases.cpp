@@ -110,6 +110,32 @@ TEST(SpreadingCase, BladeMaterialIsItsOwnAndAbsentFromTheCanonicalByDefault) {
   expect_error(doc, "$.blade.material", "unknown material \"gold\" (defined: slick, steel)");
 }
 
+// blade.edge_radius rounds the blade's edges; the gap closure reaches up into the rounding so the
+// pile settles against one flat face; absent, the canonical form has no such key.
+TEST(SpreadingCase, BladeEdgeRadiusRoundsTheBladeOnly) {
+  json doc = {{"case_type", "spreading"}, {"scale", "smoke"}};
+  const CaseFile plain = parse_case(doc);
+  EXPECT_FALSE(plain.canonical["blade"].contains("edge_radius"));
+  doc["blade"] = {{"edge_radius", "30 um"}};
+  const CaseFile rounded = parse_case(doc);
+  EXPECT_DOUBLE_EQ(rounded.canonical["blade"]["edge_radius"].get<double>(), 30e-6);
+  EXPECT_NE(rounded.case_id, plain.case_id);
+  const World w = spreading_world(*rounded.spreading);
+  const auto wall = [&](const std::string& name) -> const Wall& {
+    for (const Wall& x : w.walls)
+      if (x.name == name) return x;
+    throw std::runtime_error("no wall " + name);
+  };
+  EXPECT_DOUBLE_EQ(wall("blade").edge_radius, 30e-6);
+  EXPECT_EQ(wall("gap_closure").edge_radius, 0.0);
+  const double gap = rounded.spreading->blade_gap;
+  EXPECT_NEAR(wall("gap_closure").center.z() + wall("gap_closure").half_extents.z(), gap + 30e-6, 1e-15);
+  // the gap stays the blade's lowest point
+  EXPECT_NEAR(wall("blade").center.z() - wall("blade").half_extents.z(), gap, 1e-15);
+  doc["blade"] = {{"edge_radius", "60 um"}};  // beyond half the 100 um thickness
+  expect_error(doc, "$.blade.edge_radius", "allowed");
+}
+
 TEST(SpreadingCase, BadInputNamesThePath) {
   expect_error({{"case_type", "spreading"}, {"fine_fraction", 1.0}}, "$.fine_fraction", "allowed");
   expect_error({{"case_type", "spreading"}, {"fine_fraction", -0.1}}, "$.fine_fraction", "allowed");

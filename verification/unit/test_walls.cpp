@@ -53,6 +53,28 @@ TEST(Walls, BoxFacesEdgesCornersAndInside) {
   expect_distance(w, Vec3(1e-3 + 40e-6, 0.5e-3, 2e-3), 0.0, -10e-6, Vec3::UnitX());
 }
 
+// A rounded box is its core box (smaller by the radius) grown by the radius: flat faces where they
+// were, quarter cylinders along the edges.
+TEST(Walls, RoundedBoxEdgeIsAQuarterCylinder) {
+  Wall w = blade();
+  w.edge_radius = 20e-6;
+  const double front = 1e-3 + 50e-6, bottom = 2e-3 - 1.7e-3;
+  // the faces stay where they are
+  expect_distance(w, Vec3(front + 20e-6, 0.5e-3, 1e-3), 0.0, 20e-6, Vec3::UnitX());
+  expect_distance(w, Vec3(1e-3, 0.5e-3, bottom - 30e-6), 0.0, 30e-6, -Vec3::UnitZ());
+  // off the bottom +x edge at 45 degrees: from the edge's axis, sqrt(2) x (10 + 20) um, less the radius
+  const Vec3 axis(front - 20e-6, 0.5e-3, bottom + 20e-6);
+  expect_distance(w, Vec3(front + 10e-6, 0.5e-3, bottom - 10e-6), 0.0, std::sqrt(2.0) * 30e-6 - 20e-6,
+                  Vec3(1, 0, -1).normalized());
+  // just below where the square edge was: the rounding has taken the corner away (12.0 um, not 5)
+  const Vec3 below(front, 0.5e-3, bottom - 5e-6);
+  expect_distance(w, below, 0.0, (below - axis).norm() - 20e-6, (below - axis).normalized());
+  // inside, 10 um behind the +x face (in the rounding's reach): still through that face
+  expect_distance(w, Vec3(front - 10e-6, 0.5e-3, 1e-3), 0.0, -10e-6, Vec3::UnitX());
+  // deep inside: through the nearest face, the thickness' half
+  expect_distance(w, Vec3(1e-3, 0.5e-3, 2e-3), 0.0, -50e-6, Vec3::UnitX());
+}
+
 TEST(Walls, RotatedBoxUsesItsAxes) {
   Wall w = blade();
   const double a = 0.3;
