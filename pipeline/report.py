@@ -116,8 +116,9 @@ def build(db_path: Path, out_dir: Path, study: str | None = None, solver: str = 
                "(`quick` keeps the paper's experiment, validated against paper-scale runs; `smoke` does "
                "not: its spreading pile is about 1.6 gaps tall and lays a starved layer, so smoke bed "
                "metrics are not the paper's; docs/case_files.md, \"Scales and costs\").", "",
-               "'Paper scale': our paper-scale reference runs (data/reference/paper_scale, one to three seeds per Psi, "
-               "each with the code version it records), against which the reduced scale was validated.", "",
+               "'Paper scale': our paper-scale reference runs (data/reference/paper_scale, each with the code version "
+               "it records; per Psi the seeds' mean ± 95% t-interval and which seeds), against which the reduced "
+               "scale was validated.", "",
                "'Verdict at paper scale': the row's rule and statistics applied to the paper-scale reference runs "
                "alone (the mean and 95% t-interval of each Psi's seeds, in place of ours), with the runs it rests "
                "on and its basis. They are spreading cases at a few Psi values with few seeds: a row that needs a "

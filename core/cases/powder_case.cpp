@@ -82,7 +82,6 @@ PowderSpec read_powder(ObjectReader& root, const std::string& default_coarse, bo
     m.name = name;
     p.species.push_back(m);
   }
-  for (const auto& [name, m] : materials) p.wall_materials.push_back(m);
   p.materials = materials;
   const std::string wall = root.text("wall_material", materials.begin()->first);
   find_material(materials, wall, root.path_of("wall_material"));
@@ -112,10 +111,20 @@ std::string read_scale(ObjectReader& root) {
 }
 
 
+std::vector<model::Material> PowderSpec::wall_materials() const {
+  std::vector<model::Material> out;
+  for (const auto& [name, m] : materials) out.push_back(m);
+  return out;
+}
+
+const model::Material& PowderSpec::walls_material() const {
+  return std::next(materials.begin(), wall_material)->second;
+}
+
 World powder_world(const PowderSpec& powder, const PeriodicBox& box) {
   World world;
   world.species = powder.species;
-  world.wall_materials = powder.wall_materials;
+  world.wall_materials = powder.wall_materials();
   world.gravity = powder.gravity;
   world.box = box;
   return world;

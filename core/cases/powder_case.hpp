@@ -21,9 +21,10 @@ struct PowderSpec {
   Psd coarse, fine;
   double fine_fraction = 0.0;  // Psi = V_fine / V_solid
   std::vector<model::Material> species;  // [coarse, fine]
-  std::vector<model::Material> wall_materials;
-  std::map<std::string, model::Material> materials;  // by name; wall_materials is its values in order
-  int wall_material = 0;  // index into wall_materials used by the case's walls
+  std::map<std::string, model::Material> materials;  // by name; a wall's material index counts in this order
+  int wall_material = 0;  // index into materials (in their order) used by the case's walls
+  std::vector<model::Material> wall_materials() const;  // the materials in index order (the World's)
+  const model::Material& walls_material() const;        // the one of wall_material
   Vec3 gravity = Vec3(0.0, 0.0, -9.81);
   double d50 = 0.0;   // the coarse table's d50, the length unit of the geometry (docs/study.md)
   double d_max = 0.0;  // the largest diameter either table can give

@@ -13,7 +13,7 @@ struct SpreadingCase {
   double pile_length = 0.0, width = 0.0;
   double pile_volume_factor = 0.40;  // pile solid volume = factor * pile_length^3
   double blade_thickness = 100e-6, blade_gap = 0.0, blade_speed = 0.025, blade_height = 0.0;
-  int blade_material = 0;  // index into powder.wall_materials: the blade's (and the gap closure's)
+  int blade_material = 0;  // index into powder.materials (in their order): the blade's (and the gap closure's)
   double blade_edge_radius = 0.0;  // the blade's edges rounded with this radius; 0 = square
   int stages = 6;
   double stage_spacing = 0.0;  // blade travel between stages blade_1..blade_N

@@ -252,7 +252,7 @@ void spreading_stage(Document& doc, const cases::SpreadingCase& c, const Stage& 
   const double front = blade.center.x() + blade.half_extents.x();
   std::vector<char> ahead(p.size());
   for (std::size_t i = 0; i < p.size(); ++i) ahead[i] = p.x[i].x() > front;
-  const model::Material& wall_material = c.powder.wall_materials.at(c.powder.wall_material);
+  const model::Material& wall_material = c.powder.walls_material();
   flowability_metrics(doc, s, pairs, ahead, c.powder.species, &bed, true, wall_material, c.powder.gravity.norm());
   const PileComposition pc = pile_composition(p, ahead, c.comoving_threshold * c.blade_speed);
   doc.metric("lambda", s.name, pc.lambda, "1", "no fine particles ahead of the blade");
@@ -313,7 +313,7 @@ void escape_results(Document& doc, const cases::AdhesionCase& c, const std::vect
   doc.metric("escape_smallest_escaping_radius", st, b.smallest_escaping, "m", "no particle escaped");
   doc.metric("escape_bracket_consistent", st, b.consistent ? 1.0 : 0.0, "1");
   doc.metric("critical_radius", st, b.critical, "m", "the radii do not bracket the critical radius");
-  const model::MixedMaterial m = model::mix(c.powder.species.at(0), c.powder.wall_materials.at(c.powder.wall_material));
+  const model::MixedMaterial m = model::mix(c.powder.species.at(0), c.powder.walls_material());
   double analytic = std::nan("");
   try {
     analytic = model::critical_radius_from_cutoff(m.z0, m.hamaker, c.powder.species.at(0).density, c.reference_gravity);

@@ -62,7 +62,9 @@ def test_report_has_provenance_comparison_figures_failures_and_cost(small_db):
     rows = {l.split(" | ")[0][2:]: l.split(" | ") for l in table}
     header = next(l.split(" | ") for l in table if l.startswith("| quantity | ours"))
     AGREE = header.index("agree")
-    assert rows["psi (Fig. 13a)"][header.index("paper scale (our reference runs)")].startswith("Psi 0%: 0.477")
+    from pipeline import paper_scale
+    assert rows["psi (Fig. 13a)"][header.index("paper scale (our reference runs)")] == \
+        paper_scale.column(paper_scale.load(), ("psi", "final"))
     # the fake's psi is 0.505 + 0.004 Psi%: inside the paper's axis, rising (no optimum at 1.5%)
     assert rows["psi (Fig. 13a)"][AGREE] == "yes"
     # its seed noise (0.003) is near the step between neighbouring points (0.002), so the
@@ -151,13 +153,17 @@ def test_paper_scale_reference_runs_fill_their_column(tmp_path):
     runs = [_run(p, s, v) for p, v in shape.items() for s in (1, 2, 3)]
     rows = {r.quantity: r for r in analysis.comparison_table(runs, refs)}
     psi_column = rows["psi (Fig. 13a)"].paper_scale
-    assert psi_column.startswith("Psi 0%: 0.4774, 0.4803") and "(seeds 1, 2" in psi_column, psi_column
-    assert "Psi 1.5%: 0.4887" in psi_column and "Psi 3.8%: 0.4766" in psi_column, psi_column
-    assert "um (seeds 1, 2" in rows["Rbar_eq at Psi = 0 (Fig. 18b)"].paper_scale
+    # per Psi, the mean and 95% t-interval of the committed runs' values
+    from pipeline.stats import estimate
+    for psi in (0.0, 1.5, 3.8):
+        e = estimate([r.metrics[("psi", "final")] for r in refs if r.fine_fraction_percent == psi])
+        assert f"Psi {psi:g}%: {e.mean:.4g} ± {e.half_width:.2g} (seeds 1, 2" in psi_column, psi_column
+    assert " um (seeds 1, 2" in rows["Rbar_eq at Psi = 0 (Fig. 18b)"].paper_scale
     # grouped by Psi, seeds in the order given
     fake = [paper_scale.PaperScaleRun(f"r{k}", psi, seed, "v", {("psi", "final"): value})
             for k, (psi, seed, value) in enumerate([(0.0, 1, 0.5), (3.8, 1, 0.25), (0.0, 2, 0.75), (1.5, 1, None)])]
-    assert paper_scale.column(fake, ("psi", "final"), 2.0, "x") == "Psi 0%: 1, 1.5 x (seeds 1, 2); Psi 3.8%: 0.5 x (seed 1)"
+    # mean of 1 and 1.5, half-width t(0.975, 1) x 0.3536 / sqrt(2) = 12.706 x 0.25 = 3.18; one seed: its value
+    assert paper_scale.column(fake, ("psi", "final"), 2.0, "x") == "Psi 0%: 1.25 ± 3.2 x (seeds 1, 2); Psi 3.8%: 0.5 x (seed 1)"
     # every row that reads psi shows its values; a difference of two metrics shows none
     assert rows["psi optimum (Fig. 13a)"].paper_scale == psi_column
     assert rows["psi change at Psi = 3.8% (Fig. 13a)"].paper_scale == psi_column
