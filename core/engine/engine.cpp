@@ -430,7 +430,8 @@ void Engine::compute_forces(double history_dt, double kick) {
     std::uint8_t* const kind = pair_kind_.data();
     const model::MixedMaterial* const pair_mix = pair_mix_.data();
     model::ContactHistory* const pair_history = history.data();
-    PartnerLoad* const partner_load = partner_load_.data();
+    PartnerLoad* const partner_load = partner_load_.data();  // by column slot
+    const int* const pair_column = list.pair_column.data();
     TouchingBatch& batch = batches_[omp_get_thread_num()];
     QueuedPair* const touching_queue = batch.touching.data();
     QueuedPair* const vdw_queue = batch.vdw_only.data();
@@ -462,7 +463,7 @@ void Engine::compute_forces(double history_dt, double kick) {
         // (One release before both branches: 2% slower on the spreading pile, 3 alternated runs.)
         if (dist2 > s.reach2 || (!kA && dist2 >= s.reach2)) {
           if (before == 2 && has_history(pair_history[q])) pair_history[q] = model::ContactHistory{};
-          if (before != 0) partner_load[q] = PartnerLoad{};
+          if (before != 0) partner_load[pair_column[q]] = PartnerLoad{};
           kind[q] = 0;
           continue;
         }
@@ -499,7 +500,7 @@ void Engine::compute_forces(double history_dt, double kick) {
         const LaneVec3 force_on_b = -model::vdw_force<Lane4>(hamaker, req, z0, -overlap) * nrm;
         for (int l = 0; l < lanes; ++l) {
           const Vec3 f = force_on_b.lane(l);
-          partner_load[pair_of[l]] = {f, Vec3::Zero()};
+          partner_load[pair_column[pair_of[l]]] = {f, Vec3::Zero()};
           row_force[vdw_queue[k0 + l].row] -= f;
         }
       }
@@ -569,7 +570,7 @@ void Engine::compute_forces(double history_dt, double kick) {
           const int q = pair_of[l], i = row_of[l];
           const Vec3 f = out.force_on_b.lane(l);
           pair_history[q] = {h.shear.lane(l), h.rolling.lane(l)};
-          partner_load[q] = {f, partner_torque.lane(l)};
+          partner_load[pair_column[q]] = {f, partner_torque.lane(l)};
           row_force[i] -= f;
           row_torque[i] += own_torque.lane(l);
         }
@@ -604,7 +605,7 @@ void Engine::compute_forces(double history_dt, double kick) {
         Vec3 f = p.mass[k] * gravity + row_force_[k];
         Vec3 t = row_torque_[k];
         for (int c = list.column_begin[k]; c < list.column_begin[k + 1]; ++c) {
-          const PartnerLoad& load = partner_load_[list.column_pair[c]];
+          const PartnerLoad& load = partner_load_[c];
           f += load.force;
           t += load.torque;
         }

@@ -119,8 +119,9 @@ class Engine {
   std::vector<model::MixedMaterial> pair_mix_;  // species x species
   std::vector<model::MixedMaterial> wall_mix_;  // species x wall material
   int species_count_ = 0;
-  // What each pair does to its partner, summed per particle in the fixed column order by the
-  // gather pass; the row particle's share is summed in the pair pass into row_force_/row_torque_.
+  // What each pair does to its partner, stored in column order (at the pair's column slot) so the
+  // gather pass reads each particle's loads in one run; the row particle's share is summed in the
+  // pair pass into row_force_/row_torque_.
   struct PartnerLoad {
     Vec3 force = Vec3::Zero(), torque = Vec3::Zero();
   };

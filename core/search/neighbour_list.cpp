@@ -153,10 +153,10 @@ void NeighbourList::build(const Particles& p, const PeriodicBox& box,
   column_begin.assign(n + 1, 0);
   for (int j : partner) ++column_begin[j + 1];
   for (int i = 0; i < n; ++i) column_begin[i + 1] += column_begin[i];
-  column_pair.assign(partner.size(), 0);
+  pair_column.assign(partner.size(), 0);
   {
     std::vector<int> fill(column_begin.begin(), column_begin.end() - 1);
-    for (int q = 0; q < int(partner.size()); ++q) column_pair[fill[partner[q]]++] = q;
+    for (int q = 0; q < int(partner.size()); ++q) pair_column[q] = fill[partner[q]]++;
   }
 
   wall_begin.assign(n + 1, 0);

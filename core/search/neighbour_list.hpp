@@ -47,8 +47,10 @@ class NeighbourList {
   std::vector<std::uint8_t> image;  // image code of the partner's shift
   std::vector<model::ContactHistory> history;
   std::vector<model::PairConstants> constants;  // per pair; filled by the engine after build
-  std::vector<int> column_begin;  // transpose: pairs where particle j is the partner
-  std::vector<int> column_pair;
+  // transpose: particle j's column slots [column_begin[j], column_begin[j+1]) hold the pairs
+  // where it is the partner, in pair order; pair q's slot is pair_column[q]
+  std::vector<int> column_begin;
+  std::vector<int> pair_column;
   std::vector<int> wall_begin;  // wall candidates of particle i: [wall_begin[i], wall_begin[i+1])
   std::vector<int> wall_index;
   std::vector<model::ContactHistory> wall_history;

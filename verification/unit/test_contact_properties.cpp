@@ -805,13 +805,15 @@ TEST_P(NeighbourSearch, EqualsBruteForceWithCorrectImages) {
     EXPECT_EQ(found, oracle);
     ASSERT_GT(oracle.size(), 100u);  // dense enough to matter
     total_pairs += oracle.size();
-    // the transpose lists each pair once under its partner
+    // the transpose gives each pair its own slot among its partner's columns, in pair order
     std::vector<int> seen(list.pair_count(), 0);
-    for (int j = 0; j < int(p.size()); ++j)
-      for (int c = list.column_begin[j]; c < list.column_begin[j + 1]; ++c) {
-        ++seen[list.column_pair[c]];
-        EXPECT_EQ(list.partner[list.column_pair[c]], j);
-      }
+    for (int q = 0; q < int(list.pair_count()); ++q) {
+      const int c = list.pair_column[q], j = list.partner[q];
+      ASSERT_GE(c, list.column_begin[j]);
+      ASSERT_LT(c, list.column_begin[j + 1]);
+      ++seen[c];
+      if (q > 0 && list.partner[q - 1] == j) EXPECT_GT(c, list.pair_column[q - 1]);
+    }
     EXPECT_TRUE(std::all_of(seen.begin(), seen.end(), [](int v) { return v == 1; }));
   }
   if (sc.px || sc.py) EXPECT_GT(cross_boundary, 20) << "pairs across the periodic boundary";
@@ -866,7 +868,7 @@ TEST(NeighbourSearch, ListIsTheSameForAnyThreadCount) {
     EXPECT_EQ(lists[k].row_begin, lists[0].row_begin) << k + 1 << " threads";
     EXPECT_EQ(lists[k].partner, lists[0].partner) << k + 1 << " threads";
     EXPECT_EQ(lists[k].image, lists[0].image) << k + 1 << " threads";
-    EXPECT_EQ(lists[k].column_pair, lists[0].column_pair) << k + 1 << " threads";
+    EXPECT_EQ(lists[k].pair_column, lists[0].pair_column) << k + 1 << " threads";
     EXPECT_EQ(lists[k].wall_index, lists[0].wall_index) << k + 1 << " threads";
   }
 }
