@@ -337,6 +337,10 @@ void Engine::rebuild_with(const HistoryMap& pair_history, const HistoryMap& wall
     prefix_sums(block_costs_.pairs, block_costs_.pairs_before);
     prefix_sums(block_costs_.gather, block_costs_.gather_before);
   }
+  if (!block_costs_.drift_measured) {
+    block_costs_.drift = rows_plus_pairs;  // the gather's shares, until the drift is timed
+    prefix_sums(block_costs_.drift, block_costs_.drift_before);
+  }
   prepare_batches();
   row_force_.assign(p.size(), Vec3::Zero());
   row_torque_.assign(p.size(), Vec3::Zero());
@@ -358,6 +362,12 @@ void Engine::BlockCosts::update() {
   measured = true;
   prefix_sums(pairs, pairs_before);
   prefix_sums(gather, gather_before);
+}
+
+void Engine::BlockCosts::update_drift() {
+  for (std::size_t b = 0; b < drift.size(); ++b) drift[b] = drift_measured ? 0.5 * (drift[b] + drift_now[b]) : drift_now[b];
+  drift_measured = true;
+  prefix_sums(drift, drift_before);
 }
 
 // One batch per thread the next parallel region can have (the count may change between steps).
@@ -707,20 +717,32 @@ void Engine::step() {
   const bool timed = options_.time_passes;
   const double started = timed ? seconds_now() : 0.0;
   double max_d2 = 0.0;
+  const int blocks = (n + kBlock - 1) / kBlock;
+  // timed on the steps whose force pass is timed (compute_forces counts the passes)
+  const bool measure = blocks > 1 && omp_get_max_threads() > 1 && passes_ % kMeasureEvery == 0;
+  if (measure) block_costs_.drift_now.assign(blocks, 0.0);
+  double* const drift_cost_now = block_costs_.drift_now.data();
 #pragma omp parallel reduction(max : max_d2) if (n > 4 * kBlock)
   {
-    // Each thread drifts the particles whose forces it has just summed (the force passes'
-    // split), while they are in its cache: an even split by count moved them between the cores.
+    // Shares balanced by the blocks' measured drift costs. They start as the gather's (each
+    // thread drifts the particles whose forces it has just summed, in its cache; an even split by
+    // count moved them between the cores) and move to where the two threads finish together: the
+    // particles the other thread read in the pair pass cost their owner a cache line's return.
     const auto [block_begin, block_end] =
-        share(block_costs_.gather_before, omp_get_thread_num(), omp_get_num_threads());
-    const int end = std::min(n, block_end * kBlock);
-    for (int i = block_begin * kBlock; i < end; ++i) {
-      p.v[i] += half * p.inv_mass[i] * p.f[i];
-      p.w[i] += half * p.inv_inertia[i] * p.t[i];
-      p.x[i] += dt * p.v[i];
-      max_d2 = std::max(max_d2, (p.x[i] - reference_x_[i]).squaredNorm());
+        share(block_costs_.drift_before, omp_get_thread_num(), omp_get_num_threads());
+    for (int b = block_begin; b < block_end; ++b) {
+      const double block_started = measure ? seconds_now() : 0.0;
+      const int end = std::min(n, (b + 1) * kBlock);
+      for (int i = b * kBlock; i < end; ++i) {
+        p.v[i] += half * p.inv_mass[i] * p.f[i];
+        p.w[i] += half * p.inv_inertia[i] * p.t[i];
+        p.x[i] += dt * p.v[i];
+        max_d2 = std::max(max_d2, (p.x[i] - reference_x_[i]).squaredNorm());
+      }
+      if (measure) drift_cost_now[b] = seconds_now() - block_started;
     }
   }
+  if (measure) block_costs_.update_drift();
   world_.time += dt;
   ++steps_;
   const bool due = rebuild_pending_ || std::sqrt(max_d2) + max_wall_displacement() > 0.5 * options_.skin;

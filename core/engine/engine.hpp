@@ -157,14 +157,15 @@ class Engine {
     void reserve(std::size_t pairs);
   };
   std::vector<TouchingBatch> batches_;  // one per thread
-  // What each block of rows cost in the pair pass and in the gather pass, which the threads'
-  // shares balance (the drift takes the gather's shares): at first its rows plus its pairs,
-  // then seconds measured every kMeasureEvery-th pass.
+  // What each block of rows cost in the pair pass, the gather pass and the drift, which the
+  // threads' shares balance: at first its rows plus its pairs, then seconds measured every
+  // kMeasureEvery-th pass.
   struct BlockCosts {
-    std::vector<double> pairs, gather, pairs_now, gather_now;
-    std::vector<double> pairs_before, gather_before;  // prefix sums, size blocks + 1
-    bool measured = false;
+    std::vector<double> pairs, gather, drift, pairs_now, gather_now, drift_now;
+    std::vector<double> pairs_before, gather_before, drift_before;  // prefix sums, size blocks + 1
+    bool measured = false, drift_measured = false;
     void update();
+    void update_drift();
   };
   static constexpr int kMeasureEvery = 8;
   BlockCosts block_costs_;
