@@ -60,16 +60,15 @@ def _by_psi(runs: list[PaperScaleRun], quantity: tuple, minus: tuple | None = No
 
 def column(runs: list[PaperScaleRun], quantity: tuple, unit_scale: float = 1.0, unit: str = "") -> str:
     """The reference values of one metric@stage grouped by Psi: the seeds' mean ± 95% t-interval
-    (one seed: its value) and the seeds, in name order, e.g. "Psi 0%: 0.4789 ± 0.0186 (seeds 1, 2);
+    (one seed: its value) and the seeds, in name order, e.g. "Psi 0%: 0.4789 ± 0.018 (seeds 1, 2);
     Psi 1.5%: 0.4887 (seed 1)"; "" when none has it. (docs/study.md lists each seed's value.)"""
-    from .stats import estimate
     parts = []
-    for psi, group in _by_psi(runs, quantity).items():
-        e = estimate([v * unit_scale for _, v in group])
-        value = f"{e.mean:.4g}" + (f" ± {e.half_width:.2g}" if e.half_width is not None else "")
-        seeds = ", ".join(str(r.seed) for r, _ in group)
-        parts.append(f"Psi {psi:g}%: {value}{(' ' + unit) if unit else ''} "
-                     f"({'seeds' if len(group) > 1 else 'seed'} {seeds})")
+    for point in points(runs, quantity):
+        e = point.estimate
+        value = f"{e.mean * unit_scale:.4g}" + (f" ± {e.half_width * unit_scale:.2g}" if e.half_width is not None else "")
+        seeds = ", ".join(str(r.seed) for r in point.runs)
+        parts.append(f"Psi {point.x:g}%: {value}{(' ' + unit) if unit else ''} "
+                     f"({'seeds' if len(point.runs) > 1 else 'seed'} {seeds})")
     return "; ".join(parts)
 
 

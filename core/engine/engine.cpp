@@ -352,22 +352,30 @@ void Engine::rebuild_with(const HistoryMap& pair_history, const HistoryMap& wall
   last_rebuild_step_ = steps_;
 }
 
+namespace {
 // A timed pass: the first replaces the initial counts, later ones are averaged in (one block's
 // timing can catch an interrupt).
+void blend_in(std::vector<double>& cost, const std::vector<double>& now, bool measured, std::vector<double>& before) {
+  for (std::size_t b = 0; b < cost.size(); ++b) cost[b] = measured ? 0.5 * (cost[b] + now[b]) : now[b];
+  prefix_sums(cost, before);
+}
+
+// Every kMeasureEvery-th force pass (and the drift of its step) times its blocks, when there are
+// threads to balance.
+bool timing_pass(int blocks, std::int64_t passes, int every) {
+  return blocks > 1 && omp_get_max_threads() > 1 && passes % every == 0;
+}
+}  // namespace
+
 void Engine::BlockCosts::update() {
-  for (std::size_t b = 0; b < pairs.size(); ++b) {
-    pairs[b] = measured ? 0.5 * (pairs[b] + pairs_now[b]) : pairs_now[b];
-    gather[b] = measured ? 0.5 * (gather[b] + gather_now[b]) : gather_now[b];
-  }
+  blend_in(pairs, pairs_now, measured, pairs_before);
+  blend_in(gather, gather_now, measured, gather_before);
   measured = true;
-  prefix_sums(pairs, pairs_before);
-  prefix_sums(gather, gather_before);
 }
 
 void Engine::BlockCosts::update_drift() {
-  for (std::size_t b = 0; b < drift.size(); ++b) drift[b] = drift_measured ? 0.5 * (drift[b] + drift_now[b]) : drift_now[b];
+  blend_in(drift, drift_now, drift_measured, drift_before);
   drift_measured = true;
-  prefix_sums(drift, drift_before);
 }
 
 // One batch per thread the next parallel region can have (the count may change between steps).
@@ -406,7 +414,7 @@ void Engine::compute_forces(double history_dt, double kick) {
   const double started = timed ? seconds_now() : 0.0;
   // With more than one thread, every kMeasureEvery-th pass times each block, so the shares follow
   // what the blocks cost (the kinds of their pairs, their walls, the speed of the core that ran them).
-  const bool measure = blocks > 1 && omp_get_max_threads() > 1 && passes_++ % kMeasureEvery == 0;
+  const bool measure = timing_pass(blocks, passes_++, kMeasureEvery);
   if (measure) {
     block_costs_.pairs_now.assign(blocks, 0.0);
     block_costs_.gather_now.assign(blocks, 0.0);
@@ -719,7 +727,7 @@ void Engine::step() {
   double max_d2 = 0.0;
   const int blocks = (n + kBlock - 1) / kBlock;
   // timed on the steps whose force pass is timed (compute_forces counts the passes)
-  const bool measure = blocks > 1 && omp_get_max_threads() > 1 && passes_ % kMeasureEvery == 0;
+  const bool measure = timing_pass(blocks, passes_, kMeasureEvery);
   if (measure) block_costs_.drift_now.assign(blocks, 0.0);
   double* const drift_cost_now = block_costs_.drift_now.data();
 #pragma omp parallel reduction(max : max_d2) if (n > 4 * kBlock)
