@@ -16,6 +16,9 @@ namespace ff {
 namespace {
 
 constexpr int kBlock = 128;  // rows per work unit; fixed, so sums never depend on threads
+// A block re-sorts its pass order when more of its pairs than this lie outside their segment
+// (pile: 8 and 32 gave the same speed, 1.314 and 1.312e7 particle-steps/s).
+constexpr int kMisplacedLimit = 8;
 constexpr int kSlabsPerCell = 2;  // slabs of the particle order per search cell (rebuild_with)
 
 std::uint64_t spread_bits(std::uint64_t v) {
@@ -40,6 +43,20 @@ int thread_cut_axis(const CellGrid& grid) {
   for (int k = 1; k < 3; ++k)
     if (grid.cells[k] * (grid.periodic[axis] ? 2 : 1) > grid.cells[axis] * (grid.periodic[k] ? 2 : 1)) axis = k;
   return axis;
+}
+
+// `count` pass records from `from` into `to`, touching first, then vdW-only, then apart (kinds
+// 2, 1, 0 by `kind_of`), each kind in the order it had; returns where the vdW-only and the apart
+// ones begin. The one ordering of the rebuild and of a pass that re-sorts.
+template <class PassRecord, class KindOf>
+FF_INLINE std::pair<int, int> sort_by_kind(const PassRecord* from, int count, PassRecord* to, KindOf kind_of) {
+  int k = 0, begins[3] = {0, 0, 0};
+  for (int c = 2; c >= 0; --c) {
+    begins[c] = k;
+    for (int e = 0; e < count; ++e)
+      if (kind_of(from[e]) == c) to[k++] = from[e];
+  }
+  return {begins[1], begins[0]};
 }
 
 std::uint64_t pair_key(std::int64_t a, std::int64_t b) {
@@ -291,7 +308,8 @@ void Engine::rebuild_with(const HistoryMap& pair_history, const HistoryMap& wall
   pair_screen_.resize(pairs);
   pair_mix_index_.resize(pairs);
   pair_kind_.resize(pairs);
-  pair_row_.resize(pairs);
+  pass_pairs_.resize(pairs);
+  std::vector<std::uint8_t> kind_at_rebuild(pairs);
   const int n = int(p.size());
   // Every row writes only its own pairs (and the maps are only read), so rows run in parallel.
 #pragma omp parallel for schedule(static) if (n > 256)
@@ -310,8 +328,12 @@ void Engine::rebuild_with(const HistoryMap& pair_history, const HistoryMap& wall
       const double reach = contact + model::interaction_range(laws_, k.req);
       pair_screen_[q] = {contact, reach * reach, k.req};
       pair_mix_index_[q] = std::uint16_t(mix);
-      pair_row_[q] = i;
       pair_kind_[q] = has_history(list_.history[q]) ? 2 : 0;  // loads start at zero
+      pass_pairs_[q] = {q, i, j, list_.image[q]};
+      const double dist2 = (p.x[j] + list_.shift(q) - p.x[i]).squaredNorm();
+      kind_at_rebuild[q] = dist2 > pair_screen_[q].reach2 || (!laws_.adhesion && dist2 >= pair_screen_[q].reach2)
+                               ? 0
+                               : touches(dist2, contact) ? 2 : 1;
     }
     if (!wall_history.empty())
       for (int s = list_.wall_begin[i]; s < list_.wall_begin[i + 1]; ++s) {
@@ -322,6 +344,20 @@ void Engine::rebuild_with(const HistoryMap& pair_history, const HistoryMap& wall
 
   partner_load_.assign(pairs, PartnerLoad{});
   const int blocks = (n + kBlock - 1) / kBlock;
+  // Each block's pass order: its pairs by what they are now (touching, vdW-only, apart), each
+  // kind in list order.
+  block_segments_.resize(blocks);
+  {
+    const std::vector<PassPair> in_list_order = pass_pairs_;
+#pragma omp parallel for schedule(static) if (blocks > 4)
+    for (int b = 0; b < blocks; ++b) {
+      const int first = list_.row_begin[b * kBlock], last = list_.row_begin[std::min(n, (b + 1) * kBlock)];
+      const auto [vdw_begin, apart_begin] = sort_by_kind(
+          in_list_order.data() + first, last - first, pass_pairs_.data() + first,
+          [&](const PassPair& pair) { return kind_at_rebuild[pair.pair]; });
+      block_segments_[b] = {first, first + vdw_begin, first + apart_begin, last};
+    }
+  }
   std::vector<double> rows_plus_pairs(blocks);
   block_pairs_ = 0;
   for (int b = 0; b < blocks; ++b) {
@@ -384,10 +420,18 @@ void Engine::prepare_batches() {
   for (TouchingBatch& batch : batches_) batch.reserve(block_pairs_);
 }
 
+std::int64_t Engine::pass_order_resorts() const {
+  std::int64_t total = 0;
+  for (const TouchingBatch& batch : batches_) total += batch.resorts;
+  return total;
+}
+
 void Engine::TouchingBatch::reserve(std::size_t pairs) {
   if (touching.size() >= pairs) return;
   touching.resize(pairs);
   vdw_only.resize(pairs);
+  deferred.resize(pairs);
+  scratch.resize(pairs);
 }
 
 // Runtime dispatch: an AVX-512 (x86-64-v4) or AVX2 (x86-64-v3) clone where the CPU has it, the
@@ -438,10 +482,8 @@ void Engine::compute_forces(double history_dt, double kick) {
     const Vec3* const v = p.v.data();
     const Vec3* const w = p.w.data();
     const double* const radius = p.radius.data();
-    const int* const row_begin = list.row_begin.data();
-    const int* const partner = list.partner.data();
-    const int* const pair_row = pair_row_.data();
-    const std::uint8_t* const image = list.image.data();
+    PassPair* const pass = pass_pairs_.data();
+    BlockSegments* const segments = block_segments_.data();
     const model::PairConstants* const pair_constants = list.constants.data();
     const PairScreen* const screen = pair_screen_.data();
     const std::uint16_t* const mix_index = pair_mix_index_.data();
@@ -459,56 +501,33 @@ void Engine::compute_forces(double history_dt, double kick) {
       const double block_started = measure ? seconds_now() : 0.0;
       EnergyTally tally;
       const int end = std::min(n, (b + 1) * kBlock);
-      // The row particles' shares are summed as the lanes store their pairs: the vdW-only
-      // pairs in the row's order, then the touching ones (a fixed order within the block).
+      // The row particles' shares are summed as the lanes store their pairs, in the block's
+      // pass order (which depends on the block alone, so not on the thread count).
       for (int i = b * kBlock; i < end; ++i) row_force[i] = row_torque[i] = Vec3::Zero();
-      // 1. Classify the block's pairs: apart (released), within the vdW range only (a central
-      // force) or touching; both of the latter are queued for the lanes. One loop over the
-      // block's pairs (rows hold a few pairs each); the branches on the kind stay, since each
-      // row's partners come nearest first (docs/architecture.md has what a branch-free
-      // version measured).
-      int touching = 0, vdw_only = 0;
-      const int block_pairs_end = row_begin[end];
-      for (int q = row_begin[b * kBlock]; q < block_pairs_end; ++q) {
-        const int i = pair_row[q];
-        const int j = partner[q];
-        const Vec3 d = x[j] + list.shifts[image[q]] - x[i];
-        const PairScreen& s = screen[q];
-        const double dist2 = d.squaredNorm();
-        const std::uint8_t before = kind[q];
-        // a touching contact's springs are released when it ends (only a touching contact can
-        // hold any); an apart pair's load is already zero unless it was not apart before.
-        // (One release before both branches: 2% slower on the spreading pile, 3 alternated runs.)
-        if (dist2 > s.reach2 || (!kA && dist2 >= s.reach2)) {
-          if (before == 2 && has_history(pair_history[q])) pair_history[q] = model::ContactHistory{};
-          if (before != 0) partner_load[pair_column[q]] = PartnerLoad{};
-          kind[q] = 0;
-          continue;
-        }
-        if (!touches(dist2, s.contact)) {
-          // within the vdW range only (kA): a central force, no springs, no torques; queued
-          if (before == 2 && has_history(pair_history[q])) pair_history[q] = model::ContactHistory{};
-          kind[q] = 1;
-          vdw_queue[vdw_only++] = {q, i, j, dist2, d.x(), d.y(), d.z()};
-          continue;
-        }
-        kind[q] = 2;
-        touching_queue[touching++] = {q, i, j, dist2, d.x(), d.y(), d.z()};
-      }
-      const auto lanes_of = [](auto&& value) {
+      BlockSegments& seg = segments[b];
+      // Every helper that takes or returns a lane vector is inlined: a call would cross from
+      // this dispatched clone into code built for the baseline, whose calling convention passes
+      // 32-byte vectors differently (garbage lanes, then a crash).
+      const auto lanes_of = [](auto&& value) __attribute__((always_inline)) {
         return Lane4{value(0), value(1), value(2), value(3)};
       };
-      // 2. The vdW-only pairs, four at a time (a short last group repeats its first pair in the
-      // spare lanes and stores only its own); each lane rounds as model::vdw_force on one pair.
-      for (int k0 = 0; k0 < vdw_only; k0 += kLanes) {
-        const int lanes = std::min(kLanes, vdw_only - k0);
-        int pair_of[kLanes];
-        for (int l = 0; l < kLanes; ++l) pair_of[l] = vdw_queue[k0 + (l < lanes ? l : 0)].pair;
-        const auto of_pick = [&](double QueuedPair::*value) {
-          return lanes_of([&](int l) { return vdw_queue[k0 + (l < lanes ? l : 0)].*value; });
-        };
-        const LaneVec3 d{of_pick(&QueuedPair::dx), of_pick(&QueuedPair::dy), of_pick(&QueuedPair::dz)};
-        const Lane4 dist = sqrt_of(of_pick(&QueuedPair::dist2));
+      const auto vectors_of = [&](auto&& vector) __attribute__((always_inline)) {
+        return LaneVec3{lanes_of([&](int l) { return vector(l).x(); }),
+                        lanes_of([&](int l) { return vector(l).y(); }),
+                        lanes_of([&](int l) { return vector(l).z(); })};
+      };
+      const Mask4 lane_index = Mask4{0, 1, 2, 3};
+      // The contacts' dissipation, summed lane by lane over the block (against a chain of
+      // scalar sums per contact: -6% pair pass on the spreading pile).
+      struct {
+        Lane4 normal_dashpot = splat(0.0), shear_dashpot = splat(0.0), sliding = splat(0.0),
+              rolling_slip = splat(0.0);
+      } dissipated;
+      // Four vdW-only pairs: each lane rounds as model::vdw_force on one pair; only the live
+      // lanes are stored (and their kind).
+      const auto vdw_lanes = [&](const int (&pair_of)[kLanes], const int (&row_of)[kLanes], const LaneVec3& d,
+                                 const Lane4& dist2, const Mask4& live) __attribute__((always_inline)) {
+        const Lane4 dist = sqrt_of(dist2);
         const Lane4 contact = lanes_of([&](int l) { return screen[pair_of[l]].contact; });
         const Lane4 req = lanes_of([&](int l) { return screen[pair_of[l]].req; });
         const Lane4 hamaker = lanes_of([&](int l) { return pair_mix[mix_index[pair_of[l]]].hamaker; });
@@ -516,51 +535,31 @@ void Engine::compute_forces(double history_dt, double kick) {
         const Lane4 overlap = contact - dist;
         const LaneVec3 nrm = d * (1.0 / dist);
         const LaneVec3 force_on_b = -model::vdw_force<Lane4>(hamaker, req, z0, -overlap) * nrm;
-        for (int l = 0; l < lanes; ++l) {
+        for (int l = 0; l < kLanes; ++l) {
+          if (!live[l]) continue;
           const Vec3 f = force_on_b.lane(l);
           partner_load[pair_column[pair_of[l]]] = {f, Vec3::Zero()};
-          row_force[vdw_queue[k0 + l].row] -= f;
+          row_force[row_of[l]] -= f;
+          kind[pair_of[l]] = 1;
         }
-      }
-      // The contacts' dissipation, summed lane by lane over the block (against a chain of
-      // scalar sums per contact: -6% pair pass on the spreading pile).
-      struct {
-        Lane4 normal_dashpot = splat(0.0), shear_dashpot = splat(0.0), sliding = splat(0.0),
-              rolling_slip = splat(0.0);
-      } dissipated;
-      // 3. The touching contacts, four at a time: every lane rounds as the one-contact
-      // evaluation would (model/lanes.hpp). A short last group repeats its first contact in the
-      // spare lanes and stores only its own.
-      for (int k0 = 0; k0 < touching; k0 += kLanes) {
-        const int lanes = std::min(kLanes, touching - k0);
-        int pick[kLanes];
-        for (int l = 0; l < kLanes; ++l) pick[l] = k0 + (l < lanes ? l : 0);
+      };
+      // Four touching contacts: every lane rounds as the one-contact evaluation would
+      // (model/lanes.hpp); only the live lanes are stored (and their kind).
+      const auto touching_lanes = [&](const int (&pair_of)[kLanes], const int (&row_of)[kLanes],
+                                      const int (&partner_of)[kLanes], const LaneVec3& d, const Lane4& dist2, const Mask4& live) __attribute__((always_inline)) {
         const model::PairConstants* constants_of[kLanes];
         const model::MixedMaterial* mix_of[kLanes];
-        int row_of[kLanes], partner_of[kLanes], pair_of[kLanes];
         for (int l = 0; l < kLanes; ++l) {
-          const QueuedPair& queued = touching_queue[pick[l]];
-          pair_of[l] = queued.pair;
-          row_of[l] = queued.row;
-          partner_of[l] = queued.partner;
           constants_of[l] = &pair_constants[pair_of[l]];
           mix_of[l] = &pair_mix[mix_index[pair_of[l]]];
         }
-        const auto vectors_of = [&](auto&& vector) {
-          return LaneVec3{lanes_of([&](int l) { return vector(l).x(); }),
-                          lanes_of([&](int l) { return vector(l).y(); }),
-                          lanes_of([&](int l) { return vector(l).z(); })};
-        };
         // the products (ks, eta_s, kr) four at a time
         const model::ContactCoefficientsT<Lane4> c = model::mechanical_coefficients<Lane4>(
             lanes_of([&](int l) { return constants_of[l]->kn; }), lanes_of([&](int l) { return constants_of[l]->eta_n; }),
             lanes_of([&](int l) { return constants_of[l]->req; }), lanes_of([&](int l) { return mix_of[l]->shear_per_normal; }),
             lanes_of([&](int l) { return mix_of[l]->shear_damping; }), lanes_of([&](int l) { return mix_of[l]->friction; }),
             lanes_of([&](int l) { return mix_of[l]->rolling_friction; }));
-        const Lane4 dist = sqrt_of(lanes_of([&](int l) { return touching_queue[pick[l]].dist2; }));
-        const LaneVec3 d{lanes_of([&](int l) { return touching_queue[pick[l]].dx; }),
-                         lanes_of([&](int l) { return touching_queue[pick[l]].dy; }),
-                         lanes_of([&](int l) { return touching_queue[pick[l]].dz; })};
+        const Lane4 dist = sqrt_of(dist2);
         const Lane4 ri = lanes_of([&](int l) { return radius[row_of[l]]; });
         const Lane4 rj = lanes_of([&](int l) { return radius[partner_of[l]]; });
         const LaneVec3 vi = vectors_of([&](int l) -> const Vec3& { return v[row_of[l]]; });
@@ -584,26 +583,152 @@ void Engine::compute_forces(double history_dt, double kick) {
         const LaneVec3 shear_moment = nrm.cross(out.shear);
         const LaneVec3 partner_torque = -out.rolling_moment - lever_j * shear_moment;
         const LaneVec3 own_torque = out.rolling_moment - lever_i * shear_moment;
-        for (int l = 0; l < lanes; ++l) {
+        for (int l = 0; l < kLanes; ++l) {
+          if (!live[l]) continue;
           const int q = pair_of[l], i = row_of[l];
           const Vec3 f = out.force_on_b.lane(l);
           pair_history[q] = {h.shear.lane(l), h.rolling.lane(l)};
           partner_load[pair_column[q]] = {f, partner_torque.lane(l)};
           row_force[i] -= f;
           row_torque[i] += own_torque.lane(l);
+          kind[q] = 2;
         }
         if constexpr (kE) {
-          // spare lanes repeat the first contact: they add nothing
-          const Mask4 live = Mask4{0, 1, 2, 3} < lanes;
           const Lane4 none = splat(0.0);
           dissipated.normal_dashpot += select(live, out.normal_dashpot, none);
           dissipated.shear_dashpot += select(live, out.shear_dashpot, none);
           dissipated.sliding += select(live, out.sliding, none);
           dissipated.rolling_slip += select(live, out.rolling_slip, none);
         }
+      };
+      // The pairs of a group of four in pass order (a short last group repeats its first pair in
+      // the spare lanes): indices, and the vector from the row particle to the partner.
+      struct Group {
+        int pair_of[kLanes], row_of[kLanes], partner_of[kLanes];
+        LaneVec3 d;
+        Lane4 dist2;
+      };
+      const auto group_at = [&](int k0, int lanes) __attribute__((always_inline)) {
+        Group gr;
+        int image_of[kLanes];
+        for (int l = 0; l < kLanes; ++l) {
+          const PassPair& pp = pass[k0 + (l < lanes ? l : 0)];
+          gr.pair_of[l] = pp.pair;
+          gr.row_of[l] = pp.row;
+          gr.partner_of[l] = pp.partner;
+          image_of[l] = pp.image;
+        }
+        const LaneVec3 xi = vectors_of([&](int l) -> const Vec3& { return x[gr.row_of[l]]; });
+        const LaneVec3 xj = vectors_of([&](int l) -> const Vec3& { return x[gr.partner_of[l]]; });
+        const LaneVec3 sh = vectors_of([&](int l) -> const Vec3& { return list.shifts[image_of[l]]; });
+        gr.d = (xj + sh) - xi;
+        gr.dist2 = gr.d.squaredNorm();
+        return gr;
+      };
+      // Pairs whose kind now differs from their segment's: classified one by one (3.), with the
+      // apart segment.
+      int deferred_count = 0;
+      int* const deferred = batch.deferred.data();
+      // 1. The touching segment, four at a time; a lane that does not touch now (or lies in the
+      // band where only the root decides, see `touches`) is deferred.
+      for (int k0 = seg.begin; k0 < seg.touching_end; k0 += kLanes) {
+        const int lanes = std::min(kLanes, seg.touching_end - k0);
+        const Group gr = group_at(k0, lanes);
+        const Lane4 contact = lanes_of([&](int l) { return screen[gr.pair_of[l]].contact; });
+        const Mask4 live = (gr.dist2 < (contact * contact) * (1.0 - 1e-14)) & (lane_index < lanes);
+        touching_lanes(gr.pair_of, gr.row_of, gr.partner_of, gr.d, gr.dist2, live);
+        for (int l = 0; l < lanes; ++l)
+          if (!live[l]) deferred[deferred_count++] = k0 + l;
+      }
+      // 2. The vdW-only segment, likewise; a lane that touched at the last pass is deferred too,
+      // since its springs must be released.
+      // (Without adhesion the segment holds only pairs within that band: all deferred.)
+      for (int k0 = seg.touching_end; k0 < seg.vdw_end; k0 += kLanes) {
+        const int lanes = std::min(kLanes, seg.vdw_end - k0);
+        if constexpr (!kA) {
+          for (int l = 0; l < lanes; ++l) deferred[deferred_count++] = k0 + l;
+          continue;
+        }
+        const Group gr = group_at(k0, lanes);
+        const Lane4 contact = lanes_of([&](int l) { return screen[gr.pair_of[l]].contact; });
+        const Lane4 reach2 = lanes_of([&](int l) { return screen[gr.pair_of[l]].reach2; });
+        const Mask4 untouched_before = Mask4{kind[gr.pair_of[0]], kind[gr.pair_of[1]], kind[gr.pair_of[2]], kind[gr.pair_of[3]]} != 2;
+        const Mask4 live = (gr.dist2 > (contact * contact) * (1.0 + 1e-14)) & (gr.dist2 <= reach2) &
+                           untouched_before & (lane_index < lanes);
+        vdw_lanes(gr.pair_of, gr.row_of, gr.d, gr.dist2, live);
+        for (int l = 0; l < lanes; ++l)
+          if (!live[l]) deferred[deferred_count++] = k0 + l;
+      }
+      // 3. One by one, with the branches on the kind: the deferred pairs, then the apart segment.
+      int touching = 0, vdw_only = 0;
+      const auto classify = [&](int k) __attribute__((always_inline)) {
+        const PassPair& pp = pass[k];
+        const int q = pp.pair, i = pp.row, j = pp.partner;
+        const Vec3 d = x[j] + list.shifts[pp.image] - x[i];
+        const PairScreen& s = screen[q];
+        const double dist2 = d.squaredNorm();
+        const std::uint8_t before = kind[q];
+        // a touching contact's springs are released when it ends (only a touching contact can
+        // hold any); an apart pair's load is already zero unless it was not apart before.
+        // (One release before both branches: 2% slower on the spreading pile, 3 alternated runs.)
+        if (dist2 > s.reach2 || (!kA && dist2 >= s.reach2)) {
+          if (before == 2 && has_history(pair_history[q])) pair_history[q] = model::ContactHistory{};
+          if (before != 0) partner_load[pair_column[q]] = PartnerLoad{};
+          kind[q] = 0;
+          return;
+        }
+        if (!touches(dist2, s.contact)) {
+          // within the vdW range only (kA): a central force, no springs, no torques; queued
+          if (before == 2 && has_history(pair_history[q])) pair_history[q] = model::ContactHistory{};
+          vdw_queue[vdw_only++] = {q, i, j, dist2, d.x(), d.y(), d.z()};
+          return;
+        }
+        touching_queue[touching++] = {q, i, j, dist2, d.x(), d.y(), d.z()};
+      };
+      for (int e = 0; e < deferred_count; ++e) classify(deferred[e]);
+      const int queued_before_apart = touching + vdw_only;
+      for (int k = seg.vdw_end; k < seg.end; ++k) classify(k);
+      // 4. The queued pairs, four at a time: vdW-only, then touching.
+      const auto queued_group = [&](const QueuedPair* queue, int k0, int count, Group& gr) __attribute__((always_inline)) {
+        const int lanes = std::min(kLanes, count - k0);
+        for (int l = 0; l < kLanes; ++l) {
+          const QueuedPair& e = queue[k0 + (l < lanes ? l : 0)];
+          gr.pair_of[l] = e.pair;
+          gr.row_of[l] = e.row;
+          gr.partner_of[l] = e.partner;
+        }
+        gr.d = LaneVec3{lanes_of([&](int l) { return queue[k0 + (l < lanes ? l : 0)].dx; }),
+                        lanes_of([&](int l) { return queue[k0 + (l < lanes ? l : 0)].dy; }),
+                        lanes_of([&](int l) { return queue[k0 + (l < lanes ? l : 0)].dz; })};
+        gr.dist2 = lanes_of([&](int l) { return queue[k0 + (l < lanes ? l : 0)].dist2; });
+        return lane_index < lanes;
+      };
+      for (int k0 = 0; k0 < vdw_only; k0 += kLanes) {
+        Group gr;
+        const Mask4 live = queued_group(vdw_queue, k0, vdw_only, gr);
+        vdw_lanes(gr.pair_of, gr.row_of, gr.d, gr.dist2, live);
+      }
+      for (int k0 = 0; k0 < touching; k0 += kLanes) {
+        Group gr;
+        const Mask4 live = queued_group(touching_queue, k0, touching, gr);
+        touching_lanes(gr.pair_of, gr.row_of, gr.partner_of, gr.d, gr.dist2, live);
+      }
+      // 5. Once enough of the block's pairs lie outside their segment, its pass order is sorted
+      // again by the kinds of this pass. (Most changes of kind are brief: kept exact, the pile
+      // would re-sort every block at every step.)
+      const int misplaced = deferred_count + (touching + vdw_only - queued_before_apart);
+      if (misplaced > kMisplacedLimit) {
+        PassPair* const scratch = batch.scratch.data();
+        const int count = seg.end - seg.begin;
+        std::copy(pass + seg.begin, pass + seg.end, scratch);
+        const auto [vdw_begin, apart_begin] =
+            sort_by_kind(scratch, count, pass + seg.begin, [&](const PassPair& pair) { return kind[pair.pair]; });
+        seg.touching_end = seg.begin + vdw_begin;
+        seg.vdw_end = seg.begin + apart_begin;
+        ++batch.resorts;
       }
       if constexpr (kE) {
-        const auto total = [](Lane4 a) { return (a[0] + a[1]) + (a[2] + a[3]); };
+        const auto total = [](const Lane4& a) __attribute__((always_inline)) { return (a[0] + a[1]) + (a[2] + a[3]); };
         tally.normal_dashpot = total(dissipated.normal_dashpot);
         tally.shear_dashpot = total(dissipated.shear_dashpot);
         tally.sliding = total(dissipated.sliding);

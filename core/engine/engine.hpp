@@ -93,6 +93,9 @@ class Engine {
   void walls_changed() { rebuild_pending_ = true; }
   // True when the last step rebuilt the neighbour list: the moments a checkpoint is exact.
   bool rebuilt_last_step() const { return last_rebuild_step_ == steps_; }
+  // How many times a block's pass order has been sorted again between rebuilds (the same at any
+  // thread count).
+  std::int64_t pass_order_resorts() const;
   EngineCheckpoint checkpoint() const;
   const PassSeconds& pass_seconds() const { return pass_seconds_; }
 
@@ -137,7 +140,19 @@ class Engine {
   };
   std::vector<PairScreen> pair_screen_;
   std::vector<std::uint16_t> pair_mix_index_;
-  std::vector<int> pair_row_;  // the row particle of each pair, so a block's pairs are one loop
+  // The pair pass's order: each block's pairs in three segments by kind (touching, vdW-only,
+  // apart), as sorted at the rebuild or at the block's last re-sort, each pair with its row,
+  // partner and image. The first two segments are evaluated four at a time without a
+  // classification of their own; a pair whose kind has changed is deferred to the one-by-one
+  // classification.
+  struct PassPair {
+    int pair, row, partner, image;
+  };
+  struct BlockSegments {
+    int begin, touching_end, vdw_end, end;  // [begin, touching_end) touching, then vdW-only, then apart
+  };
+  std::vector<PassPair> pass_pairs_;
+  std::vector<BlockSegments> block_segments_;
   // What each pair was at the last force pass: 0 apart (its load and history are zero), 1 within
   // the vdW range only (its history is zero, its torque too), 2 touching. The passes skip what a
   // pair's kind says is zero instead of reading it.
@@ -149,11 +164,14 @@ class Engine {
     int pair, row, partner;
     double dist2, dx, dy, dz;
   };
-  // A thread's touching contacts and vdW-only pairs of one block, evaluated four at a time
-  // (model/lanes.hpp) after the block's pairs are classified; the touching contacts' torques on
-  // the row particle let the row sums be taken afterwards in the pairs' order.
+  // A thread's working space for one block: the pairs classified one by one (deferred, or apart
+  // at the last sort) queue as touching or vdW-only, to be evaluated four at a time
+  // (model/lanes.hpp) after the segments.
   struct TouchingBatch {
     std::vector<QueuedPair> touching, vdw_only;
+    std::vector<int> deferred;        // pass positions whose pair is not of its segment's kind
+    std::vector<PassPair> scratch;    // a block's pass order while it is re-sorted
+    std::int64_t resorts = 0;         // blocks this thread re-sorted
     void reserve(std::size_t pairs);
   };
   std::vector<TouchingBatch> batches_;  // one per thread

@@ -130,8 +130,8 @@ void NeighbourList::build(const Particles& p, const PeriodicBox& box,
             if (d2 < cut * cut) found.push_back({std::sqrt(d2) - p.radius[i] - p.radius[j], j, code});
           }
         }
-        // Nearest first: a row's touching pairs, then the vdW-only ones, then the rest, so the
-        // force loop's branches on them run in long predictable stretches.
+        // Nearest first (a fixed order: gap, then partner, then image); the pair pass's order
+        // sorts each block's pairs by kind and keeps this order within a kind.
         std::sort(found.begin(), found.end());
         for (const auto& [gap, j, code] : found) {
           part.partner.push_back(j);
