@@ -524,9 +524,10 @@ void Engine::compute_forces(double history_dt, double kick) {
               rolling_slip = splat(0.0);
       } dissipated;
       // Four vdW-only pairs: each lane rounds as model::vdw_force on one pair; only the live
-      // lanes are stored (and their kind).
+      // lanes are stored (and their kind). `torque_is_zero`: the pairs were apart or vdW-only at
+      // the last pass, so their torque slots already hold zero (pile +1-2%).
       const auto vdw_lanes = [&](const int (&pair_of)[kLanes], const int (&row_of)[kLanes], const LaneVec3& d,
-                                 const Lane4& dist2, const Mask4& live) __attribute__((always_inline)) {
+                                 const Lane4& dist2, const Mask4& live, bool torque_is_zero) __attribute__((always_inline)) {
         const Lane4 dist = sqrt_of(dist2);
         const Lane4 contact = lanes_of([&](int l) { return screen[pair_of[l]].contact; });
         const Lane4 req = lanes_of([&](int l) { return screen[pair_of[l]].req; });
@@ -538,7 +539,9 @@ void Engine::compute_forces(double history_dt, double kick) {
         for (int l = 0; l < kLanes; ++l) {
           if (!live[l]) continue;
           const Vec3 f = force_on_b.lane(l);
-          partner_load[pair_column[pair_of[l]]] = {f, Vec3::Zero()};
+          PartnerLoad& load = partner_load[pair_column[pair_of[l]]];
+          load.force = f;
+          if (!torque_is_zero) load.torque = Vec3::Zero();
           row_force[row_of[l]] -= f;
           kind[pair_of[l]] = 1;
         }
@@ -655,7 +658,7 @@ void Engine::compute_forces(double history_dt, double kick) {
         const Mask4 untouched_before = Mask4{kind[gr.pair_of[0]], kind[gr.pair_of[1]], kind[gr.pair_of[2]], kind[gr.pair_of[3]]} != 2;
         const Mask4 live = (gr.dist2 > (contact * contact) * (1.0 + 1e-14)) & (gr.dist2 <= reach2) &
                            untouched_before & (lane_index < lanes);
-        vdw_lanes(gr.pair_of, gr.row_of, gr.d, gr.dist2, live);
+        vdw_lanes(gr.pair_of, gr.row_of, gr.d, gr.dist2, live, true);  // live lanes did not touch before
         for (int l = 0; l < lanes; ++l)
           if (!live[l]) deferred[deferred_count++] = k0 + l;
       }
@@ -706,7 +709,7 @@ void Engine::compute_forces(double history_dt, double kick) {
       for (int k0 = 0; k0 < vdw_only; k0 += kLanes) {
         Group gr;
         const Mask4 live = queued_group(vdw_queue, k0, vdw_only, gr);
-        vdw_lanes(gr.pair_of, gr.row_of, gr.d, gr.dist2, live);
+        vdw_lanes(gr.pair_of, gr.row_of, gr.d, gr.dist2, live, false);
       }
       for (int k0 = 0; k0 < touching; k0 += kLanes) {
         Group gr;
