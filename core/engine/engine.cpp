@@ -59,6 +59,15 @@ FF_INLINE std::pair<int, int> sort_by_kind(const PassRecord* from, int count, Pa
   return {begins[1], begins[0]};
 }
 
+// What a pair is at squared distance dist2: 0 apart, 1 within the vdW range only, 2 touching
+// (reach2: the square of contact plus the vdW range; without adhesion reach2 = contact^2 and
+// nothing is within the range only). The one rule of the rebuild's sort and of the pass's
+// one-by-one classification.
+FF_INLINE std::uint8_t pair_kind(double dist2, double contact, double reach2, bool adhesion) {
+  if (dist2 > reach2 || (!adhesion && dist2 >= reach2)) return 0;
+  return touches(dist2, contact) ? 2 : 1;
+}
+
 std::uint64_t pair_key(std::int64_t a, std::int64_t b) {
   if (a > b) std::swap(a, b);
   return std::uint64_t(a) << 32 | std::uint64_t(b);
@@ -331,9 +340,7 @@ void Engine::rebuild_with(const HistoryMap& pair_history, const HistoryMap& wall
       pair_kind_[q] = has_history(list_.history[q]) ? 2 : 0;  // loads start at zero
       pass_pairs_[q] = {q, i, j, list_.image[q]};
       const double dist2 = (p.x[j] + list_.shift(q) - p.x[i]).squaredNorm();
-      kind_at_rebuild[q] = dist2 > pair_screen_[q].reach2 || (!laws_.adhesion && dist2 >= pair_screen_[q].reach2)
-                               ? 0
-                               : touches(dist2, contact) ? 2 : 1;
+      kind_at_rebuild[q] = pair_kind(dist2, contact, pair_screen_[q].reach2, laws_.adhesion);
     }
     if (!wall_history.empty())
       for (int s = list_.wall_begin[i]; s < list_.wall_begin[i + 1]; ++s) {
@@ -638,7 +645,7 @@ void Engine::compute_forces(double history_dt, double kick) {
         const int lanes = std::min(kLanes, seg.touching_end - k0);
         const Group gr = group_at(k0, lanes);
         const Lane4 contact = lanes_of([&](int l) { return screen[gr.pair_of[l]].contact; });
-        const Mask4 live = (gr.dist2 < (contact * contact) * (1.0 - 1e-14)) & (lane_index < lanes);
+        const Mask4 live = surely_touching(gr.dist2, contact) & (lane_index < lanes);
         touching_lanes(gr.pair_of, gr.row_of, gr.partner_of, gr.d, gr.dist2, live);
         for (int l = 0; l < lanes; ++l)
           if (!live[l]) deferred[deferred_count++] = k0 + l;
@@ -656,7 +663,7 @@ void Engine::compute_forces(double history_dt, double kick) {
         const Lane4 contact = lanes_of([&](int l) { return screen[gr.pair_of[l]].contact; });
         const Lane4 reach2 = lanes_of([&](int l) { return screen[gr.pair_of[l]].reach2; });
         const Mask4 untouched_before = Mask4{kind[gr.pair_of[0]], kind[gr.pair_of[1]], kind[gr.pair_of[2]], kind[gr.pair_of[3]]} != 2;
-        const Mask4 live = (gr.dist2 > (contact * contact) * (1.0 + 1e-14)) & (gr.dist2 <= reach2) &
+        const Mask4 live = surely_not_touching(gr.dist2, contact) & (gr.dist2 <= reach2) &
                            untouched_before & (lane_index < lanes);
         vdw_lanes(gr.pair_of, gr.row_of, gr.d, gr.dist2, live, true);  // live lanes did not touch before
         for (int l = 0; l < lanes; ++l)
@@ -674,13 +681,14 @@ void Engine::compute_forces(double history_dt, double kick) {
         // a touching contact's springs are released when it ends (only a touching contact can
         // hold any); an apart pair's load is already zero unless it was not apart before.
         // (One release before both branches: 2% slower on the spreading pile, 3 alternated runs.)
-        if (dist2 > s.reach2 || (!kA && dist2 >= s.reach2)) {
+        const std::uint8_t now = pair_kind(dist2, s.contact, s.reach2, kA);
+        if (now == 0) {
           if (before == 2 && has_history(pair_history[q])) pair_history[q] = model::ContactHistory{};
           if (before != 0) partner_load[pair_column[q]] = PartnerLoad{};
           kind[q] = 0;
           return;
         }
-        if (!touches(dist2, s.contact)) {
+        if (now == 1) {
           // within the vdW range only (kA): a central force, no springs, no torques; queued
           if (before == 2 && has_history(pair_history[q])) pair_history[q] = model::ContactHistory{};
           vdw_queue[vdw_only++] = {q, i, j, dist2, d.x(), d.y(), d.z()};

@@ -53,10 +53,17 @@ model::TimestepBound timestep_bound(const World& world, const model::Laws& laws)
 // decided from the square alone outside a band of relative width 1e-14 about contact^2, where
 // the rounded root cannot fall on the other side of `contact`, so the root is not on the
 // classification's critical path (the lanes take it four at a time).
+inline constexpr double kTouchBand = 1e-14;
+// Outside the band: a bool for one pair, a lane mask for four (the pair pass's segments).
+template <class R> FF_INLINE auto surely_touching(R dist2, R contact) {
+  return dist2 < (contact * contact) * (1.0 - kTouchBand);
+}
+template <class R> FF_INLINE auto surely_not_touching(R dist2, R contact) {
+  return dist2 > (contact * contact) * (1.0 + kTouchBand);
+}
 FF_INLINE bool touches(double dist2, double contact) {
-  const double square = contact * contact;
-  if (dist2 < square * (1.0 - 1e-14)) return true;
-  if (dist2 > square * (1.0 + 1e-14)) return false;
+  if (surely_touching(dist2, contact)) return true;
+  if (surely_not_touching(dist2, contact)) return false;
   return contact - std::sqrt(dist2) > 0.0;
 }
 
