@@ -70,7 +70,7 @@ struct Run {
   int threads = 0;
   double rate = 0.0;  // particle-steps per wall second
   std::int64_t rebuilds = 0;
-  double resorts_per_step = 0.0;  // blocks whose pass order was sorted again, per step
+  double moves_per_step = 0.0;  // pairs moved to another segment of the pass order, per step
   PassSeconds passes;
   PairShares shares;
 };
@@ -87,7 +87,7 @@ Run run_timed(const World& pile, const cases::SpreadingCase& c, int threads, int
   e.run(warmup);  // the springs the snapshot does not carry build up again
   const PassSeconds before = e.pass_seconds();
   const std::int64_t rebuilds = e.rebuilds();
-  const std::int64_t resorts = e.pass_order_resorts();
+  const std::int64_t moves = e.pass_order_moves();
   const auto t0 = std::chrono::steady_clock::now();
   e.run(steps);
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -95,7 +95,7 @@ Run run_timed(const World& pile, const cases::SpreadingCase& c, int threads, int
   r.threads = threads;
   r.rate = double(steps) * double(e.world().particles.size()) / s;
   r.rebuilds = e.rebuilds() - rebuilds;
-  r.resorts_per_step = double(e.pass_order_resorts() - resorts) / double(steps);
+  r.moves_per_step = double(e.pass_order_moves() - moves) / double(steps);
   const PassSeconds& after = e.pass_seconds();
   r.passes = {after.drift - before.drift, after.rebuild - before.rebuild, after.pairs - before.pairs,
               after.gather - before.gather};
@@ -209,11 +209,11 @@ int main(int argc, char** argv) {
               static_cast<long long>(fines), cases::engine_options(c.common, bound).dt, steps, warmup,
               prov["code_version"].get<std::string>().c_str(), prov["build_type"].get<std::string>().c_str());
   if (cpu >= 0) std::printf("one-thread runs pinned to cpu %d\n", cpu);
-  std::printf("  %-8s %12s %9s %9s %8s %8s %8s %8s  %s\n", "threads", "p-steps/s", "rebuilds", "re-sorts", "drift",
-              "rebuild", "pairs", "gather", "(re-sorts: blocks per step; seconds per pass; x of 1 thread)");
+  std::printf("  %-8s %12s %9s %9s %8s %8s %8s %8s  %s\n", "threads", "p-steps/s", "rebuilds", "moves", "drift",
+              "rebuild", "pairs", "gather", "(moves: pairs per step; seconds per pass; x of 1 thread)");
   for (const Run& r : runs) {
     std::printf("  %-8d %12.3e %9lld %9.2f %8.3f %8.3f %8.3f %8.3f", r.threads, r.rate,
-                static_cast<long long>(r.rebuilds), r.resorts_per_step, r.passes.drift, r.passes.rebuild, r.passes.pairs, r.passes.gather);
+                static_cast<long long>(r.rebuilds), r.moves_per_step, r.passes.drift, r.passes.rebuild, r.passes.pairs, r.passes.gather);
     if (r.threads != 1)
       for (const Run& one : runs)
         if (one.threads == 1) {

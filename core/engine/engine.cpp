@@ -16,9 +16,6 @@ namespace ff {
 namespace {
 
 constexpr int kBlock = 128;  // rows per work unit; fixed, so sums never depend on threads
-// A block re-sorts its pass order when more of its pairs than this lie outside their segment
-// (pile: 8 and 32 gave the same speed, 1.314 and 1.312e7 particle-steps/s).
-constexpr int kMisplacedLimit = 8;
 constexpr int kSlabsPerCell = 2;  // slabs of the particle order per search cell (rebuild_with)
 
 std::uint64_t spread_bits(std::uint64_t v) {
@@ -47,7 +44,7 @@ int thread_cut_axis(const CellGrid& grid) {
 
 // `count` pass records from `from` into `to`, touching first, then vdW-only, then apart (kinds
 // 2, 1, 0 by `kind_of`), each kind in the order it had; returns where the vdW-only and the apart
-// ones begin. The one ordering of the rebuild and of a pass that re-sorts.
+// ones begin. The rebuild's ordering.
 template <class PassRecord, class KindOf>
 FF_INLINE std::pair<int, int> sort_by_kind(const PassRecord* from, int count, PassRecord* to, KindOf kind_of) {
   int k = 0, begins[3] = {0, 0, 0};
@@ -427,9 +424,9 @@ void Engine::prepare_batches() {
   for (TouchingBatch& batch : batches_) batch.reserve(block_pairs_);
 }
 
-std::int64_t Engine::pass_order_resorts() const {
+std::int64_t Engine::pass_order_moves() const {
   std::int64_t total = 0;
-  for (const TouchingBatch& batch : batches_) total += batch.resorts;
+  for (const TouchingBatch& batch : batches_) total += batch.moves;
   return total;
 }
 
@@ -438,7 +435,6 @@ void Engine::TouchingBatch::reserve(std::size_t pairs) {
   touching.resize(pairs);
   vdw_only.resize(pairs);
   deferred.resize(pairs);
-  scratch.resize(pairs);
 }
 
 // Runtime dispatch: an AVX-512 (x86-64-v4) or AVX2 (x86-64-v3) clone where the CPU has it, the
@@ -671,7 +667,7 @@ void Engine::compute_forces(double history_dt, double kick) {
       }
       // 3. One by one, with the branches on the kind: the deferred pairs, then the apart segment.
       int touching = 0, vdw_only = 0;
-      const auto classify = [&](int k) __attribute__((always_inline)) {
+      const auto classify = [&](int k) __attribute__((always_inline)) -> std::uint8_t {
         const PassPair& pp = pass[k];
         const int q = pp.pair, i = pp.row, j = pp.partner;
         const Vec3 d = x[j] + list.shifts[pp.image] - x[i];
@@ -686,19 +682,21 @@ void Engine::compute_forces(double history_dt, double kick) {
           if (before == 2 && has_history(pair_history[q])) pair_history[q] = model::ContactHistory{};
           if (before != 0) partner_load[pair_column[q]] = PartnerLoad{};
           kind[q] = 0;
-          return;
+          return 0;
         }
         if (now == 1) {
           // within the vdW range only (kA): a central force, no springs, no torques; queued
           if (before == 2 && has_history(pair_history[q])) pair_history[q] = model::ContactHistory{};
           vdw_queue[vdw_only++] = {q, i, j, dist2, d.x(), d.y(), d.z()};
-          return;
+          return 1;
         }
         touching_queue[touching++] = {q, i, j, dist2, d.x(), d.y(), d.z()};
+        return 2;
       };
       for (int e = 0; e < deferred_count; ++e) classify(deferred[e]);
-      const int queued_before_apart = touching + vdw_only;
-      for (int k = seg.vdw_end; k < seg.end; ++k) classify(k);
+      // (an apart pair that is apart no longer joins the deferred ones: it changes segment too)
+      for (int k = seg.vdw_end; k < seg.end; ++k)
+        if (classify(k) != 0) deferred[deferred_count++] = k;
       // 4. The queued pairs, four at a time: vdW-only, then touching.
       const auto queued_group = [&](const QueuedPair* queue, int k0, int count, Group& gr) __attribute__((always_inline)) {
         const int lanes = std::min(kLanes, count - k0);
@@ -724,20 +722,33 @@ void Engine::compute_forces(double history_dt, double kick) {
         const Mask4 live = queued_group(touching_queue, k0, touching, gr);
         touching_lanes(gr.pair_of, gr.row_of, gr.partner_of, gr.d, gr.dist2, live);
       }
-      // 5. Once enough of the block's pairs lie outside their segment, its pass order is sorted
-      // again by the kinds of this pass. (Most changes of kind are brief: kept exact, the pile
-      // would re-sort every block at every step.)
-      const int misplaced = deferred_count + (touching + vdw_only - queued_before_apart);
-      if (misplaced > kMisplacedLimit) {
-        PassPair* const scratch = batch.scratch.data();
-        const int count = seg.end - seg.begin;
-        std::copy(pass + seg.begin, pass + seg.end, scratch);
-        const auto [vdw_begin, apart_begin] =
-            sort_by_kind(scratch, count, pass + seg.begin, [&](const PassPair& pair) { return kind[pair.pair]; });
-        seg.touching_end = seg.begin + vdw_begin;
-        seg.vdw_end = seg.begin + apart_begin;
-        ++batch.resorts;
-      }
+      // 5. Each deferred pair whose kind has changed moves to its kind's segment, one segment
+      // boundary at a time (swapped with the pair at the boundary, which stays in its own
+      // segment), so the segments hold the kinds of this pass again and the next pass defers only
+      // the pairs that change then. The moves follow the deferred list's order, which depends on
+      // the block alone; a swap that moves a deferred pair not yet handled updates its position.
+      const auto swap_positions = [&](int a, int b) __attribute__((always_inline)) {
+        std::swap(pass[a], pass[b]);
+        for (int e = 0; e < deferred_count; ++e)
+          deferred[e] = deferred[e] == a ? b : deferred[e] == b ? a : deferred[e];
+      };
+      for (int e = 0; e < deferred_count; ++e)
+        for (;;) {
+          const int k = deferred[e];
+          const int now = kind[pass[k].pair];
+          const int segment = k < seg.touching_end ? 2 : k < seg.vdw_end ? 1 : 0;
+          if (now == segment) break;
+          if (segment == 2) {  // to the front of the vdW-only segment
+            swap_positions(k, --seg.touching_end);
+          } else if (segment == 1 && now == 2) {  // to the end of the touching segment
+            swap_positions(k, seg.touching_end++);
+          } else if (segment == 1) {  // to the front of the apart segment
+            swap_positions(k, --seg.vdw_end);
+          } else {  // to the end of the vdW-only segment
+            swap_positions(k, seg.vdw_end++);
+          }
+          ++batch.moves;
+        }
       if constexpr (kE) {
         const auto total = [](const Lane4& a) __attribute__((always_inline)) { return (a[0] + a[1]) + (a[2] + a[3]); };
         tally.normal_dashpot = total(dissipated.normal_dashpot);

@@ -100,9 +100,9 @@ class Engine {
   void walls_changed() { rebuild_pending_ = true; }
   // True when the last step rebuilt the neighbour list: the moments a checkpoint is exact.
   bool rebuilt_last_step() const { return last_rebuild_step_ == steps_; }
-  // How many times a block's pass order has been sorted again between rebuilds (the same at any
-  // thread count).
-  std::int64_t pass_order_resorts() const;
+  // How many times a pair has moved from one segment of its block's pass order to the next
+  // between rebuilds (the same at any thread count).
+  std::int64_t pass_order_moves() const;
   EngineCheckpoint checkpoint() const;
   const PassSeconds& pass_seconds() const { return pass_seconds_; }
 
@@ -148,10 +148,10 @@ class Engine {
   std::vector<PairScreen> pair_screen_;
   std::vector<std::uint16_t> pair_mix_index_;
   // The pair pass's order: each block's pairs in three segments by kind (touching, vdW-only,
-  // apart), as sorted at the rebuild or at the block's last re-sort, each pair with its row,
-  // partner and image. The first two segments are evaluated four at a time without a
-  // classification of their own; a pair whose kind has changed is deferred to the one-by-one
-  // classification.
+  // apart), as sorted at the rebuild and kept by moving each pair whose kind changes to its
+  // kind's segment, each pair with its row, partner and image. The first two segments are
+  // evaluated four at a time without a classification of their own; a pair whose kind has
+  // changed is deferred to the one-by-one classification.
   struct PassPair {
     int pair, row, partner, image;
   };
@@ -177,8 +177,7 @@ class Engine {
   struct TouchingBatch {
     std::vector<QueuedPair> touching, vdw_only;
     std::vector<int> deferred;        // pass positions whose pair is not of its segment's kind
-    std::vector<PassPair> scratch;    // a block's pass order while it is re-sorted
-    std::int64_t resorts = 0;         // blocks this thread re-sorted
+    std::int64_t moves = 0;           // pairs this thread moved to another segment
     void reserve(std::size_t pairs);
   };
   std::vector<TouchingBatch> batches_;  // one per thread

@@ -53,7 +53,7 @@ struct RunResult {
   std::vector<Vec3> x, v, w;
   EnergyLedger energy;
   std::int64_t rebuilds;
-  std::int64_t resorts;  // blocks whose pass order was sorted again between rebuilds
+  std::int64_t moves;  // pairs moved from one segment of the pass order to another
   int loaded_contacts;  // pairs and wall contacts holding a shear spring at the end
 };
 
@@ -77,7 +77,7 @@ RunResult run(const World& world, int threads, int steps, bool time_passes = fal
   }
   r.energy = e.energy();
   r.rebuilds = e.rebuilds();
-  r.resorts = e.pass_order_resorts();
+  r.moves = e.pass_order_moves();
   r.loaded_contacts = 0;
   for (const auto& h : e.neighbours().history) r.loaded_contacts += h.shear.squaredNorm() > 0.0;
   for (const auto& h : e.neighbours().wall_history) r.loaded_contacts += h.shear.squaredNorm() > 0.0;
@@ -94,10 +94,10 @@ TEST(Determinism, OneAndTwoThreadsGiveBitIdenticalStates) {
   omp_set_num_threads(before);
 
   // The run must have done something worth comparing: many list rebuilds (so re-sorting and
-  // history carry-over are exercised), pass orders sorted again between them, loaded contacts,
+  // history carry-over are exercised), pairs moved between pass-order segments, loaded contacts,
   // and real dissipation.
   EXPECT_GT(one.rebuilds, 50);
-  EXPECT_GT(one.resorts, 0);
+  EXPECT_GT(one.moves, 0);
   EXPECT_GT(one.loaded_contacts, 10);
   EXPECT_GT(one.energy.dissipated_normal_dashpot, 0.0);
   EXPECT_GT(one.energy.dissipated_sliding, 0.0);
@@ -114,7 +114,7 @@ TEST(Determinism, OneAndTwoThreadsGiveBitIdenticalStates) {
   }
   EXPECT_EQ(mismatched, 0) << "particles with a different state at 2 threads";
   EXPECT_EQ(one.rebuilds, two.rebuilds);
-  EXPECT_EQ(one.resorts, two.resorts);
+  EXPECT_EQ(one.moves, two.moves);
   EXPECT_EQ(one.loaded_contacts, two.loaded_contacts);
   // the ledger is summed in a fixed order too
   EXPECT_EQ(one.energy.dissipated_normal_dashpot, two.energy.dissipated_normal_dashpot);
