@@ -176,7 +176,7 @@ class Engine {
   // (model/lanes.hpp) after the segments.
   struct TouchingBatch {
     std::vector<QueuedPair> touching, vdw_only;
-    std::vector<int> deferred;        // pass positions whose pair is not of its segment's kind
+    std::vector<int> deferred;        // pass positions whose pair may have left its segment's kind (then moved)
     std::int64_t moves = 0;           // pairs this thread moved to another segment
     void reserve(std::size_t pairs);
   };
