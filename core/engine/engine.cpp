@@ -430,6 +430,16 @@ std::int64_t Engine::pass_order_moves() const {
   return total;
 }
 
+std::int64_t Engine::pairs_outside_their_segment() const {
+  std::int64_t count = 0;
+  for (const BlockSegments& seg : block_segments_)
+    for (int k = seg.begin; k < seg.end; ++k) {
+      const int segment = k < seg.touching_end ? 2 : k < seg.vdw_end ? 1 : 0;
+      count += pair_kind_[pass_pairs_[k].pair] != segment;
+    }
+  return count;
+}
+
 void Engine::TouchingBatch::reserve(std::size_t pairs) {
   if (touching.size() >= pairs) return;
   touching.resize(pairs);

@@ -103,6 +103,10 @@ class Engine {
   // How many times a pair has moved from one segment of its block's pass order to the next
   // between rebuilds (the same at any thread count).
   std::int64_t pass_order_moves() const;
+  // Pairs whose kind at the last pass is not that of the pass-order segment they are in: zero
+  // after every step, since the moves keep the segments exact (a check for tests; walks every
+  // pair).
+  std::int64_t pairs_outside_their_segment() const;
   EngineCheckpoint checkpoint() const;
   const PassSeconds& pass_seconds() const { return pass_seconds_; }
 

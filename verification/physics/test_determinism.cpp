@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <omp.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <string>
@@ -54,6 +55,7 @@ struct RunResult {
   EnergyLedger energy;
   std::int64_t rebuilds;
   std::int64_t moves;  // pairs moved from one segment of the pass order to another
+  std::int64_t most_outside_segments;  // pairs outside their kind's segment, most at any checked step
   int loaded_contacts;  // pairs and wall contacts holding a shear spring at the end
 };
 
@@ -65,8 +67,12 @@ RunResult run(const World& world, int threads, int steps, bool time_passes = fal
   opt.dt = 0.2 * timestep_bound(world, laws).dt_critical;
   opt.time_passes = time_passes;
   Engine e(world, laws, opt);
-  e.run(steps);
   RunResult r;
+  r.most_outside_segments = e.pairs_outside_their_segment();
+  for (int s = 0; s < steps; ++s) {
+    e.step();
+    if (s % 25 == 0) r.most_outside_segments = std::max(r.most_outside_segments, e.pairs_outside_their_segment());
+  }
   const Particles& p = e.world().particles;
   for (std::int64_t id : world.particles.id) {
     const int i = e.index_of(id);
@@ -98,6 +104,9 @@ TEST(Determinism, OneAndTwoThreadsGiveBitIdenticalStates) {
   // and real dissipation.
   EXPECT_GT(one.rebuilds, 50);
   EXPECT_GT(one.moves, 0);
+  // the moves leave every pair in its kind's segment after each pass, at any thread count
+  EXPECT_EQ(one.most_outside_segments, 0);
+  EXPECT_EQ(two.most_outside_segments, 0);
   EXPECT_GT(one.loaded_contacts, 10);
   EXPECT_GT(one.energy.dissipated_normal_dashpot, 0.0);
   EXPECT_GT(one.energy.dissipated_sliding, 0.0);
