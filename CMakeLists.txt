@@ -74,6 +74,15 @@ add_library(fineflow_core
   core/metrics/adhesion.cpp
   core/metrics/run_metrics.cpp
 )
+# The force kernel's AVX-512 clone writes its lane structs 256 bits at a time; GCC's default is
+# to copy such structs 512 bits at a time, and a 512-bit load of two fresh 256-bit stores stalls
+# (no store forwarding). Copies and stores capped at 256 bits: spreading pile +9% on one core
+# (docs/architecture.md). The same instructions otherwise, so the same numbers.
+include(CheckCXXCompilerFlag)
+check_cxx_compiler_flag("-mmove-max=256 -mstore-max=256" FINEFLOW_HAS_MOVE_MAX)
+if(FINEFLOW_HAS_MOVE_MAX)
+  set_source_files_properties(core/engine/engine.cpp PROPERTIES COMPILE_OPTIONS "-mmove-max=256;-mstore-max=256")
+endif()
 add_dependencies(fineflow_core fineflow_version)
 target_include_directories(fineflow_core PRIVATE ${FINEFLOW_GENERATED})
 target_include_directories(fineflow_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
