@@ -772,25 +772,36 @@ void Engine::compute_forces(double history_dt, double kick) {
 
 #pragma omp barrier
     if (timed && omp_get_thread_num() == 0) pairs_done = seconds_now();
+    // Raw pointers here too: through the vectors, every store of the loop made the compiler
+    // reload their data pointers.
+    const double* const mass = p.mass.data();
+    const double* const inv_mass = p.inv_mass.data();
+    const double* const inv_inertia = p.inv_inertia.data();
+    const int* const column_begin = list.column_begin.data();
+    const int* const wall_begin = list.wall_begin.data();
+    Vec3* const force = p.f.data();
+    Vec3* const torque = p.t.data();
+    Vec3* const velocity = p.v.data();
+    Vec3* const spin = p.w.data();
     for (int b = gather_begin; b < gather_end; ++b) {
       const double block_started = measure ? seconds_now() : 0.0;
       EnergyTally tally;
       const int end = std::min(n, (b + 1) * kBlock);
       for (int k = b * kBlock; k < end; ++k) {
-        Vec3 f = p.mass[k] * gravity + row_force_[k];
-        Vec3 t = row_torque_[k];
-        for (int c = list.column_begin[k]; c < list.column_begin[k + 1]; ++c) {
-          const PartnerLoad& load = partner_load_[c];
+        Vec3 f = mass[k] * gravity + row_force[k];
+        Vec3 t = row_torque[k];
+        for (int c = column_begin[k]; c < column_begin[k + 1]; ++c) {
+          const PartnerLoad& load = partner_load[c];
           f += load.force;
           t += load.torque;
         }
-        const double rk = p.radius[k];
-        for (int s = list.wall_begin[k]; s < list.wall_begin[k + 1]; ++s) {
+        const double rk = radius[k];
+        for (int s = wall_begin[k]; s < wall_begin[k + 1]; ++s) {
           const Wall& wall = world_.walls[list.wall_index[s]];
           Vec3 nrm;
           double dist = 0.0;
           const bool adhesive = kA && wall.adhesion;
-          if (!wall.active || !wall.surface_distance(p.x[k], t_now, nrm, dist) ||
+          if (!wall.active || !wall.surface_distance(x[k], t_now, nrm, dist) ||
               dist > rk + (adhesive ? model::vdw_range(rk) : 0.0) ||
               (!adhesive && dist >= rk)) {
             wall_history[s] = model::ContactHistory{};
@@ -801,7 +812,7 @@ void Engine::compute_forces(double history_dt, double kick) {
           model::ContactCoefficients c;
           double lever = rk;
           if (overlap > 0.0) {
-            c = model::wall_coefficients(mix, rk, p.mass[k]);
+            c = model::wall_coefficients(mix, rk, mass[k]);
             lever -= 0.5 * overlap;
           } else {
             c.req = rk;
@@ -812,8 +823,8 @@ void Engine::compute_forces(double history_dt, double kick) {
           model::ContactGeometry g;
           g.n = nrm;
           g.overlap = overlap;
-          g.v_contact = p.v[k] - lever * p.w[k].cross(nrm) - v_wall;
-          g.w_relative = -p.w[k];
+          g.v_contact = velocity[k] - lever * spin[k].cross(nrm) - v_wall;
+          g.w_relative = -spin[k];
           const model::ContactForces out =
               adhesive ? model::evaluate_contact<kN, kT, kR, kA, kC>(c, g, wall_history[s], history_dt)
                        : model::evaluate_contact<kN, kT, kR, false, kC>(c, g, wall_history[s], history_dt);
@@ -824,10 +835,10 @@ void Engine::compute_forces(double history_dt, double kick) {
             tally.wall_work += out.force_on_b.dot(v_wall) * history_dt;
           }
         }
-        p.f[k] = f;
-        p.t[k] = t;
-        p.v[k] += kick * p.inv_mass[k] * f;  // the closing half kick of velocity Verlet
-        p.w[k] += kick * p.inv_inertia[k] * t;
+        force[k] = f;
+        torque[k] = t;
+        velocity[k] += kick * inv_mass[k] * f;  // the closing half kick of velocity Verlet
+        spin[k] += kick * inv_inertia[k] * t;
       }
       if constexpr (kE) block_tally_[blocks + b] = tally;
       if (measure) gather_cost_now[b] = seconds_now() - block_started;
@@ -895,14 +906,23 @@ void Engine::step() {
     // particles the other thread read in the pair pass cost their owner a cache line's return.
     const auto [block_begin, block_end] =
         share(block_costs_.drift_before, omp_get_thread_num(), omp_get_num_threads());
+    // raw pointers, as in the gather
+    Vec3* const x = p.x.data();
+    Vec3* const v = p.v.data();
+    Vec3* const w = p.w.data();
+    const Vec3* const f = p.f.data();
+    const Vec3* const t = p.t.data();
+    const double* const inv_mass = p.inv_mass.data();
+    const double* const inv_inertia = p.inv_inertia.data();
+    const Vec3* const reference_x = reference_x_.data();
     for (int b = block_begin; b < block_end; ++b) {
       const double block_started = measure ? seconds_now() : 0.0;
       const int end = std::min(n, (b + 1) * kBlock);
       for (int i = b * kBlock; i < end; ++i) {
-        p.v[i] += half * p.inv_mass[i] * p.f[i];
-        p.w[i] += half * p.inv_inertia[i] * p.t[i];
-        p.x[i] += dt * p.v[i];
-        max_d2 = std::max(max_d2, (p.x[i] - reference_x_[i]).squaredNorm());
+        v[i] += half * inv_mass[i] * f[i];
+        w[i] += half * inv_inertia[i] * t[i];
+        x[i] += dt * v[i];
+        max_d2 = std::max(max_d2, (x[i] - reference_x[i]).squaredNorm());
       }
       if (measure) drift_cost_now[b] = seconds_now() - block_started;
     }
