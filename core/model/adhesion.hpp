@@ -9,13 +9,17 @@ template <class R> FF_INLINE R vdw_range(R req) { return 0.25 * req; }
 
 // Eq. 8 with the linear ramp below z0 (Figure 3): attractive magnitude at surface gap z;
 // zero in overlap (z <= 0) and beyond zmax. R: double, or Lane4 for four pairs at once (both
-// branches are computed and one selected, lane by lane, as the scalar branches would round).
+// branches' operands are computed and one selected, lane by lane, as the scalar branches would
+// round). The ramp A Req z / (6 z0^3) and the tail A Req / (6 z^2) share one division: the
+// lanes compute both, and a division costs more than the products (vdW-only pairs are over half
+// of a pile's).
 template <class R>
 FF_INLINE R vdw_force(R hamaker, R req, R z0, R gap) {
   const auto in_range = (gap > 0.0) & (gap <= vdw_range(req));
-  const R ramp = hamaker * req / (6.0 * z0 * z0) * (gap / z0);
-  const R tail = hamaker * req / (6.0 * gap * gap);
-  return select(in_range, select(gap <= z0, ramp, tail), constant<R>(0.0));
+  const auto on_ramp = gap <= z0;
+  const R numerator = hamaker * req * select(on_ramp, gap, constant<R>(1.0));
+  const R denominator = select(on_ramp, 6.0 * z0 * z0 * z0, 6.0 * gap * gap);
+  return select(in_range, numerator / denominator, constant<R>(0.0));
 }
 // Eq. 11, 21: depth of the well, E = A Req/(12 z0) + A Req/6 (1/z0 - 1/zmax).
 FF_INLINE double vdw_well_depth(double hamaker, double req, double z0) {

@@ -235,7 +235,7 @@ void expect_vdw_lanes_match_the_law(int level) {
     // Eq. 8 with the ramp, written out with branches
     const double z = gap[k], zmax = 0.25 * req[k];
     const double expected = z <= 0.0 || z > zmax ? 0.0
-                            : z <= z0[k]         ? a[k] * req[k] / (6.0 * z0[k] * z0[k]) * (z / z0[k])
+                            : z <= z0[k]         ? a[k] * req[k] * z / (6.0 * z0[k] * z0[k] * z0[k])
                                                  : a[k] * req[k] / (6.0 * z * z);
     ++regime[z <= 0.0 ? 0 : z > zmax ? 3 : z <= z0[k] ? 1 : 2];
     EXPECT_TRUE(same_bits(got[k], expected)) << "pair " << k << ": gap " << z;
