@@ -58,11 +58,12 @@ FF_INLINE std::pair<int, int> sort_by_kind(const PassRecord* from, int count, Pa
 
 // What a pair is at squared distance dist2: 0 apart, 1 within the vdW range only, 2 touching
 // (reach2: the square of contact plus the vdW range; without adhesion reach2 = contact^2 and
-// nothing is within the range only). The one rule of the rebuild's sort and of the pass's
-// one-by-one classification.
+// nothing is within the range only: a pair just inside contact^2 whose root says it does not
+// touch is apart, as the one-contact law has it, not a vdW pair at a zero gap). The one rule of
+// the rebuild's sort and of the pass's one-by-one classification.
 FF_INLINE std::uint8_t pair_kind(double dist2, double contact, double reach2, bool adhesion) {
   if (dist2 > reach2 || (!adhesion && dist2 >= reach2)) return 0;
-  return touches(dist2, contact) ? 2 : 1;
+  return touches(dist2, contact) ? 2 : adhesion ? 1 : 0;
 }
 
 std::uint64_t pair_key(std::int64_t a, std::int64_t b) {
@@ -658,7 +659,7 @@ void Engine::compute_forces(double history_dt, double kick) {
       }
       // 2. The vdW-only segment, likewise; a lane that touched at the last pass is deferred too,
       // since its springs must be released.
-      // (Without adhesion the segment holds only pairs within that band: all deferred.)
+      // (Without adhesion the segment is empty: no pair is of kind 1.)
       for (int k0 = seg.touching_end; k0 < seg.vdw_end; k0 += kLanes) {
         const int lanes = std::min(kLanes, seg.vdw_end - k0);
         if constexpr (!kA) {
