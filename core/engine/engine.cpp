@@ -57,12 +57,12 @@ FF_INLINE std::pair<int, int> sort_by_kind(const PassRecord* from, int count, Pa
 }
 
 // What a pair is at squared distance dist2: 0 apart, 1 within the vdW range only, 2 touching
-// (reach2: the square of contact plus the vdW range; without adhesion reach2 = contact^2 and
-// nothing is within the range only: a pair just inside contact^2 whose root says it does not
-// touch is apart, as the one-contact law has it, not a vdW pair at a zero gap). The one rule of
-// the rebuild's sort and of the pass's one-by-one classification.
+// (reach2: the square of contact plus the vdW range). Without adhesion a pair that does not touch
+// is apart, as the one-contact law has it, even just inside contact^2 (reach2 then), where the
+// root is the contact distance itself and the gap zero. The one rule of the rebuild's sort and
+// of the pass's one-by-one classification.
 FF_INLINE std::uint8_t pair_kind(double dist2, double contact, double reach2, bool adhesion) {
-  if (dist2 > reach2 || (!adhesion && dist2 >= reach2)) return 0;
+  if (dist2 > reach2) return 0;
   return touches(dist2, contact) ? 2 : adhesion ? 1 : 0;
 }
 
