@@ -4,9 +4,11 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <numeric>
 #include <sstream>
 #include <stdexcept>
+#include <type_traits>
 #include <unordered_map>
 
 #include <omp.h>
@@ -192,7 +194,7 @@ void Engine::setup() {
   if (const char* law = model::viscel_conflict(laws_))
     throw std::invalid_argument(std::string("model.") + law + ": " + model::kViscelRule);
   if (species_count_ == 0) throw std::invalid_argument("species: at least one species is required");
-  if (species_count_ > 255)  // pair_mix_index_ holds species x species in 16 bits
+  if (species_count_ > 255)  // the slots hold species x species in 16 bits
     throw std::invalid_argument("species: at most 255 species are supported, got " + std::to_string(species_count_));
   for (std::size_t i = 0; i < p.size(); ++i) {
     if (p.species[i] < 0 || p.species[i] >= species_count_)
@@ -275,16 +277,38 @@ void Engine::rebuild() {
 
 void Engine::collect_history(HistoryMap& pair_history, HistoryMap& wall_history) const {
   const Particles& p = world_.particles;
+  for (int k = 0; k < int(pass_pairs_.size()); ++k) {
+    const model::ContactHistory h = slots_.history(k);
+    if (has_history(h)) {
+      const std::int64_t a = p.id[pass_pairs_[k].row], b = p.id[pass_pairs_[k].partner];
+      pair_history[pair_key(a, b)] = oriented_by_id(h, a, b);
+    }
+  }
   for (int i = 0; i < int(list_.row_begin.size()) - 1; ++i) {
-    for (int q = list_.row_begin[i]; q < list_.row_begin[i + 1]; ++q)
-      if (has_history(list_.history[q]))
-        pair_history[pair_key(p.id[i], p.id[list_.partner[q]])] =
-            oriented_by_id(list_.history[q], p.id[i], p.id[list_.partner[q]]);
     for (int s = list_.wall_begin[i]; s < list_.wall_begin[i + 1]; ++s)
       if (has_history(list_.wall_history[s]))
         wall_history[std::uint64_t(p.id[i]) << 16 | std::uint64_t(list_.wall_index[s])] =
             list_.wall_history[s];
   }
+}
+
+std::vector<model::ContactHistory> Engine::pair_histories() const {
+  std::vector<model::ContactHistory> h(pass_pairs_.size());
+  for (int k = 0; k < int(pass_pairs_.size()); ++k) h[pass_pairs_[k].pair] = slots_.history(k);
+  return h;
+}
+
+void Engine::PassSlots::resize(std::size_t slots) {
+  const std::size_t padded = slots + kLanes;
+  for (auto* a : {&contact, &reach2, &req, &kn, &eta_n, &shear[0], &shear[1], &shear[2], &rolling[0], &rolling[1], &rolling[2]})
+    a->assign(padded, 0.0);
+  column.assign(padded, 0);
+  mix.assign(padded, 0);
+  kind.assign(padded, 0);
+}
+
+model::ContactHistory Engine::PassSlots::history(int k) const {
+  return {Vec3(shear[0][k], shear[1][k], shear[2][k]), Vec3(rolling[0][k], rolling[1][k], rolling[2][k])};
 }
 
 void Engine::rebuild_with(const HistoryMap& pair_history, const HistoryMap& wall_history) {
@@ -312,10 +336,11 @@ void Engine::rebuild_with(const HistoryMap& pair_history, const HistoryMap& wall
   list_.build(p, world_.box, world_.walls, world_.time, laws_, options_.skin);
   const std::size_t pairs = list_.pair_count();
   list_.constants.resize(pairs);
-  pair_screen_.resize(pairs);
-  pair_mix_index_.resize(pairs);
-  pair_kind_.resize(pairs);
   pass_pairs_.resize(pairs);
+  // in list order, until the pass order is known
+  std::vector<model::ContactHistory> history_of_pair(pairs);
+  std::vector<double> reach2_of_pair(pairs);
+  std::vector<std::uint16_t> mix_of_pair(pairs);
   std::vector<std::uint8_t> kind_at_rebuild(pairs);
   const int n = int(p.size());
   // Every row writes only its own pairs (and the maps are only read), so rows run in parallel.
@@ -325,7 +350,7 @@ void Engine::rebuild_with(const HistoryMap& pair_history, const HistoryMap& wall
       const int j = list_.partner[q];
       if (!pair_history.empty()) {
         const auto it = pair_history.find(pair_key(p.id[i], p.id[j]));
-        if (it != pair_history.end()) list_.history[q] = oriented_by_id(it->second, p.id[i], p.id[j]);
+        if (it != pair_history.end()) history_of_pair[q] = oriented_by_id(it->second, p.id[i], p.id[j]);
       }
       const int mix = p.species[i] * species_count_ + p.species[j];
       const model::PairConstants k =
@@ -333,12 +358,11 @@ void Engine::rebuild_with(const HistoryMap& pair_history, const HistoryMap& wall
       list_.constants[q] = k;
       const double contact = p.radius[i] + p.radius[j];
       const double reach = contact + model::interaction_range(laws_, k.req);
-      pair_screen_[q] = {contact, reach * reach, k.req};
-      pair_mix_index_[q] = std::uint16_t(mix);
-      pair_kind_[q] = has_history(list_.history[q]) ? 2 : 0;  // loads start at zero
+      reach2_of_pair[q] = reach * reach;
+      mix_of_pair[q] = std::uint16_t(mix);
       pass_pairs_[q] = {q, i, j, list_.image[q]};
       const double dist2 = (p.x[j] + list_.shift(q) - p.x[i]).squaredNorm();
-      kind_at_rebuild[q] = pair_kind(dist2, contact, pair_screen_[q].reach2, laws_.adhesion);
+      kind_at_rebuild[q] = pair_kind(dist2, contact, reach2_of_pair[q], laws_.adhesion);
     }
     if (!wall_history.empty())
       for (int s = list_.wall_begin[i]; s < list_.wall_begin[i + 1]; ++s) {
@@ -362,6 +386,25 @@ void Engine::rebuild_with(const HistoryMap& pair_history, const HistoryMap& wall
           [&](const PassPair& pair) { return kind_at_rebuild[pair.pair]; });
       block_segments_[b] = {first, first + vdw_begin, first + apart_begin, last};
     }
+  }
+  slots_.resize(pairs);
+#pragma omp parallel for schedule(static) if (pairs > 4096)
+  for (int k = 0; k < int(pairs); ++k) {
+    const PassPair& pp = pass_pairs_[k];
+    const int q = pp.pair;
+    slots_.contact[k] = p.radius[pp.row] + p.radius[pp.partner];
+    slots_.reach2[k] = reach2_of_pair[q];
+    slots_.req[k] = list_.constants[q].req;
+    slots_.kn[k] = list_.constants[q].kn;
+    slots_.eta_n[k] = list_.constants[q].eta_n;
+    const model::ContactHistory& h = history_of_pair[q];
+    for (int c = 0; c < 3; ++c) {
+      slots_.shear[c][k] = h.shear[c];
+      slots_.rolling[c][k] = h.rolling[c];
+    }
+    slots_.column[k] = list_.pair_column[q];
+    slots_.mix[k] = mix_of_pair[q];
+    slots_.kind[k] = has_history(h) ? 2 : 0;  // loads start at zero
   }
   std::vector<double> rows_plus_pairs(blocks);
   block_pairs_ = 0;
@@ -436,7 +479,7 @@ std::int64_t Engine::pairs_outside_their_segment() const {
   for (const BlockSegments& seg : block_segments_)
     for (int k = seg.begin; k < seg.end; ++k) {
       const int segment = k < seg.touching_end ? 2 : k < seg.vdw_end ? 1 : 0;
-      count += pair_kind_[pass_pairs_[k].pair] != segment;
+      count += slots_.kind[k] != segment;
     }
   return count;
 }
@@ -465,7 +508,6 @@ void Engine::compute_forces(double history_dt, double kick) {
   const int wall_materials = int(world_.wall_materials.size());
   if constexpr (kE) block_tally_.assign(2 * blocks, EnergyTally{});
   if (int(batches_.size()) < omp_get_max_threads()) prepare_batches();
-  auto& history = list_.history;
   auto& wall_history = list_.wall_history;
   const bool timed = options_.time_passes;
   double pairs_done = 0.0;
@@ -498,14 +540,19 @@ void Engine::compute_forces(double history_dt, double kick) {
     const double* const radius = p.radius.data();
     PassPair* const pass = pass_pairs_.data();
     BlockSegments* const segments = block_segments_.data();
-    const model::PairConstants* const pair_constants = list.constants.data();
-    const PairScreen* const screen = pair_screen_.data();
-    const std::uint16_t* const mix_index = pair_mix_index_.data();
-    std::uint8_t* const kind = pair_kind_.data();
+    // the slots' arrays (by pass position)
+    double* const contact_of = slots_.contact.data();
+    double* const reach2_of = slots_.reach2.data();
+    double* const req_of = slots_.req.data();
+    double* const kn_of = slots_.kn.data();
+    double* const eta_n_of = slots_.eta_n.data();
+    double* const shear_of[3] = {slots_.shear[0].data(), slots_.shear[1].data(), slots_.shear[2].data()};
+    double* const rolling_of[3] = {slots_.rolling[0].data(), slots_.rolling[1].data(), slots_.rolling[2].data()};
+    int* const column_of = slots_.column.data();
+    std::uint16_t* const mix_of = slots_.mix.data();
+    std::uint8_t* const kind = slots_.kind.data();
     const model::MixedMaterial* const pair_mix = pair_mix_.data();
-    model::ContactHistory* const pair_history = history.data();
     PartnerLoad* const partner_load = partner_load_.data();  // by column slot
-    const int* const pair_column = list.pair_column.data();
     TouchingBatch& batch = batches_[omp_get_thread_num()];
     QueuedPair* const touching_queue = batch.touching.data();
     QueuedPair* const vdw_queue = batch.vdw_only.data();
@@ -531,6 +578,28 @@ void Engine::compute_forces(double history_dt, double kick) {
                         lanes_of([&](int l) { return vector(l).z(); })};
       };
       const Mask4 lane_index = Mask4{0, 1, 2, 3};
+      // A slot quantity for the group's lanes: with `consecutive` (a group of a segment, whose
+      // slots are first, first + 1, ...) one vector load; otherwise gathered from the queued
+      // slots. (The spare lanes of a short group then read the slots after it, or the padding:
+      // they are never stored.)
+      const auto slot_lanes = [&](auto consecutive, const double* a, const int (&slot_of)[kLanes],
+                                  int first) __attribute__((always_inline)) {
+        if constexpr (decltype(consecutive)::value) {
+          Lane4 r;
+          std::memcpy(&r, a + first, sizeof r);
+          return r;
+        } else {
+          return lanes_of([&](int l) { return a[slot_of[l]]; });
+        }
+      };
+      // A touching contact with no spring left: its history slots are zeroed.
+      const auto has_slot_history = [&](int k) __attribute__((always_inline)) {
+        return shear_of[0][k] != 0.0 || shear_of[1][k] != 0.0 || shear_of[2][k] != 0.0 ||
+               rolling_of[0][k] != 0.0 || rolling_of[1][k] != 0.0 || rolling_of[2][k] != 0.0;
+      };
+      const auto release_history = [&](int k) __attribute__((always_inline)) {
+        for (int c = 0; c < 3; ++c) shear_of[c][k] = rolling_of[c][k] = 0.0;
+      };
       // The contacts' dissipation, summed lane by lane over the block (against a chain of
       // scalar sums per contact: -6% pair pass on the spreading pile).
       struct {
@@ -540,42 +609,43 @@ void Engine::compute_forces(double history_dt, double kick) {
       // Four vdW-only pairs: each lane rounds as model::vdw_force on one pair; only the live
       // lanes are stored (and their kind). `torque_is_zero`: the pairs were apart or vdW-only at
       // the last pass, so their torque slots already hold zero (pile +1-2%).
-      const auto vdw_lanes = [&](const int (&pair_of)[kLanes], const int (&row_of)[kLanes], const LaneVec3& d,
-                                 const Lane4& dist2, const Mask4& live, bool torque_is_zero) __attribute__((always_inline)) {
+      const auto vdw_lanes = [&](auto consecutive, const int (&slot_of)[kLanes], const int (&row_of)[kLanes],
+                                 const LaneVec3& d, const Lane4& dist2, const Mask4& live,
+                                 bool torque_is_zero) __attribute__((always_inline)) {
         const Lane4 dist = sqrt_of(dist2);
-        const Lane4 contact = lanes_of([&](int l) { return screen[pair_of[l]].contact; });
-        const Lane4 req = lanes_of([&](int l) { return screen[pair_of[l]].req; });
-        const Lane4 hamaker = lanes_of([&](int l) { return pair_mix[mix_index[pair_of[l]]].hamaker; });
-        const Lane4 z0 = lanes_of([&](int l) { return pair_mix[mix_index[pair_of[l]]].z0; });
+        const Lane4 contact = slot_lanes(consecutive, contact_of, slot_of, slot_of[0]);
+        const Lane4 req = slot_lanes(consecutive, req_of, slot_of, slot_of[0]);
+        const Lane4 hamaker = lanes_of([&](int l) { return pair_mix[mix_of[slot_of[l]]].hamaker; });
+        const Lane4 z0 = lanes_of([&](int l) { return pair_mix[mix_of[slot_of[l]]].z0; });
         const Lane4 overlap = contact - dist;
         const LaneVec3 nrm = d * (1.0 / dist);
         const LaneVec3 force_on_b = -model::vdw_force<Lane4>(hamaker, req, z0, -overlap) * nrm;
         for (int l = 0; l < kLanes; ++l) {
           if (!live[l]) continue;
           const Vec3 f = force_on_b.lane(l);
-          PartnerLoad& load = partner_load[pair_column[pair_of[l]]];
+          PartnerLoad& load = partner_load[column_of[slot_of[l]]];
           load.force = f;
           if (!torque_is_zero) load.torque = Vec3::Zero();
           row_force[row_of[l]] -= f;
-          kind[pair_of[l]] = 1;
+          kind[slot_of[l]] = 1;
         }
       };
       // Four touching contacts: every lane rounds as the one-contact evaluation would
       // (model/lanes.hpp); only the live lanes are stored (and their kind).
-      const auto touching_lanes = [&](const int (&pair_of)[kLanes], const int (&row_of)[kLanes],
-                                      const int (&partner_of)[kLanes], const LaneVec3& d, const Lane4& dist2, const Mask4& live) __attribute__((always_inline)) {
-        const model::PairConstants* constants_of[kLanes];
-        const model::MixedMaterial* mix_of[kLanes];
-        for (int l = 0; l < kLanes; ++l) {
-          constants_of[l] = &pair_constants[pair_of[l]];
-          mix_of[l] = &pair_mix[mix_index[pair_of[l]]];
-        }
+      // `whole`: a group of four consecutive slots whose history is stored in one vector store
+      // per component (its lanes that are not live store the values they had).
+      const auto touching_lanes = [&](auto consecutive, const int (&slot_of)[kLanes], const int (&row_of)[kLanes],
+                                      const int (&partner_of)[kLanes], const LaneVec3& d, const Lane4& dist2,
+                                      const Mask4& live, bool whole) __attribute__((always_inline)) {
+        const int first = slot_of[0];
+        const model::MixedMaterial* material_of[kLanes];
+        for (int l = 0; l < kLanes; ++l) material_of[l] = &pair_mix[mix_of[slot_of[l]]];
         // the products (ks, eta_s, kr) four at a time
         const model::ContactCoefficientsT<Lane4> c = model::mechanical_coefficients<Lane4>(
-            lanes_of([&](int l) { return constants_of[l]->kn; }), lanes_of([&](int l) { return constants_of[l]->eta_n; }),
-            lanes_of([&](int l) { return constants_of[l]->req; }), lanes_of([&](int l) { return mix_of[l]->shear_per_normal; }),
-            lanes_of([&](int l) { return mix_of[l]->shear_damping; }), lanes_of([&](int l) { return mix_of[l]->friction; }),
-            lanes_of([&](int l) { return mix_of[l]->rolling_friction; }));
+            slot_lanes(consecutive, kn_of, slot_of, first), slot_lanes(consecutive, eta_n_of, slot_of, first),
+            slot_lanes(consecutive, req_of, slot_of, first), lanes_of([&](int l) { return material_of[l]->shear_per_normal; }),
+            lanes_of([&](int l) { return material_of[l]->shear_damping; }), lanes_of([&](int l) { return material_of[l]->friction; }),
+            lanes_of([&](int l) { return material_of[l]->rolling_friction; }));
         const Lane4 dist = sqrt_of(dist2);
         const Lane4 ri = lanes_of([&](int l) { return radius[row_of[l]]; });
         const Lane4 rj = lanes_of([&](int l) { return radius[partner_of[l]]; });
@@ -583,9 +653,11 @@ void Engine::compute_forces(double history_dt, double kick) {
         const LaneVec3 vj = vectors_of([&](int l) -> const Vec3& { return v[partner_of[l]]; });
         const LaneVec3 wi = vectors_of([&](int l) -> const Vec3& { return w[row_of[l]]; });
         const LaneVec3 wj = vectors_of([&](int l) -> const Vec3& { return w[partner_of[l]]; });
-        model::ContactHistoryT<LaneVec3> h{
-            vectors_of([&](int l) -> const Vec3& { return pair_history[pair_of[l]].shear; }),
-            vectors_of([&](int l) -> const Vec3& { return pair_history[pair_of[l]].rolling; })};
+        const auto history_lanes = [&](double* const (&of)[3]) __attribute__((always_inline)) {
+          return LaneVec3{slot_lanes(consecutive, of[0], slot_of, first), slot_lanes(consecutive, of[1], slot_of, first),
+                          slot_lanes(consecutive, of[2], slot_of, first)};
+        };
+        model::ContactHistoryT<LaneVec3> h{history_lanes(shear_of), history_lanes(rolling_of)};
         model::ContactGeometryT<LaneVec3> g;
         const LaneVec3 nrm = d * (1.0 / dist);
         const Lane4 overlap = (ri + rj) - dist;
@@ -600,15 +672,38 @@ void Engine::compute_forces(double history_dt, double kick) {
         const LaneVec3 shear_moment = nrm.cross(out.shear);
         const LaneVec3 partner_torque = -out.rolling_moment - lever_j * shear_moment;
         const LaneVec3 own_torque = out.rolling_moment - lever_i * shear_moment;
+        if constexpr (decltype(consecutive)::value) {
+          if (whole) {
+            const auto store = [&](double* a, const Lane4& now) __attribute__((always_inline)) {
+              Lane4 before;
+              std::memcpy(&before, a + first, sizeof before);
+              const Lane4 kept = select(live, now, before);
+              std::memcpy(a + first, &kept, sizeof kept);
+            };
+            store(shear_of[0], h.shear.x);
+            store(shear_of[1], h.shear.y);
+            store(shear_of[2], h.shear.z);
+            store(rolling_of[0], h.rolling.x);
+            store(rolling_of[1], h.rolling.y);
+            store(rolling_of[2], h.rolling.z);
+          }
+        }
         for (int l = 0; l < kLanes; ++l) {
           if (!live[l]) continue;
-          const int q = pair_of[l], i = row_of[l];
+          const int k = slot_of[l], i = row_of[l];
           const Vec3 f = out.force_on_b.lane(l);
-          pair_history[q] = {h.shear.lane(l), h.rolling.lane(l)};
-          partner_load[pair_column[q]] = {f, partner_torque.lane(l)};
+          if (!(decltype(consecutive)::value && whole)) {
+            shear_of[0][k] = h.shear.x[l];
+            shear_of[1][k] = h.shear.y[l];
+            shear_of[2][k] = h.shear.z[l];
+            rolling_of[0][k] = h.rolling.x[l];
+            rolling_of[1][k] = h.rolling.y[l];
+            rolling_of[2][k] = h.rolling.z[l];
+          }
+          partner_load[column_of[k]] = {f, partner_torque.lane(l)};
           row_force[i] -= f;
           row_torque[i] += own_torque.lane(l);
-          kind[q] = 2;
+          kind[k] = 2;
         }
         if constexpr (kE) {
           const Lane4 none = splat(0.0);
@@ -621,7 +716,7 @@ void Engine::compute_forces(double history_dt, double kick) {
       // The pairs of a group of four in pass order (a short last group repeats its first pair in
       // the spare lanes): indices, and the vector from the row particle to the partner.
       struct Group {
-        int pair_of[kLanes], row_of[kLanes], partner_of[kLanes];
+        int slot_of[kLanes], row_of[kLanes], partner_of[kLanes];
         LaneVec3 d;
         Lane4 dist2;
       };
@@ -629,8 +724,9 @@ void Engine::compute_forces(double history_dt, double kick) {
         Group gr;
         int image_of[kLanes];
         for (int l = 0; l < kLanes; ++l) {
-          const PassPair& pp = pass[k0 + (l < lanes ? l : 0)];
-          gr.pair_of[l] = pp.pair;
+          const int k = k0 + (l < lanes ? l : 0);
+          const PassPair& pp = pass[k];
+          gr.slot_of[l] = k;
           gr.row_of[l] = pp.row;
           gr.partner_of[l] = pp.partner;
           image_of[l] = pp.image;
@@ -651,9 +747,9 @@ void Engine::compute_forces(double history_dt, double kick) {
       for (int k0 = seg.begin; k0 < seg.touching_end; k0 += kLanes) {
         const int lanes = std::min(kLanes, seg.touching_end - k0);
         const Group gr = group_at(k0, lanes);
-        const Lane4 contact = lanes_of([&](int l) { return screen[gr.pair_of[l]].contact; });
+        const Lane4 contact = slot_lanes(std::true_type{}, contact_of, gr.slot_of, k0);
         const Mask4 live = surely_touching(gr.dist2, contact) & (lane_index < lanes);
-        touching_lanes(gr.pair_of, gr.row_of, gr.partner_of, gr.d, gr.dist2, live);
+        touching_lanes(std::true_type{}, gr.slot_of, gr.row_of, gr.partner_of, gr.d, gr.dist2, live, lanes == kLanes);
         for (int l = 0; l < lanes; ++l)
           if (!live[l]) deferred[deferred_count++] = k0 + l;
       }
@@ -667,12 +763,12 @@ void Engine::compute_forces(double history_dt, double kick) {
           continue;
         }
         const Group gr = group_at(k0, lanes);
-        const Lane4 contact = lanes_of([&](int l) { return screen[gr.pair_of[l]].contact; });
-        const Lane4 reach2 = lanes_of([&](int l) { return screen[gr.pair_of[l]].reach2; });
-        const Mask4 untouched_before = Mask4{kind[gr.pair_of[0]], kind[gr.pair_of[1]], kind[gr.pair_of[2]], kind[gr.pair_of[3]]} != 2;
+        const Lane4 contact = slot_lanes(std::true_type{}, contact_of, gr.slot_of, k0);
+        const Lane4 reach2 = slot_lanes(std::true_type{}, reach2_of, gr.slot_of, k0);
+        const Mask4 untouched_before = Mask4{kind[k0], kind[k0 + 1], kind[k0 + 2], kind[k0 + 3]} != 2;
         const Mask4 live = surely_not_touching(gr.dist2, contact) & (gr.dist2 <= reach2) &
                            untouched_before & (lane_index < lanes);
-        vdw_lanes(gr.pair_of, gr.row_of, gr.d, gr.dist2, live, true);  // live lanes did not touch before
+        vdw_lanes(std::true_type{}, gr.slot_of, gr.row_of, gr.d, gr.dist2, live, true);  // live lanes did not touch before
         for (int l = 0; l < lanes; ++l)
           if (!live[l]) deferred[deferred_count++] = k0 + l;
       }
@@ -680,28 +776,27 @@ void Engine::compute_forces(double history_dt, double kick) {
       int touching = 0, vdw_only = 0;
       const auto classify = [&](int k) __attribute__((always_inline)) -> std::uint8_t {
         const PassPair& pp = pass[k];
-        const int q = pp.pair, i = pp.row, j = pp.partner;
+        const int i = pp.row, j = pp.partner;
         const Vec3 d = x[j] + list.shifts[pp.image] - x[i];
-        const PairScreen& s = screen[q];
         const double dist2 = d.squaredNorm();
-        const std::uint8_t before = kind[q];
+        const std::uint8_t before = kind[k];
         // a touching contact's springs are released when it ends (only a touching contact can
         // hold any); an apart pair's load is already zero unless it was not apart before.
         // (One release before both branches: 2% slower on the spreading pile, 3 alternated runs.)
-        const std::uint8_t now = pair_kind(dist2, s.contact, s.reach2, kA);
+        const std::uint8_t now = pair_kind(dist2, contact_of[k], reach2_of[k], kA);
         if (now == 0) {
-          if (before == 2 && has_history(pair_history[q])) pair_history[q] = model::ContactHistory{};
-          if (before != 0) partner_load[pair_column[q]] = PartnerLoad{};
-          kind[q] = 0;
+          if (before == 2 && has_slot_history(k)) release_history(k);
+          if (before != 0) partner_load[column_of[k]] = PartnerLoad{};
+          kind[k] = 0;
           return 0;
         }
         if (now == 1) {
           // within the vdW range only (kA): a central force, no springs, no torques; queued
-          if (before == 2 && has_history(pair_history[q])) pair_history[q] = model::ContactHistory{};
-          vdw_queue[vdw_only++] = {q, i, j, dist2, d.x(), d.y(), d.z()};
+          if (before == 2 && has_slot_history(k)) release_history(k);
+          vdw_queue[vdw_only++] = {k, i, j, dist2, d.x(), d.y(), d.z()};
           return 1;
         }
-        touching_queue[touching++] = {q, i, j, dist2, d.x(), d.y(), d.z()};
+        touching_queue[touching++] = {k, i, j, dist2, d.x(), d.y(), d.z()};
         return 2;
       };
       for (int e = 0; e < deferred_count; ++e) classify(deferred[e]);
@@ -713,7 +808,7 @@ void Engine::compute_forces(double history_dt, double kick) {
         const int lanes = std::min(kLanes, count - k0);
         for (int l = 0; l < kLanes; ++l) {
           const QueuedPair& e = queue[k0 + (l < lanes ? l : 0)];
-          gr.pair_of[l] = e.pair;
+          gr.slot_of[l] = e.slot;
           gr.row_of[l] = e.row;
           gr.partner_of[l] = e.partner;
         }
@@ -726,12 +821,12 @@ void Engine::compute_forces(double history_dt, double kick) {
       for (int k0 = 0; k0 < vdw_only; k0 += kLanes) {
         Group gr;
         const Mask4 live = queued_group(vdw_queue, k0, vdw_only, gr);
-        vdw_lanes(gr.pair_of, gr.row_of, gr.d, gr.dist2, live, false);
+        vdw_lanes(std::false_type{}, gr.slot_of, gr.row_of, gr.d, gr.dist2, live, false);
       }
       for (int k0 = 0; k0 < touching; k0 += kLanes) {
         Group gr;
         const Mask4 live = queued_group(touching_queue, k0, touching, gr);
-        touching_lanes(gr.pair_of, gr.row_of, gr.partner_of, gr.d, gr.dist2, live);
+        touching_lanes(std::false_type{}, gr.slot_of, gr.row_of, gr.partner_of, gr.d, gr.dist2, live, false);
       }
       // 5. Each deferred pair whose kind has changed moves to its kind's segment, one segment
       // boundary at a time (swapped with the pair at the boundary, which stays in its own
@@ -740,13 +835,19 @@ void Engine::compute_forces(double history_dt, double kick) {
       // the block alone; a swap that moves a deferred pair not yet handled updates its position.
       const auto swap_positions = [&](int a, int b) __attribute__((always_inline)) {
         std::swap(pass[a], pass[b]);
+        for (double* const of : {contact_of, reach2_of, req_of, kn_of, eta_n_of, shear_of[0], shear_of[1], shear_of[2],
+                                 rolling_of[0], rolling_of[1], rolling_of[2]})
+          std::swap(of[a], of[b]);
+        std::swap(column_of[a], column_of[b]);
+        std::swap(mix_of[a], mix_of[b]);
+        std::swap(kind[a], kind[b]);
         for (int e = 0; e < deferred_count; ++e)
           deferred[e] = deferred[e] == a ? b : deferred[e] == b ? a : deferred[e];
       };
       for (int e = 0; e < deferred_count; ++e)
         for (;;) {
           const int k = deferred[e];
-          const int now = kind[pass[k].pair];
+          const int now = kind[k];
           const int segment = k < seg.touching_end ? 2 : k < seg.vdw_end ? 1 : 0;
           if (now == segment) break;
           if (segment == 2) {  // to the front of the vdW-only segment
@@ -959,6 +1060,7 @@ EnergyLedger Engine::energy() const {
     e.elastic_rolling += c.rolling;
     e.vdw_potential += c.adhesion;
   };
+  const std::vector<model::ContactHistory> history = pair_histories();
   for (int i = 0; i < int(p.size()); ++i) {
     for (int q = list_.row_begin[i]; q < list_.row_begin[i + 1]; ++q) {
       const int j = list_.partner[q];
@@ -966,7 +1068,7 @@ EnergyLedger Engine::energy() const {
       const double overlap = p.radius[i] + p.radius[j] - dist;
       const auto c = model::coefficients(pair_mix_[p.species[i] * species_count_ + p.species[j]],
                                          list_.constants[q]);
-      if (overlap > 0.0 || laws_.adhesion) add(model::contact_energy(laws_, c, overlap, list_.history[q]));
+      if (overlap > 0.0 || laws_.adhesion) add(model::contact_energy(laws_, c, overlap, history[q]));
     }
     for (int s = list_.wall_begin[i]; s < list_.wall_begin[i + 1]; ++s) {
       const Wall& w = world_.walls[list_.wall_index[s]];

@@ -1,4 +1,5 @@
 #pragma once
+#include <array>
 #include <unordered_map>
 #include <cmath>
 #include <cstdint>
@@ -91,6 +92,8 @@ class Engine {
   const model::Laws& laws() const { return laws_; }
   const model::TimestepBound& bound() const { return bound_; }
   const NeighbourList& neighbours() const { return list_; }
+  // Each pair's contact history now, in list order (pair q of neighbours()).
+  std::vector<model::ContactHistory> pair_histories() const;
 
   // Index of a particle by its stable id (the engine reorders particles).
   int index_of(std::int64_t id) const;
@@ -141,16 +144,6 @@ class Engine {
   };
   std::vector<PartnerLoad> partner_load_;
   std::vector<Vec3> row_force_, row_torque_;
-  // What the pair pass reads of every pair, kept in pair order so it streams: the contact
-  // distance Ra + Rb, the square of the reach (contact plus the vdW range, or contact alone
-  // without adhesion) and Req, all computed at the rebuild; the pair's mixed material's index.
-  // Without them, each pair would fetch its partner's radius and species from wherever the
-  // partner lies.
-  struct PairScreen {
-    double contact, reach2, req;
-  };
-  std::vector<PairScreen> pair_screen_;
-  std::vector<std::uint16_t> pair_mix_index_;
   // The pair pass's order: each block's pairs in three segments by kind (touching, vdW-only,
   // apart), as sorted at the rebuild and kept by moving each pair whose kind changes to its
   // kind's segment, each pair with its row, partner and image. The first two segments are
@@ -164,15 +157,33 @@ class Engine {
   };
   std::vector<PassPair> pass_pairs_;
   std::vector<BlockSegments> block_segments_;
-  // What each pair was at the last force pass: 0 apart (its load and history are zero), 1 within
-  // the vdW range only (its history is zero, its torque too), 2 touching. The passes skip what a
-  // pair's kind says is zero instead of reading it.
-  std::vector<std::uint8_t> pair_kind_;
-  // A queued pair: its index, row particle and partner, and the vector from the row particle to
+  // What the pair pass reads and keeps of every pair, in pass order: slot k belongs to the pair
+  // of pass_pairs_[k], and a move swaps two slots with their pass records. One array per
+  // quantity, so the four consecutive slots of a group in a segment load each quantity in one
+  // vector load, and the pass streams through the arrays in order instead of fetching each
+  // pair's data from its place in list order.
+  // Set at the rebuild: the contact distance Ra + Rb, the square of the reach (contact plus the
+  // vdW range, or contact alone without adhesion), Req, kn and eta_n, the mixed material's index
+  // (species x species), the column slot the pair's partner load goes to. Kept by the pass: the
+  // contact history, componentwise (the shear spring and the rolling moment, oriented as
+  // model::ContactHistory), and the kind at the last pass: 0 apart (its load and history are
+  // zero), 1 within the vdW range only (its history is zero, its torque too), 2 touching. The
+  // passes skip what a pair's kind says is zero instead of reading it.
+  struct PassSlots {
+    std::vector<double> contact, reach2, req, kn, eta_n;
+    std::array<std::vector<double>, 3> shear, rolling;
+    std::vector<int> column;
+    std::vector<std::uint16_t> mix;
+    std::vector<std::uint8_t> kind;
+    void resize(std::size_t slots);  // zeroed, with a group's worth of padding past the end
+    model::ContactHistory history(int k) const;
+  };
+  PassSlots slots_;
+  // A queued pair: its slot, row particle and partner, and the vector from the row particle to
   // the partner with its square (one record, so the classification loop keeps one pointer per
   // queue in a register).
   struct QueuedPair {
-    int pair, row, partner;
+    int slot, row, partner;
     double dist2, dx, dy, dz;
   };
   // A thread's working space for one block: the pairs classified one by one (deferred, or apart

@@ -148,7 +148,6 @@ void NeighbourList::build(const Particles& p, const PeriodicBox& box,
       image.insert(image.end(), part.image.begin(), part.image.end());
     }
   }
-  history.assign(partner.size(), model::ContactHistory{});
 
   column_begin.assign(n + 1, 0);
   for (int j : partner) ++column_begin[j + 1];

@@ -85,7 +85,7 @@ RunResult run(const World& world, int threads, int steps, bool time_passes = fal
   r.rebuilds = e.rebuilds();
   r.moves = e.pass_order_moves();
   r.loaded_contacts = 0;
-  for (const auto& h : e.neighbours().history) r.loaded_contacts += h.shear.squaredNorm() > 0.0;
+  for (const auto& h : e.pair_histories()) r.loaded_contacts += h.shear.squaredNorm() > 0.0;
   for (const auto& h : e.neighbours().wall_history) r.loaded_contacts += h.shear.squaredNorm() > 0.0;
   return r;
 }

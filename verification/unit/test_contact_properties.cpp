@@ -497,16 +497,16 @@ const ContactHistory* missing_history() {
   return &h;
 }
 
-const ContactHistory* pair_history(const Engine& e, std::int64_t id_a, std::int64_t id_b) {
+ContactHistory pair_history(const Engine& e, std::int64_t id_a, std::int64_t id_b) {
   const NeighbourList& l = e.neighbours();
   const Particles& p = e.world().particles;
   for (int i = 0; i + 1 < int(l.row_begin.size()); ++i)
     for (int q = l.row_begin[i]; q < l.row_begin[i + 1]; ++q) {
       const std::int64_t a = p.id[i], b = p.id[l.partner[q]];
-      if ((a == id_a && b == id_b) || (a == id_b && b == id_a)) return &l.history[q];
+      if ((a == id_a && b == id_b) || (a == id_b && b == id_a)) return e.pair_histories()[q];
     }
   ADD_FAILURE() << "pair " << id_a << "-" << id_b << " is not in the neighbour list";
-  return missing_history();
+  return *missing_history();
 }
 // The image shift the list found the pair with, oriented from id_a to id_b.
 Vec3 pair_shift(const Engine& e, std::int64_t id_a, std::int64_t id_b) {
@@ -608,7 +608,7 @@ Expected predict_next_step(const Engine& e, const Scene& s, double dt) {
   std::vector<ContactHistory> hp, hw;
   for (const auto& [ia, ib] : s.pairs) {
     x[slot(ib)] = x[slot(ia)] + e.world().box.minimum_image(x[slot(ib)] - x[slot(ia)]);
-    ContactHistory ab = *pair_history(e, ia, ib);  // the list holds it lower index -> higher
+    ContactHistory ab = pair_history(e, ia, ib);  // the list holds it lower index -> higher
     if (!pair_is_forward(e, ia, ib)) {
       ab.shear = -ab.shear;
       ab.rolling = -ab.rolling;
@@ -645,7 +645,7 @@ void check_histories(const Engine& e, const Scene& s, const Expected& want, cons
   };
   for (std::size_t q = 0; q < s.pairs.size(); ++q) {
     const auto [ia, ib] = s.pairs[q];
-    ContactHistory h = *pair_history(e, ia, ib);
+    ContactHistory h = pair_history(e, ia, ib);
     if (!pair_is_forward(e, ia, ib)) {
       h.shear = -h.shear;
       h.rolling = -h.rolling;
@@ -692,7 +692,7 @@ TEST_P(EngineForces, EqualOneContactEvaluationPlusGravity) {
     check_forces(e, scene, next, "step " + std::to_string(step));
     check_histories(e, scene, next, "step " + std::to_string(step));
   }
-  EXPECT_GT(pair_history(e, 10, 11)->shear.norm(), 0.0) << "the overlapping pair carries a spring";
+  EXPECT_GT(pair_history(e, 10, 11).shear.norm(), 0.0) << "the overlapping pair carries a spring";
   EXPECT_GT(wall_history(e, 20, 0)->rolling.norm(), 0.0) << "the floor contact carries a moment";
 }
 
@@ -925,10 +925,10 @@ TEST(HistoryAcrossRebuild, ForcedRebuildChangesNothing) {
   rebuilt.run(40);
   reference.run(40);
   ASSERT_EQ(rebuilt.rebuilds(), reference.rebuilds());
-  const ContactHistory* hp = pair_history(rebuilt, 1, 2);
+  const ContactHistory hp = pair_history(rebuilt, 1, 2);
   const ContactHistory* hw = wall_history(rebuilt, 3, 0);
-  ASSERT_GT(hp->shear.norm(), 0.0);
-  ASSERT_GT(hp->rolling.norm(), 0.0);
+  ASSERT_GT(hp.shear.norm(), 0.0);
+  ASSERT_GT(hp.rolling.norm(), 0.0);
   ASSERT_GT(hw->shear.norm(), 0.0);
   ASSERT_GT(hw->rolling.norm(), 0.0);
 
@@ -939,7 +939,7 @@ TEST(HistoryAcrossRebuild, ForcedRebuildChangesNothing) {
   auto same = [](const ContactHistory& a, const ContactHistory& b) {
     return a.shear == b.shear && a.rolling == b.rolling;
   };
-  ContactHistory a = *pair_history(rebuilt, 1, 2), b = *pair_history(reference, 1, 2);
+  ContactHistory a = pair_history(rebuilt, 1, 2), b = pair_history(reference, 1, 2);
   if (pair_is_forward(rebuilt, 1, 2) != pair_is_forward(reference, 1, 2)) {
     a.shear = -a.shear;
     a.rolling = -a.rolling;
@@ -1001,8 +1001,8 @@ TEST(HistoryAcrossRebuild, SurvivesAReorderingOfThePair) {
   Engine e(w, laws, opt);
   e.run(40);
   ASSERT_TRUE(pair_is_forward(e, 1, 2)) << "A before B in the store";
-  ASSERT_GT(pair_history(e, 1, 2)->shear.norm(), 0.0);
-  ASSERT_GT(pair_history(e, 1, 2)->rolling.norm(), 0.0);
+  ASSERT_GT(pair_history(e, 1, 2).shear.norm(), 0.0);
+  ASSERT_GT(pair_history(e, 1, 2).rolling.norm(), 0.0);
 
   e.world().particles.x[e.index_of(3)] = Vec3(0.0, -5.0 * cell, 0.0);  // y now has the most cells
   e.walls_changed();
@@ -1047,7 +1047,7 @@ TEST(HistoryAcrossRebuild, FollowsAPairThroughThePeriodicWrap) {
   ASSERT_GT(rebuilt.world().particles.x[rebuilt.index_of(2)].y(), world.box.hi.y())
       << "particle 2 has left the box";
   EXPECT_EQ(pair_shift(rebuilt, 1, 2), Vec3::Zero());
-  ASSERT_GT(pair_history(rebuilt, 1, 2)->shear.norm(), 0.0);
+  ASSERT_GT(pair_history(rebuilt, 1, 2).shear.norm(), 0.0);
 
   rebuilt.walls_changed();
   rebuilt.step();
@@ -1056,7 +1056,7 @@ TEST(HistoryAcrossRebuild, FollowsAPairThroughThePeriodicWrap) {
   EXPECT_LT(rebuilt.world().particles.x[rebuilt.index_of(2)].y(), world.box.hi.y()) << "wrapped";
   EXPECT_GT(pair_shift(rebuilt, 1, 2).norm(), 0.0) << "found through an image after the wrap";
   auto compare = [&](double tol, const char* stage) {
-    ContactHistory a = *pair_history(rebuilt, 1, 2), b = *pair_history(reference, 1, 2);
+    ContactHistory a = pair_history(rebuilt, 1, 2), b = pair_history(reference, 1, 2);
     if (pair_is_forward(rebuilt, 1, 2) != pair_is_forward(reference, 1, 2)) {
       a.shear = -a.shear;
       a.rolling = -a.rolling;
