@@ -208,6 +208,13 @@ void Engine::setup() {
 
   for (const auto& a : world_.species)
     for (const auto& b : world_.species) pair_mix_.push_back(model::mix(a, b, laws_.profile));
+  one_pair_material_ = std::all_of(pair_mix_.begin(), pair_mix_.end(), [&](const model::MixedMaterial& m) {
+    const model::MixedMaterial& f = pair_mix_.front();
+    return m.modulus == f.modulus && m.beta == f.beta && m.stiffness_ratio == f.stiffness_ratio &&
+           m.friction == f.friction && m.rolling_friction == f.rolling_friction && m.hamaker == f.hamaker &&
+           m.z0 == f.z0 && m.shear_per_normal == f.shear_per_normal && m.shear_damping == f.shear_damping &&
+           m.modulus_b == f.modulus_b && m.profile == f.profile;
+  });
   for (const auto& a : world_.species)
     for (const auto& w : world_.wall_materials) wall_mix_.push_back(model::mix(a, w, laws_.profile));
 
@@ -552,6 +559,7 @@ void Engine::compute_forces(double history_dt, double kick) {
     std::uint16_t* const mix_of = slots_.mix.data();
     std::uint8_t* const kind = slots_.kind.data();
     const model::MixedMaterial* const pair_mix = pair_mix_.data();
+    const bool one_material = one_pair_material_;
     PartnerLoad* const partner_load = partner_load_.data();  // by column slot
     TouchingBatch& batch = batches_[omp_get_thread_num()];
     QueuedPair* const touching_queue = batch.touching.data();
@@ -592,6 +600,12 @@ void Engine::compute_forces(double history_dt, double kick) {
           return lanes_of([&](int l) { return a[slot_of[l]]; });
         }
       };
+      // A field of the group's mixed materials: one broadcast when every species pair mixes to
+      // the same material (the paper's cases: one steel), else gathered by the slots' index.
+      const auto material_lanes = [&](double model::MixedMaterial::*field, const int (&slot_of)[kLanes]) __attribute__((always_inline)) {
+        if (one_material) return splat(pair_mix[0].*field);
+        return lanes_of([&](int l) { return pair_mix[mix_of[slot_of[l]]].*field; });
+      };
       // A touching contact with no spring left: its history slots are zeroed.
       const auto has_slot_history = [&](int k) __attribute__((always_inline)) {
         return shear_of[0][k] != 0.0 || shear_of[1][k] != 0.0 || shear_of[2][k] != 0.0 ||
@@ -615,8 +629,8 @@ void Engine::compute_forces(double history_dt, double kick) {
         const Lane4 dist = sqrt_of(dist2);
         const Lane4 contact = slot_lanes(consecutive, contact_of, slot_of, slot_of[0]);
         const Lane4 req = slot_lanes(consecutive, req_of, slot_of, slot_of[0]);
-        const Lane4 hamaker = lanes_of([&](int l) { return pair_mix[mix_of[slot_of[l]]].hamaker; });
-        const Lane4 z0 = lanes_of([&](int l) { return pair_mix[mix_of[slot_of[l]]].z0; });
+        const Lane4 hamaker = material_lanes(&model::MixedMaterial::hamaker, slot_of);
+        const Lane4 z0 = material_lanes(&model::MixedMaterial::z0, slot_of);
         const Lane4 overlap = contact - dist;
         const LaneVec3 nrm = d * (1.0 / dist);
         const LaneVec3 force_on_b = -model::vdw_force<Lane4>(hamaker, req, z0, -overlap) * nrm;
@@ -638,14 +652,12 @@ void Engine::compute_forces(double history_dt, double kick) {
                                       const int (&partner_of)[kLanes], const LaneVec3& d, const Lane4& dist2,
                                       const Mask4& live, bool whole) __attribute__((always_inline)) {
         const int first = slot_of[0];
-        const model::MixedMaterial* material_of[kLanes];
-        for (int l = 0; l < kLanes; ++l) material_of[l] = &pair_mix[mix_of[slot_of[l]]];
         // the products (ks, eta_s, kr) four at a time
         const model::ContactCoefficientsT<Lane4> c = model::mechanical_coefficients<Lane4>(
             slot_lanes(consecutive, kn_of, slot_of, first), slot_lanes(consecutive, eta_n_of, slot_of, first),
-            slot_lanes(consecutive, req_of, slot_of, first), lanes_of([&](int l) { return material_of[l]->shear_per_normal; }),
-            lanes_of([&](int l) { return material_of[l]->shear_damping; }), lanes_of([&](int l) { return material_of[l]->friction; }),
-            lanes_of([&](int l) { return material_of[l]->rolling_friction; }));
+            slot_lanes(consecutive, req_of, slot_of, first), material_lanes(&model::MixedMaterial::shear_per_normal, slot_of),
+            material_lanes(&model::MixedMaterial::shear_damping, slot_of), material_lanes(&model::MixedMaterial::friction, slot_of),
+            material_lanes(&model::MixedMaterial::rolling_friction, slot_of));
         const Lane4 dist = sqrt_of(dist2);
         const Lane4 ri = lanes_of([&](int l) { return radius[row_of[l]]; });
         const Lane4 rj = lanes_of([&](int l) { return radius[partner_of[l]]; });

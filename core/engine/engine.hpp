@@ -134,6 +134,7 @@ class Engine {
   model::TimestepBound bound_;
   NeighbourList list_;
   std::vector<model::MixedMaterial> pair_mix_;  // species x species
+  bool one_pair_material_ = false;  // every species pair mixes to the same material
   std::vector<model::MixedMaterial> wall_mix_;  // species x wall material
   int species_count_ = 0;
   // What each pair does to its partner, stored in column order (at the pair's column slot) so the
