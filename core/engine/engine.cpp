@@ -1,6 +1,7 @@
 #include "core/engine/engine.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -8,6 +9,7 @@
 #include <numeric>
 #include <sstream>
 #include <stdexcept>
+#include <tuple>
 #include <type_traits>
 #include <unordered_map>
 
@@ -101,6 +103,47 @@ std::pair<int, int> share(const std::vector<double>& before, int thread, int thr
   };
   return {std::min(blocks, first_from(thread)), thread + 1 == threads ? blocks : std::min(blocks, first_from(thread + 1))};
 }
+
+// The blocks of one pass for the calling thread, one at a time: first its own share (`share`, by
+// the blocks' costs) in order, then whatever is left at the end of each other thread's share,
+// from the end down. Each block goes to exactly one thread (an atomic claim, the claims zeroed
+// before the pass), so a thread that a slower core holds back is helped instead of waited for
+// at the barrier; which thread runs a block never changes a sum, so results do not depend on it.
+class BlockClaims {
+ public:
+  BlockClaims(int* claimed, const std::vector<double>& before)
+      : claimed_(claimed), before_(before), thread_(omp_get_thread_num()), threads_(omp_get_num_threads()) {
+    std::tie(next_, end_) = share(before_, thread_, threads_);
+  }
+  // Whether the last block came from another thread's share.
+  bool taking_over() const { return other_ > 0; }
+  // The next block to run, or -1 when every block is taken.
+  FF_INLINE int next() {
+    if (other_ == 0) {
+      if (next_ < end_ && take(next_)) return next_++;
+      enter_other(1);
+    }
+    while (other_ < threads_) {
+      if (down_ >= low_ && take(down_)) return down_--;
+      enter_other(other_ + 1);
+    }
+    return -1;
+  }
+
+ private:
+  FF_INLINE bool take(int b) { return std::atomic_ref<int>(claimed_[b]).exchange(1, std::memory_order_relaxed) == 0; }
+  void enter_other(int other) {
+    other_ = other;
+    if (other_ >= threads_) return;
+    const auto [begin, end] = share(before_, (thread_ + other_) % threads_, threads_);
+    low_ = begin;
+    down_ = end - 1;
+  }
+  int* claimed_;
+  const std::vector<double>& before_;
+  int thread_, threads_;
+  int other_ = 0, next_ = 0, end_ = 0, low_ = 0, down_ = -1;
+};
 
 void prefix_sums(const std::vector<double>& cost, std::vector<double>& before) {
   before.assign(cost.size() + 1, 0.0);
@@ -481,6 +524,12 @@ std::int64_t Engine::pass_order_moves() const {
   return total;
 }
 
+std::int64_t Engine::blocks_taken_over() const {
+  std::int64_t total = 0;
+  for (const TouchingBatch& batch : batches_) total += batch.taken_over;
+  return total;
+}
+
 std::int64_t Engine::pairs_outside_their_segment() const {
   std::int64_t count = 0;
   for (const BlockSegments& seg : block_segments_)
@@ -528,17 +577,17 @@ void Engine::compute_forces(double history_dt, double kick) {
   }
   double* const pair_cost_now = block_costs_.pairs_now.data();
   double* const gather_cost_now = block_costs_.gather_now.data();
+  block_claims_.assign(2 * blocks, 0);
+  int* const pair_claims = block_claims_.data();
+  int* const gather_claims = pair_claims + blocks;
 
 #pragma omp parallel if (blocks > 1)
   {
-    // Each thread takes one contiguous run of blocks in each pass, balanced by the blocks' costs;
-    // the two runs nearly coincide, so a thread mostly sums the forces of rows whose pairs it
-    // computed, in its own cache. (Results do not depend on the split: every block's sums are
-    // fixed.)
-    const auto [block_begin, block_end] =
-        share(block_costs_.pairs_before, omp_get_thread_num(), omp_get_num_threads());
-    const auto [gather_begin, gather_end] =
-        share(block_costs_.gather_before, omp_get_thread_num(), omp_get_num_threads());
+    // Each thread takes one contiguous run of blocks in each pass, balanced by the blocks' costs,
+    // then helps with what is left of the others' (BlockClaims); the two passes' runs nearly
+    // coincide, so a thread mostly sums the forces of rows whose pairs it computed, in its own
+    // cache. (Results do not depend on the split: every block's sums are fixed.)
+    BlockClaims pair_blocks(pair_claims, block_costs_.pairs_before);
     // Raw pointers: the compiler keeps them in registers instead of reloading each vector's
     // data pointer after every store of the loop.
     const Vec3* const x = p.x.data();
@@ -566,7 +615,8 @@ void Engine::compute_forces(double history_dt, double kick) {
     QueuedPair* const vdw_queue = batch.vdw_only.data();
     Vec3* const row_force = row_force_.data();
     Vec3* const row_torque = row_torque_.data();
-    for (int b = block_begin; b < block_end; ++b) {
+    for (int b; (b = pair_blocks.next()) >= 0;) {
+      batch.taken_over += pair_blocks.taking_over();
       const double block_started = measure ? seconds_now() : 0.0;
       EnergyTally tally;
       const int end = std::min(n, (b + 1) * kBlock);
@@ -897,7 +947,9 @@ void Engine::compute_forces(double history_dt, double kick) {
     Vec3* const torque = p.t.data();
     Vec3* const velocity = p.v.data();
     Vec3* const spin = p.w.data();
-    for (int b = gather_begin; b < gather_end; ++b) {
+    BlockClaims gather_blocks(gather_claims, block_costs_.gather_before);
+    for (int b; (b = gather_blocks.next()) >= 0;) {
+      batch.taken_over += gather_blocks.taking_over();
       const double block_started = measure ? seconds_now() : 0.0;
       EnergyTally tally;
       const int end = std::min(n, (b + 1) * kBlock);
@@ -1012,14 +1064,15 @@ void Engine::step() {
   const bool measure = timing_pass(blocks, passes_, kMeasureEvery);
   if (measure) block_costs_.drift_now.assign(blocks, 0.0);
   double* const drift_cost_now = block_costs_.drift_now.data();
+  block_claims_.assign(blocks, 0);
+  int* const drift_claims = block_claims_.data();
 #pragma omp parallel reduction(max : max_d2) if (n > 4 * kBlock)
   {
     // Shares balanced by the blocks' measured drift costs. They start as the gather's (each
     // thread drifts the particles whose forces it has just summed, in its cache; an even split by
     // count moved them between the cores) and move to where the two threads finish together: the
     // particles the other thread read in the pair pass cost their owner a cache line's return.
-    const auto [block_begin, block_end] =
-        share(block_costs_.drift_before, omp_get_thread_num(), omp_get_num_threads());
+    BlockClaims drift_blocks(drift_claims, block_costs_.drift_before);
     // raw pointers, as in the gather
     Vec3* const x = p.x.data();
     Vec3* const v = p.v.data();
@@ -1029,7 +1082,7 @@ void Engine::step() {
     const double* const inv_mass = p.inv_mass.data();
     const double* const inv_inertia = p.inv_inertia.data();
     const Vec3* const reference_x = reference_x_.data();
-    for (int b = block_begin; b < block_end; ++b) {
+    for (int b; (b = drift_blocks.next()) >= 0;) {
       const double block_started = measure ? seconds_now() : 0.0;
       const int end = std::min(n, (b + 1) * kBlock);
       for (int i = b * kBlock; i < end; ++i) {

@@ -106,6 +106,9 @@ class Engine {
   // How many times a pair has moved from one segment of its block's pass order to the next
   // between rebuilds (the same at any thread count).
   std::int64_t pass_order_moves() const;
+  // Blocks of the pair and gather passes that a thread ran from another thread's share since the
+  // engine started (BlockClaims in engine.cpp): the work one thread took over from a slower one.
+  std::int64_t blocks_taken_over() const;
   // Pairs whose kind at the last pass is not that of the pass-order segment they are in: zero
   // after every step, since the moves keep the segments exact (a check for tests; walks every
   // pair).
@@ -194,6 +197,7 @@ class Engine {
     std::vector<QueuedPair> touching, vdw_only;
     std::vector<int> deferred;        // pass positions whose pair may have left its segment's kind (then moved)
     std::int64_t moves = 0;           // pairs this thread moved to another segment
+    std::int64_t taken_over = 0;      // blocks this thread ran from another thread's share
     void reserve(std::size_t pairs);
   };
   std::vector<TouchingBatch> batches_;  // one per thread
@@ -209,6 +213,7 @@ class Engine {
   };
   static constexpr int kMeasureEvery = 8;
   BlockCosts block_costs_;
+  std::vector<int> block_claims_;  // which blocks of a pass a thread has taken (BlockClaims)
   std::int64_t passes_ = 0;
   std::size_t block_pairs_ = 0;         // most pairs in one block
   void prepare_batches();

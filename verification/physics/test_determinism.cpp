@@ -55,6 +55,7 @@ struct RunResult {
   EnergyLedger energy;
   std::int64_t rebuilds;
   std::int64_t moves;  // pairs moved from one segment of the pass order to another
+  std::int64_t taken_over;  // blocks a thread ran from another thread's share
   std::int64_t most_outside_segments;  // pairs outside their kind's segment, most at any checked step
   int loaded_contacts;  // pairs and wall contacts holding a shear spring at the end
 };
@@ -84,6 +85,7 @@ RunResult run(const World& world, int threads, int steps, bool time_passes = fal
   r.energy = e.energy();
   r.rebuilds = e.rebuilds();
   r.moves = e.pass_order_moves();
+  r.taken_over = e.blocks_taken_over();
   r.loaded_contacts = 0;
   for (const auto& h : e.pair_histories()) r.loaded_contacts += h.shear.squaredNorm() > 0.0;
   for (const auto& h : e.neighbours().wall_history) r.loaded_contacts += h.shear.squaredNorm() > 0.0;
@@ -131,6 +133,27 @@ TEST(Determinism, OneAndTwoThreadsGiveBitIdenticalStates) {
   EXPECT_EQ(one.energy.dissipated_sliding, two.energy.dissipated_sliding);
   EXPECT_EQ(one.energy.dissipated_rolling, two.energy.dissipated_rolling);
   EXPECT_EQ(one.energy.stored(), two.energy.stored());
+}
+
+// A thread that finishes its share of a pass takes over the blocks left in another's. With
+// three threads (on this project's two cores one of them is often descheduled mid-pass) blocks
+// are taken over all the time, in an order no two runs share; the states stay bit-identical.
+TEST(Determinism, BlocksTakenOverFromAnotherThreadChangeNothing) {
+  const World world = falling_assembly();
+  const int steps = 1500;
+  const int before = omp_get_max_threads();
+  const RunResult one = run(world, 1, steps);
+  const RunResult three = run(world, 3, steps);
+  omp_set_num_threads(before);
+  EXPECT_EQ(one.taken_over, 0);
+  EXPECT_GT(three.taken_over, 0) << "no block was taken over: the test did not exercise it";
+  int mismatched = 0;
+  for (std::size_t k = 0; k < one.id.size(); ++k)
+    mismatched += !(one.x[k] == three.x[k] && one.v[k] == three.v[k] && one.w[k] == three.w[k]);
+  EXPECT_EQ(mismatched, 0) << "particles with a different state at 3 threads";
+  EXPECT_EQ(one.moves, three.moves);
+  EXPECT_EQ(one.energy.dissipated(), three.energy.dissipated());
+  EXPECT_EQ(one.energy.stored(), three.energy.stored());
 }
 
 // The pass timers (benchmarks) only read the clock: a timed run is the same run.
