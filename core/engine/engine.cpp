@@ -656,7 +656,7 @@ void Engine::compute_forces(double history_dt, double kick) {
         if (one_material) return splat(pair_mix[0].*field);
         return lanes_of([&](int l) { return pair_mix[mix_of[slot_of[l]]].*field; });
       };
-      // A touching contact with no spring left: its history slots are zeroed.
+      // Whether slot k holds a spring; and the springs released (zeroed) when its contact ends.
       const auto has_slot_history = [&](int k) __attribute__((always_inline)) {
         return shear_of[0][k] != 0.0 || shear_of[1][k] != 0.0 || shear_of[2][k] != 0.0 ||
                rolling_of[0][k] != 0.0 || rolling_of[1][k] != 0.0 || rolling_of[2][k] != 0.0;
