@@ -251,13 +251,6 @@ void Engine::setup() {
 
   for (const auto& a : world_.species)
     for (const auto& b : world_.species) pair_mix_.push_back(model::mix(a, b, laws_.profile));
-  one_pair_material_ = std::all_of(pair_mix_.begin(), pair_mix_.end(), [&](const model::MixedMaterial& m) {
-    const model::MixedMaterial& f = pair_mix_.front();
-    return m.modulus == f.modulus && m.beta == f.beta && m.stiffness_ratio == f.stiffness_ratio &&
-           m.friction == f.friction && m.rolling_friction == f.rolling_friction && m.hamaker == f.hamaker &&
-           m.z0 == f.z0 && m.shear_per_normal == f.shear_per_normal && m.shear_damping == f.shear_damping &&
-           m.modulus_b == f.modulus_b && m.profile == f.profile;
-  });
   for (const auto& a : world_.species)
     for (const auto& w : world_.wall_materials) wall_mix_.push_back(model::mix(a, w, laws_.profile));
 
@@ -355,10 +348,6 @@ void Engine::PassSlots::resize(std::size_t slots) {
   column.assign(padded, 0);
   mix.assign(padded, 0);
   kind.assign(padded, 0);
-}
-
-model::ContactHistory Engine::PassSlots::history(int k) const {
-  return {Vec3(shear[0][k], shear[1][k], shear[2][k]), Vec3(rolling[0][k], rolling[1][k], rolling[2][k])};
 }
 
 void Engine::rebuild_with(const HistoryMap& pair_history, const HistoryMap& wall_history) {
@@ -608,7 +597,6 @@ void Engine::compute_forces(double history_dt, double kick) {
     std::uint16_t* const mix_of = slots_.mix.data();
     std::uint8_t* const kind = slots_.kind.data();
     const model::MixedMaterial* const pair_mix = pair_mix_.data();
-    const bool one_material = one_pair_material_;
     PartnerLoad* const partner_load = partner_load_.data();  // by column slot
     TouchingBatch& batch = batches_[omp_get_thread_num()];
     QueuedPair* const touching_queue = batch.touching.data();
@@ -650,17 +638,11 @@ void Engine::compute_forces(double history_dt, double kick) {
           return lanes_of([&](int l) { return a[slot_of[l]]; });
         }
       };
-      // A field of the group's mixed materials: one broadcast when every species pair mixes to
-      // the same material (the paper's cases: one steel), else gathered by the slots' index.
+      // A field of the group's mixed materials, by the slots' index.
       const auto material_lanes = [&](double model::MixedMaterial::*field, const int (&slot_of)[kLanes]) __attribute__((always_inline)) {
-        if (one_material) return splat(pair_mix[0].*field);
         return lanes_of([&](int l) { return pair_mix[mix_of[slot_of[l]]].*field; });
       };
-      // Whether slot k holds a spring; and the springs released (zeroed) when its contact ends.
-      const auto has_slot_history = [&](int k) __attribute__((always_inline)) {
-        return shear_of[0][k] != 0.0 || shear_of[1][k] != 0.0 || shear_of[2][k] != 0.0 ||
-               rolling_of[0][k] != 0.0 || rolling_of[1][k] != 0.0 || rolling_of[2][k] != 0.0;
-      };
+      // A touching contact that ends releases its springs (zeroes its history slots).
       const auto release_history = [&](int k) __attribute__((always_inline)) {
         for (int c = 0; c < 3; ++c) shear_of[c][k] = rolling_of[c][k] = 0.0;
       };
@@ -847,14 +829,14 @@ void Engine::compute_forces(double history_dt, double kick) {
         // (One release before both branches: 2% slower on the spreading pile, 3 alternated runs.)
         const std::uint8_t now = pair_kind(dist2, contact_of[k], reach2_of[k], kA);
         if (now == 0) {
-          if (before == 2 && has_slot_history(k)) release_history(k);
+          if (before == 2 && has_history(slots_.history(k))) release_history(k);
           if (before != 0) partner_load[column_of[k]] = PartnerLoad{};
           kind[k] = 0;
           return 0;
         }
         if (now == 1) {
           // within the vdW range only (kA): a central force, no springs, no torques; queued
-          if (before == 2 && has_slot_history(k)) release_history(k);
+          if (before == 2 && has_history(slots_.history(k))) release_history(k);
           vdw_queue[vdw_only++] = {k, i, j, dist2, d.x(), d.y(), d.z()};
           return 1;
         }

@@ -137,7 +137,6 @@ class Engine {
   model::TimestepBound bound_;
   NeighbourList list_;
   std::vector<model::MixedMaterial> pair_mix_;  // species x species
-  bool one_pair_material_ = false;  // every species pair mixes to the same material
   std::vector<model::MixedMaterial> wall_mix_;  // species x wall material
   int species_count_ = 0;
   // What each pair does to its partner, stored in column order (at the pair's column slot) so the
@@ -180,7 +179,9 @@ class Engine {
     std::vector<std::uint16_t> mix;
     std::vector<std::uint8_t> kind;
     void resize(std::size_t slots);  // zeroed, with a group's worth of padding past the end
-    model::ContactHistory history(int k) const;
+    FF_INLINE model::ContactHistory history(int k) const {
+      return {Vec3(shear[0][k], shear[1][k], shear[2][k]), Vec3(rolling[0][k], rolling[1][k], rolling[2][k])};
+    }
   };
   PassSlots slots_;
   // A queued pair: its slot, row particle and partner, and the vector from the row particle to

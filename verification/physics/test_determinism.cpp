@@ -92,6 +92,18 @@ RunResult run(const World& world, int threads, int steps, bool time_passes = fal
   return r;
 }
 
+// Particles whose position, velocity or spin differ between two runs (the first few reported).
+int particles_differing(const RunResult& a, const RunResult& b, const std::string& label) {
+  int mismatched = 0;
+  for (std::size_t k = 0; k < a.id.size(); ++k) {
+    const bool same = a.x[k] == b.x[k] && a.v[k] == b.v[k] && a.w[k] == b.w[k];
+    if (!same && mismatched++ < 5)
+      ADD_FAILURE() << label << ": particle " << a.id[k] << " differs: x " << a.x[k].transpose() << " vs "
+                    << b.x[k].transpose() << "; v " << a.v[k].transpose() << " vs " << b.v[k].transpose();
+  }
+  return mismatched;
+}
+
 TEST(Determinism, OneAndTwoThreadsGiveBitIdenticalStates) {
   const World world = falling_assembly();
   ASSERT_EQ(world.particles.size(), 600u);
@@ -115,15 +127,7 @@ TEST(Determinism, OneAndTwoThreadsGiveBitIdenticalStates) {
   EXPECT_GT(one.energy.dissipated_rolling, 0.0);
   EXPECT_GT(one.energy.dissipated(), 0.2 * one.energy.kinetic_translational);
 
-  int mismatched = 0;
-  for (std::size_t k = 0; k < one.id.size(); ++k) {
-    const bool same = one.x[k] == two.x[k] && one.v[k] == two.v[k] && one.w[k] == two.w[k];
-    if (!same && mismatched++ < 5)
-      ADD_FAILURE() << "particle " << one.id[k] << " differs: x " << one.x[k].transpose() << " vs "
-                    << two.x[k].transpose() << "; v " << one.v[k].transpose() << " vs "
-                    << two.v[k].transpose();
-  }
-  EXPECT_EQ(mismatched, 0) << "particles with a different state at 2 threads";
+  EXPECT_EQ(particles_differing(one, two, "2 threads"), 0) << "particles with a different state at 2 threads";
   EXPECT_EQ(one.rebuilds, two.rebuilds);
   EXPECT_EQ(one.moves, two.moves);
   EXPECT_EQ(one.loaded_contacts, two.loaded_contacts);
@@ -147,10 +151,7 @@ TEST(Determinism, BlocksTakenOverFromAnotherThreadChangeNothing) {
   omp_set_num_threads(before);
   EXPECT_EQ(one.taken_over, 0);
   EXPECT_GT(three.taken_over, 0) << "no block was taken over: the test did not exercise it";
-  int mismatched = 0;
-  for (std::size_t k = 0; k < one.id.size(); ++k)
-    mismatched += !(one.x[k] == three.x[k] && one.v[k] == three.v[k] && one.w[k] == three.w[k]);
-  EXPECT_EQ(mismatched, 0) << "particles with a different state at 3 threads";
+  EXPECT_EQ(particles_differing(one, three, "3 threads"), 0) << "particles with a different state at 3 threads";
   EXPECT_EQ(one.moves, three.moves);
   EXPECT_EQ(one.energy.dissipated(), three.energy.dissipated());
   EXPECT_EQ(one.energy.stored(), three.energy.stored());
@@ -163,9 +164,7 @@ TEST(Determinism, TimingThePassesChangesNothing) {
   const RunResult plain = run(world, 1, 600);
   const RunResult timed = run(world, 2, 600, true);
   omp_set_num_threads(before);
-  for (std::size_t k = 0; k < plain.id.size(); ++k)
-    ASSERT_TRUE(plain.x[k] == timed.x[k] && plain.v[k] == timed.v[k] && plain.w[k] == timed.w[k])
-        << "particle " << plain.id[k] << " differs";
+  EXPECT_EQ(particles_differing(plain, timed, "timed"), 0) << "particles with a different state when timed";
   EXPECT_EQ(plain.energy.dissipated(), timed.energy.dissipated());
 }
 
