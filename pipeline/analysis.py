@@ -1,5 +1,5 @@
-"""From database runs to sweep points: each point's seeds pooled into a mean and a 95% CI, and
-the comparison against the paper's values (paper_values.py)."""
+"""The comparison against the paper's values (paper_values.py), each row judged on sweep points
+(points.py: each point's seeds pooled into a mean and a 95% CI)."""
 from __future__ import annotations
 
 import math
@@ -9,51 +9,11 @@ from typing import Callable
 from . import paper_values as paper
 from . import quantities as q
 from .db import Run
+from .paper_scale import column
+from .points import Point, difference_points, sweep_points
 from .solvers import same_code_version
-from .stats import Estimate, estimate, difference as welch_difference
+from .stats import Estimate, difference as welch_difference
 from .sweeps import REPOSE_POWDERS, repose_sweep
-
-
-def sweep_x(run: Run):
-    """The swept parameter of a run: Psi in percent, z0 in nm, or the tap-off powder's name."""
-    if run.sweep in ("spreading", "force_ratios"):
-        return round(100.0 * (run.fine_fraction if run.fine_fraction is not None
-                              else run.canonical.get("fine_fraction", 0.0)), 6)
-    if run.sweep in ("repose", "repose_fines", "escape"):
-        z0 = run.z0 if run.z0 is not None else run.canonical.get("materials", {}).get("steel", {}).get("z0")
-        return None if z0 is None else round(z0 * 1e9, 6)
-    if run.sweep == "tapoff":
-        psd = run.canonical.get("powders", {}).get("coarse", {}).get("psd", {})
-        return psd.get("name") if isinstance(psd, dict) else psd
-    return None
-
-
-@dataclass
-class Point:
-    x: object
-    estimate: Estimate | None
-    values: list
-    runs: list
-
-
-def _completed_by_value(runs: list[Run], sweep) -> list[tuple]:
-    """The sweep's (or sweeps', a tuple) completed runs grouped by swept value, in the value's order."""
-    sweeps = (sweep,) if isinstance(sweep, str) else tuple(sweep)
-    groups: dict = {}
-    for r in runs:
-        if r.sweep in sweeps and r.status == "completed":
-            groups.setdefault(sweep_x(r), []).append(r)
-    return [(x, groups[x]) for x in sorted(groups, key=lambda v: (isinstance(v, str), v))]
-
-
-def sweep_points(runs: list[Run], sweep, quantity: tuple[str, str], scale: float = 1.0) -> list[Point]:
-    """One point per swept value, ordered by it: the seed values of `quantity`, scaled."""
-    out = []
-    for x, group in _completed_by_value(runs, sweep):
-        values = [r.value(*quantity) for r in group]
-        values = [v * scale for v in values if v is not None]
-        out.append(Point(x, estimate(values), values, group))
-    return out
 
 
 def select_runs(runs: list[Run], solver: str = "core", code_version: str | None = None) -> list[Run]:
@@ -354,15 +314,6 @@ def _slope_row(name: str, points: list[Point], sign: int, paper_text: str,
                    value=f"slope {fit.slope:.3g} ± {t * fit.stderr:.2g} per %", lean=same_sign)
 
 
-def difference_points(runs: list[Run], sweep, a: tuple[str, str], b: tuple[str, str]) -> list[Point]:
-    """Like sweep_points for the per-run difference a - b (both measured on the same run)."""
-    out = []
-    for x, group in _completed_by_value(runs, sweep):
-        values = [r.value(*a) - r.value(*b) for r in group if r.value(*a) is not None and r.value(*b) is not None]
-        out.append(Point(x, estimate(values), values, group))
-    return out
-
-
 def _beside(row: Comparison, label: str, points: list[Point], scale: float = 1.0, unit: str = "") -> Comparison:
     """Our other variant of the quantity, shown beside the compared one (not compared)."""
     means = [p.estimate.mean * scale for p in points if p.estimate is not None]
@@ -429,7 +380,6 @@ def comparison_table(runs: list[Run], paper_scale_runs: list | None = None, yade
     """The comparison with the paper: each row judged on the study's runs and, by the same
     rule, on the kept paper-scale runs and the kept YADE runs alone (pipeline/paper_scale.py);
     the paper-scale runs also fill the rows' paper-scale column."""
-    from .paper_scale import column
     out = []
     for row in ROWS:
         c = judge_row(row, runs)

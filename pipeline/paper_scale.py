@@ -6,10 +6,10 @@ rule judges them as it judges the study's runs (pipeline/analysis.py)."""
 from pathlib import Path
 
 from . import kept_runs
+from .points import PSI_SWEEPS, difference_points, sweep_points
 
 REFERENCE_DIR = kept_runs.REFERENCE_ROOT / "paper_scale"
 CROSSCODE_DIR = kept_runs.REFERENCE_ROOT / "crosscode"
-PSI_SWEEPS = ("spreading", "force_ratios")  # a kept spreading run's deposition is the force-ratio sweep's
 
 
 def load(directory: Path = REFERENCE_DIR, solver: str | None = None) -> list:
@@ -25,10 +25,9 @@ def load_yade(directory: Path = CROSSCODE_DIR) -> list:
 
 def points(runs: list, quantity: tuple, minus: tuple | None = None) -> list:
     """The kept spreading runs as sweep points of one metric@stage (less `minus`, measured on
-    the same run, if given), like the study's (pipeline/analysis.py, sweep_points): one per Psi
+    the same run, if given), like the study's (pipeline/points.py, sweep_points): one per Psi
     that has values, in Psi order, with the seeds' mean and 95% t-interval (pipeline/stats.py)
     and the runs it pools."""
-    from .analysis import difference_points, sweep_points
     pts = (difference_points(runs, PSI_SWEEPS, quantity, minus) if minus is not None
            else sweep_points(runs, PSI_SWEEPS, quantity))
     return [p for p in pts if p.estimate is not None]

@@ -11,7 +11,8 @@ from . import db as results
 from . import overrides
 from . import paper_values as paper
 from . import paper_scale
-from .analysis import NOT_RUN, VERDICTS, Comparison, bottom_line, comparison_table, select_runs, sweep_x
+from .analysis import NOT_RUN, VERDICTS, Comparison, bottom_line, comparison_table, select_runs
+from .points import sweep_x
 from .solvers import same_code_version
 from .sweeps import VARIANT_SWEEPS
 

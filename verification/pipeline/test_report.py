@@ -6,7 +6,7 @@ import re
 import pytest
 
 from conftest import FAKE_YADE, REPO, fake_study, pipeline
-from pipeline import analysis, stats
+from pipeline import analysis, points, stats
 from pipeline.db import Run, load_runs
 
 FIGURES = ["fig05_repose", "fig08_adhered_sizes", "fig12_bed_views", "fig13_bed_quality", "fig14e_lambda",
@@ -155,7 +155,7 @@ def test_repose_row_judges_atan_2h_d_and_retention_and_reports_the_fit_beside():
 def test_paper_scale_reference_runs_fill_their_column(tmp_path):
     from pipeline import paper_scale
     refs = paper_scale.load()
-    psi0 = [r for r in refs if analysis.sweep_x(r) == 0.0]
+    psi0 = [r for r in refs if points.sweep_x(r) == 0.0]
     assert psi0 and psi0[0].value("psi", "final") > 0.4, "the committed Psi = 0 paper-scale run"
     shape = {0.0: 0.46, 1.0: 0.47, 2.0: 0.47}
     runs = [_run(p, s, v) for p, v in shape.items() for s in (1, 2, 3)]
@@ -164,7 +164,7 @@ def test_paper_scale_reference_runs_fill_their_column(tmp_path):
     # per Psi, the mean and 95% t-interval of the committed runs' values
     from pipeline.stats import estimate
     for psi in (0.0, 1.5, 3.8):
-        e = estimate([r.value("psi", "final") for r in refs if analysis.sweep_x(r) == psi])
+        e = estimate([r.value("psi", "final") for r in refs if points.sweep_x(r) == psi])
         assert f"Psi {psi:g}%: {e.mean:.4g} ± {e.half_width:.2g} (seeds 1, 2" in psi_column, psi_column
     assert " um (seeds 1, 2" in rows["Rbar_eq at Psi = 0 (Fig. 18b)"].paper_scale
     # grouped by Psi, seeds in the order given
