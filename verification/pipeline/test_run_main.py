@@ -37,6 +37,7 @@ def tree(tmp_path):
     (tree / "CMakeLists.txt").write_text("project(t)\n")
     (tree / ".gitignore").write_text("build/\n")
     (tree / "pipeline").mkdir()
+    (tree / "pipeline" / "__init__.py").write_text("")  # a regular package, as the real one is
     (tree / "pipeline" / "__main__.py").write_text(f"import sys\nopen({str(tmp_path / 'study')!r}, 'w').write(' '.join(sys.argv[1:]))\n")
     _git(tree, "init", "-q")
     _git(tree, "add", ".")
@@ -60,7 +61,10 @@ def _built(tree: Path, version: str) -> None:
 
 
 def _run(tree: Path, *args, missing: str = ""):
-    env = dict(os.environ, PATH=f"{tree.parent / 'bin'}:{os.environ['PATH']}", MISSING_PACKAGES=missing)
+    # without PYTHONPATH: ctest's points at the repository, whose pipeline package would then win
+    # over the tree's fake and run a real study
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    env.update(PATH=f"{tree.parent / 'bin'}:{os.environ['PATH']}", MISSING_PACKAGES=missing)
     return subprocess.run(["sh", str(tree / "scripts" / "run-main"), *args], cwd=tree.parent, env=env,
                           capture_output=True, text=True, timeout=60)
 
