@@ -104,7 +104,7 @@ include(GNUInstallDirs)
 install(TARGETS fineflow RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 set(FINEFLOW_SHARE ${CMAKE_INSTALL_DATADIR}/fineflow)
 install(DIRECTORY data/ DESTINATION ${FINEFLOW_SHARE}/data PATTERN "*.py" EXCLUDE)
-foreach(package yade_cases pipeline results_db/python)
+foreach(package yade_cases pipeline fineflow_formats)
   install(DIRECTORY ${package}/ DESTINATION ${FINEFLOW_SHARE}/${package} PATTERN "__pycache__" EXCLUDE)
 endforeach()
 # the study from any folder: PREFIX/bin/fineflow-study runs PREFIX/share/fineflow/pipeline

@@ -1,12 +1,12 @@
 # The bed snapshot as the reference codes of the benchmark (yade_bed.py, liggghts_bed.py) need it:
-# pipeline/snapshots.py reads the interchange format (docs/formats.md); this adds the checks the
+# fineflow_formats/snapshots.py reads the interchange format (docs/formats.md); this adds the checks the
 # benchmarks rely on and turns the walls into axis-aligned planes. Errors exit with status 2.
 import math
 import os
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-from pipeline.snapshots import COLUMNS, SnapshotError, read_snapshot  # noqa: E402
+from fineflow_formats.snapshots import COLUMNS, SnapshotError, read_snapshot  # noqa: E402
 
 
 def fail(script, msg):

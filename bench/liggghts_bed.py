@@ -49,7 +49,7 @@
 import json, math, os, re, subprocess, sys, tempfile
 
 from bed_snapshot import fail as _fail, read_arguments
-from pipeline.snapshots import read_snapshot
+from fineflow_formats.snapshots import read_snapshot
 
 SCRIPT = "liggghts_bed.py"
 GRAVITY = 9.81

@@ -173,7 +173,7 @@ def main(argv):
     world = ex.read_initial_world(info)
     coefficients = ex.read_contact_coefficients(coefficients_file)
     if opts["--start"]:
-        from pipeline.snapshots import read_snapshot
+        from fineflow_formats.snapshots import read_snapshot
         snap = read_snapshot(opts["--start"]).data
         row = {int(i): k for k, i in enumerate(snap["id"])}
         for p in world["particles"]:

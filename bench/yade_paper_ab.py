@@ -3,7 +3,7 @@ cpu, so that both see the same machine load:
 
     /usr/bin/python3 bench/yade_paper_ab.py A_DIR B_DIR --rounds N [--cpu K] -- CASE.json STEPS [options]
 
-A_DIR and B_DIR are repositories (or copies holding yade_cases/ and pipeline/); everything after
+A_DIR and B_DIR are repositories (or copies holding yade_cases/ and fineflow_formats/); everything after
 `--` goes to bench/yade_paper.py (e.g. --start SNAPSHOT.csv --warmup 50 --cache DIR). Each round
 runs A then B (odd rounds) or B then A (even rounds), pinned with taskset to cpu K (default 1).
 Prints one line per run and then, per version, the median particle-steps per second of wall

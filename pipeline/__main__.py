@@ -8,9 +8,11 @@ import shlex
 import sys
 from pathlib import Path
 
+from fineflow_formats.run_folder import read_json, read_run
+
 # report, drift and compare load scipy and matplotlib: imported where used, so a study starts fast
 from . import cost, overrides, sweep_file
-from .runner import Job, Options, Runner, link_labels, read_json, runner_alive, last_progress
+from .runner import Job, Options, Runner, link_labels, runner_alive, last_progress
 from .solvers import CommandError, Fineflow, source_code_version
 from .sweeps import STUDIES, STUDY_OPTIONAL_SWEEPS, STUDY_SWEEPS
 
@@ -123,7 +125,7 @@ def cost_table(jobs: list[Job], args, threads: int, runner) -> str:
         estimate = cost.estimate_seconds(j.phase_steps, j.particles, j.profile, j.solver, cores, args.throughput)
         if complete:
             done += 1
-            took = (read_json(j.run_dir / "run.json") or {}).get("wall_seconds")
+            took = (read_run(j.run_dir, required=False) or {}).get("wall_seconds")
             done_wall += took or 0.0
             wall_text = f"done ({cost.format_duration(took)})" if took is not None else "done"
         elif estimate is not None:
@@ -291,7 +293,7 @@ def cmd_status(args) -> int:
               file=sys.stderr)
         return 1
     for path in paths:
-        record = read_json(path)
+        record = read_json(path, required=False)
         if record is None:
             print(f"pipeline status: {path}: no study record there (or not JSON)", file=sys.stderr)
             return 1
@@ -301,7 +303,7 @@ def cmd_status(args) -> int:
 
 def cmd_report(args) -> int:
     from . import report as report_mod
-    state = read_json(Path(args.runs) / "studies" / f"{args.study}.json") if args.study else None
+    state = read_json(Path(args.runs) / "studies" / f"{args.study}.json", required=False) if args.study else None
     failures = [j for j in (state or {}).get("jobs", []) if j.get("status") == "failed"]
     index = report_mod.build(Path(args.db), Path(args.out), study=args.study, solver=args.solver,
                              code_version=args.code_version, pipeline_failures=failures,
@@ -434,7 +436,7 @@ def cmd_variants(args) -> int:
 
 def cmd_keep(args) -> int:
     from . import kept_runs
-    state = read_json(Path(args.runs) / "studies" / f"{args.study}.json")
+    state = read_json(Path(args.runs) / "studies" / f"{args.study}.json", required=False)
     if state is None:
         print(f"pipeline keep: error: no study record {Path(args.runs) / 'studies' / (args.study + '.json')}", file=sys.stderr)
         return 2

@@ -9,10 +9,11 @@ prints them). A phase no kept run measures counts at its whole budget: that part
 and the estimate says how much of it there is. A Slurm time limit is sized on the whole budget."""
 from __future__ import annotations
 
-import json
 import math
 import sys
 from pathlib import Path
+
+from fineflow_formats.run_folder import read_json
 
 # The share of a phase's step budget that runs use, by (model profile, phase): the kept runs'
 # steps in the phase over their budgets, each weighted by its particles (so that the kept runs'
@@ -159,7 +160,7 @@ def kept_runs(fineflow, root: Path = KEPT_RUNS) -> list[dict]:
     compute_seconds}. `fineflow`: a pipeline.solvers.Fineflow."""
     out = []
     for run_json in sorted(root.glob("*/*/run.json")):
-        run = json.loads(run_json.read_text())
+        run = read_json(run_json)
         if not whole_record(run) or not isinstance(run.get("particles"), int):
             continue
         info = fineflow.case_info(run_json.parent / "case.json")

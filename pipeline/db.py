@@ -1,19 +1,17 @@
 """Reading the results database through results_db's Python read helpers
-(results_db/python/fineflow_results.py). results_db is the one writer (`fineflow db ingest`);
+(fineflow_formats/results_db.py). results_db is the one writer (`fineflow db ingest`);
 the pipeline only reads. This module turns the helpers' rows into `Run` objects with their
 metrics, canonical case and sweep."""
 from __future__ import annotations
 
 import json
-import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from fineflow_formats import results_db as fr
+
 from .solvers import same_code_version
 from .sweeps import sweep_of_canonical
-
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "results_db" / "python"))
-import fineflow_results as fr  # noqa: E402
 
 ResultsDbError = fr.ResultsDbError
 

@@ -11,12 +11,13 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.collections import EllipseCollection  # noqa: E402
 
+from fineflow_formats.snapshots import SnapshotError, read_snapshot, snapshot_path  # noqa: E402
+
 from . import db as results  # noqa: E402
 from . import paper_values as paper  # noqa: E402
 from . import quantities as q  # noqa: E402
 from .analysis import repose_powder  # noqa: E402
 from .points import PSI_SWEEPS, Point, sweep_points, sweep_x  # noqa: E402
-from .snapshots import SnapshotError, read_snapshot, snapshot_path  # noqa: E402
 from .stats import estimate  # noqa: E402
 from .sweeps import REPOSE_POWDERS, repose_sweep  # noqa: E402
 

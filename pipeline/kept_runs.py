@@ -6,35 +6,23 @@ that layout (pipeline/paper_scale.py reads the paper-scale and cross-code sets t
 `keep` is its one writer."""
 from __future__ import annotations
 
-import json
 import shutil
 from pathlib import Path
+
+from fineflow_formats import run_folder
 
 from .db import Run
 from .sweeps import sweep_of_canonical
 
 REFERENCE_ROOT = Path(__file__).resolve().parent.parent / "data" / "reference"
-KEPT_FILES = ("run.json", "case.json", "metrics.json")
-
-
-def _read(path: Path) -> dict:
-    try:
-        with open(path, encoding="utf-8") as f:
-            return json.load(f)
-    except OSError as e:
-        raise ValueError(f"{path}: cannot read the kept run: {e.strerror}") from None
-    except ValueError as e:
-        raise ValueError(f"{path}: not valid JSON ({e})") from None
+KEPT_FILES = (run_folder.RUN_JSON, run_folder.CASE_JSON, run_folder.METRICS_JSON)
 
 
 def read_run(folder: Path, run_id: int = 0) -> Run:
     """One kept run folder as a `Run` with its metrics (value, unit, note)."""
     folder = Path(folder)
-    run, case, metrics = (_read(folder / f) for f in KEPT_FILES)
-    try:
-        values = {(m["name"], m["stage"]): (m["value"], m.get("unit", ""), m.get("note")) for m in metrics["metrics"]}
-    except (KeyError, TypeError):
-        raise ValueError(f"{folder / 'metrics.json'}: $.metrics must list objects with name, stage and value") from None
+    run, case, metrics = (run_folder.read_json(folder / f, what="the kept run") for f in KEPT_FILES)
+    values = run_folder.metric_values(metrics, folder / run_folder.METRICS_JSON)
     z0 = next((m.get("z0") for m in case.get("materials", {}).values() if isinstance(m, dict) and "z0" in m), None)
     return Run(run_id=run_id, case_id=str(run.get("case_id", "")), case_type=str(case.get("case_type", "")),
                case_name=case.get("name"), seed=run.get("seed", case.get("seed")), scale=case.get("scale"),
@@ -65,7 +53,7 @@ def keep(run_dir: Path, directory: Path, name: str) -> Path:
     missing = [f for f in KEPT_FILES if not (run_dir / f).is_file()]
     if missing:
         raise ValueError(f"{run_dir}: cannot keep it: no {', '.join(missing)}")
-    status = _read(run_dir / "run.json").get("status")
+    status = run_folder.read_run(run_dir, what="the kept run").get("status")
     if status != "completed":
         raise ValueError(f"{run_dir}: cannot keep it: its run.json status is {status!r}, not 'completed'")
     target = Path(directory) / name

@@ -12,9 +12,11 @@ from pathlib import Path
 
 from scipy import stats as st
 
+from fineflow_formats.run_folder import write_json
+
 from . import db as results
 from .points import point_label
-from .runner import read_option_json, write_json_atomic
+from .runner import read_option_json
 from .sweeps import SINGLE_SEED_SWEEPS
 
 FORMAT = "fineflow-drift-reference"
@@ -76,7 +78,7 @@ def write_reference(doc: dict, out_dir: Path) -> Path:
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     path = out_dir / FILE
-    write_json_atomic(path, doc)
+    write_json(path, doc)
     return path
 
 

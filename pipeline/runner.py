@@ -19,6 +19,8 @@ from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from fineflow_formats.run_folder import read_json, read_metrics, read_run, write_json
+
 from . import cost
 from . import db as results
 from .solvers import CommandError, Fineflow, same_code_version, spawn, yade_run_argv
@@ -57,23 +59,6 @@ def link_labels(jobs: list, runs: Path, out=sys.stderr) -> None:
             continue
         runs.mkdir(parents=True, exist_ok=True)
         os.symlink(job.case_id, link)
-
-
-def read_json(path: Path) -> dict | None:
-    try:
-        with open(path) as f:
-            return json.load(f)
-    except (OSError, ValueError):
-        return None
-
-
-def write_json_atomic(path: Path, data) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    partial = path.with_name(path.name + ".partial")
-    with open(partial, "w") as f:
-        json.dump(data, f, indent=2, sort_keys=True)
-        f.write("\n")
-    os.replace(partial, path)
 
 
 def read_option_json(path: Path, option: str, error: type[Exception]):
@@ -178,7 +163,7 @@ class Runner:
 
     # -- what is already done -----------------------------------------------------------------
     def completed_here(self, job: Job) -> bool:
-        run = read_json(job.run_dir / "run.json")
+        run = read_run(job.run_dir, required=False)
         return bool(run and run.get("status") == "completed" and same_code_version(self.o.code_version, run.get("code_version")))
 
     def completed_in_db(self, job: Job) -> bool:
@@ -187,7 +172,7 @@ class Runner:
         return job.case_id in self._completed_in_db[job.solver]
 
     def needs_metrics(self, job: Job) -> bool:
-        m = read_json(job.run_dir / "metrics.json")
+        m = read_metrics(job.run_dir, required=False)
         return not m or m.get("code_version") != self.o.code_version
 
     # -- one job -------------------------------------------------------------------------------
@@ -229,7 +214,7 @@ class Runner:
         metrics are there already) and ingested; anything else is a failure, ingested too (its
         error goes into the database) unless it was cut off mid-run and `ingest_unfinished` is
         false. `job.error` may already say how the solver ended."""
-        run = read_json(job.run_dir / "run.json") or {}
+        run = read_run(job.run_dir, required=False) or {}
         self._note_binary_version(run)
         if run.get("status") != "completed":
             job.status = "failed"
@@ -254,7 +239,7 @@ class Runner:
         A completed or failed one is ingested first, so the database keeps it (drift needs it)."""
         if not job.run_dir.exists():
             return
-        run = read_json(job.run_dir / "run.json")
+        run = read_run(job.run_dir, required=False)
         if run and run.get("status") in ("completed", "failed"):
             self._ingest_quietly(job)
         shutil.rmtree(job.run_dir)
@@ -321,7 +306,7 @@ class Runner:
         invocations into the same runs folder that this one does not plan (another --only), kept
         as they were; one whose pipeline is gone is no longer running but left."""
         mine = {(j.spec.label, j.solver): self.job_record(j) for j in jobs}
-        old = read_json(self.state_file) or {}
+        old = read_json(self.state_file, required=False) or {}
         merged = []
         for before in old.get("jobs", []):
             key = (before.get("label"), before.get("solver"))
@@ -336,7 +321,7 @@ class Runner:
                     before.pop(k, None)
             merged.append(before)
         merged += mine.values()
-        write_json_atomic(self.state_file, {
+        write_json(self.state_file, {
             "study": self.o.study, "code_version": self.o.code_version, "db": str(self.o.db),
             "updated": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), "case_keys": self.o.case_keys, "jobs": merged,
             **self.extra_state()})
@@ -346,7 +331,7 @@ class Runner:
         return {}
 
     def previous_failures(self) -> set[str]:
-        old = read_json(self.state_file) or {}
+        old = read_json(self.state_file, required=False) or {}
         return {f"{j['label']}/{j['solver']}" for j in old.get("jobs", [])
                 if j.get("status") == "failed" and j.get("code_version", old.get("code_version")) == self.o.code_version}
 

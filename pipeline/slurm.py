@@ -20,8 +20,10 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from fineflow_formats.run_folder import read_json, read_run
+
 from . import cost
-from .runner import Job, Runner, _format_seconds, last_progress, read_json
+from .runner import Job, Runner, _format_seconds, last_progress
 from .solvers import REPO_ROOT, YADE_RUN_CASE, CommandError, same_code_version
 
 JOB_SCRIPT = REPO_ROOT / "pipeline" / "slurm_job.sh"
@@ -181,7 +183,7 @@ class SlurmRunner(Runner):
 
     # -- the study -------------------------------------------------------------------------------
     def run(self, jobs: list[Job]) -> list[Job]:
-        old = read_json(self.state_file) or {}
+        old = read_json(self.state_file, required=False) or {}
         same_version = old.get("code_version") == self.o.code_version
         self._refuse_while_other_version_runs(old)
         self.submissions = [s for s in old.get("submissions", []) if s.get("manifest")] if same_version else []
@@ -290,7 +292,7 @@ class SlurmRunner(Runner):
         cancelled) and holds a checkpoint of this code version is kept: the task resumes it.
         Anything else is replaced, as the local executor does (completed or failed runs are
         ingested first)."""
-        run = read_json(job.run_dir / "run.json") or {}
+        run = read_run(job.run_dir, required=False) or {}
         state = (job.slurm or {}).get("state")
         checkpoint = (job.run_dir / "checkpoint.json").exists()  # both solvers write it
         if checkpoint and state in STOPPED_FROM_OUTSIDE and same_code_version(self.o.code_version, run.get("code_version")):

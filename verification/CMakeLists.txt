@@ -41,7 +41,7 @@ if(db_sources AND TARGET fineflow)
   add_test(NAME results_db_python
            COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/db/test_fineflow_results.py)
   set_tests_properties(results_db_python PROPERTIES LABELS db
-    ENVIRONMENT "FINEFLOW_BINARY=$<TARGET_FILE:fineflow>;PYTHONPATH=${PROJECT_SOURCE_DIR}/results_db/python;PYTHONDONTWRITEBYTECODE=1")
+    ENVIRONMENT "FINEFLOW_BINARY=$<TARGET_FILE:fineflow>;PYTHONPATH=${PROJECT_SOURCE_DIR};PYTHONDONTWRITEBYTECODE=1")
 endif()
 
 foreach(suite unit_tests physics_tests metrics_tests db_tests)

@@ -13,8 +13,10 @@ import json
 import os
 import time
 
+from fineflow_formats.run_folder import write_json
+
 from .export import CaseFailure
-from .run_folder import code_version, write_json
+from .run_folder import code_version
 
 SEGMENT_STEPS = 20000
 FORMAT, VERSION = "fineflow-yade-checkpoint", 1

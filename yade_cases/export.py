@@ -7,11 +7,8 @@ import json
 import os
 import subprocess
 
-from pipeline.snapshots import SnapshotError, read_snapshot
-
-COEFFICIENTS_MAGIC = "# fineflow-contact-coefficients "
-COEFFICIENT_COLUMNS = ["i", "j", "wall", "kn", "ks", "eta_n", "eta_s", "kr", "friction", "rolling_friction", "req",
-                       "hamaker", "z0", "vdw_range"]
+from fineflow_formats import coefficients, world
+from fineflow_formats.snapshots import SnapshotError
 
 
 class CaseFailure(Exception):
@@ -33,49 +30,21 @@ def export_case(binary, case_file, world_file, coefficients_file=None):
 
 
 def read_initial_world(info):
-    """The world of an export: box and particles from its snapshot, the rest from its JSON."""
-    w = info["initial_world"]
+    """The world of an export (fineflow_formats/world.py), a CaseFailure when its snapshot
+    cannot be read."""
     try:
-        snap = read_snapshot(w["file"])
+        return world.read_initial_world(info)
     except (OSError, SnapshotError) as e:
         raise CaseFailure("the core's initial world: %s" % e)
-    d = snap.data
-    particles = [dict(id=int(d["id"][k]), species=int(d["species"][k]), radius=float(d["radius"][k]),
-                      mass=float(d["mass"][k]), position=[float(d[c][k]) for c in "xyz"],
-                      velocity=[float(d[c][k]) for c in ("vx", "vy", "vz")],
-                      angular_velocity=[float(d[c][k]) for c in ("wx", "wy", "wz")]) for k in range(len(snap))]
-    return dict(box=snap.header["box"], particles=particles, species=w["species"],
-                wall_materials=w["wall_materials"], mixed_materials=w["mixed_materials"],
-                wall_mixed_materials=w["wall_mixed_materials"], walls=[dict(wall) for wall in w["walls"]],
-                gravity=w["gravity"])
 
 
 def read_contact_coefficients(path):
-    """`--contact-coefficients` (docs/formats.md): {(i, j): row} for particle pairs and
-    {(i, wall): row} for particles on walls, each row a dict of the coefficient columns."""
-    import numpy as np
-    with open(path) as f:
-        first = f.readline()
-        if not first.startswith(COEFFICIENTS_MAGIC):
-            raise CaseFailure("%s: line 1 does not start with %r" % (path, COEFFICIENTS_MAGIC.strip()))
-        header = json.loads(first[len(COEFFICIENTS_MAGIC):])
-        if header.get("format") != "fineflow-contact-coefficients" or header.get("version") != 1:
-            raise CaseFailure("%s: format %r version %r; this reader knows fineflow-contact-coefficients version 1"
-                              % (path, header.get("format"), header.get("version")))
-        columns = f.readline().strip().split(",")
-        if columns != COEFFICIENT_COLUMNS:
-            raise CaseFailure("%s: line 2: columns %s, expected %s" % (path, columns, COEFFICIENT_COLUMNS))
-        rows = np.loadtxt(f, delimiter=",", ndmin=2)
-    pairs, walls = {}, {}
-    names = COEFFICIENT_COLUMNS[3:]
-    for r in rows:
-        c = dict(zip(names, (float(v) for v in r[3:])))
-        i, j, wall = int(r[0]), int(r[1]), int(r[2])
-        if wall < 0:
-            pairs[(i, j)] = c
-        else:
-            walls[(i, wall)] = c
-    return pairs, walls
+    """`--contact-coefficients` (fineflow_formats/coefficients.py): {(i, j): row} for particle
+    pairs and {(i, wall): row} for particles on walls; a file of another format is a CaseFailure."""
+    try:
+        return coefficients.read_contact_coefficients(path)
+    except coefficients.CoefficientsError as e:
+        raise CaseFailure(str(e))
 
 
 def work_files(work_dir, name):

@@ -11,6 +11,8 @@ import sys
 import tempfile
 import traceback
 
+from fineflow_formats import run_folder
+
 from . import checkpoint, runners
 from .export import CaseFailure, export_case, read_contact_coefficients, read_initial_world, work_files
 from .run_folder import REPO, Output, RunRecord, utc_now
@@ -74,8 +76,7 @@ def main(argv):
             sys.stderr.write("run_case.py: error: --resume %s: not a run folder (run.json and case.json needed)\n"
                              % out_dir)
             return 2
-        with open(os.path.join(out_dir, "run.json")) as f:
-            previous = json.load(f)
+        previous = run_folder.read_run(out_dir)
         case_file = os.path.join(out_dir, "case.json")  # the canonical case: the same case id
     else:
         os.makedirs(out_dir, exist_ok=True)

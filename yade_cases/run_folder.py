@@ -1,14 +1,14 @@
 """The run folder as `fineflow run` writes it (docs/formats.md): run.json, case.json,
-snapshots/<stage>.csv (through pipeline/snapshots.py, the one Python writer of the format) and
-series.csv."""
-import json
+snapshots/<stage>.csv and series.csv; run.json and the snapshots through fineflow_formats, the
+one Python writer of each."""
 import os
 import socket
 import subprocess
 import sys
 import time
 
-from pipeline.snapshots import write_snapshot
+from fineflow_formats.run_folder import write_json
+from fineflow_formats.snapshots import write_snapshot
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.dirname(HERE)
@@ -31,14 +31,6 @@ def git(*args):
 
 def code_version():
     return git("describe", "--always", "--dirty", "--tags", "--abbrev=12") or "unknown"  # as cmake/version.cmake
-
-
-def write_json(path, data):
-    partial = path + ".partial"
-    with open(partial, "w") as f:
-        json.dump(data, f, indent=2, sort_keys=True)
-        f.write("\n")
-    os.replace(partial, path)
 
 
 class RunRecord:

@@ -10,7 +10,7 @@ import pytest
 BINARY = os.environ.get("FINEFLOW_BINARY", "build/release/fineflow")
 SOURCE = Path(os.environ.get("FINEFLOW_SOURCE_DIR", Path(__file__).resolve().parents[2]))
 sys.path.insert(0, str(SOURCE))
-from pipeline import snapshots  # noqa: E402  (the repository's own reader)
+from fineflow_formats import snapshots  # noqa: E402  (the repository's own reader)
 
 
 def run(args, check=True, **kw):
@@ -28,7 +28,7 @@ def write_case(tmp_path, name, document):
 
 def read_snapshot(path):
     """(header, rows) of an interchange snapshot, rows as dicts by column, read by the project's
-    one Python snapshot reader (pipeline/snapshots.py)."""
+    one Python snapshot reader (fineflow_formats/snapshots.py)."""
     snapshot = snapshots.read_snapshot(Path(path))
     columns = list(snapshot.data)
     rows = [dict(zip(columns, values)) for values in zip(*(snapshot.data[c].tolist() for c in columns))]

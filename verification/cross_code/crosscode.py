@@ -1,11 +1,11 @@
 # Helpers of the cross-code tests: run one case file through `fineflow run` and through
-# yade_cases/run_case.py, read both run folders back (pipeline/snapshots.py, the one Python
-# reader of the interchange format) and measure them with `fineflow metrics`.
+# yade_cases/run_case.py, read both run folders back (fineflow_formats/snapshots.py, the one
+# Python reader of the interchange format) and measure them with `fineflow metrics`.
 import json, math, os, subprocess, sys
 
 SOURCE = os.environ.get("FINEFLOW_SOURCE_DIR", os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
 sys.path.insert(0, SOURCE)
-from pipeline.snapshots import read_snapshot, snapshot_path  # noqa: E402
+from fineflow_formats.snapshots import read_snapshot, snapshot_path  # noqa: E402
 
 BINARY = os.environ.get("FINEFLOW_BINARY", os.path.join(SOURCE, "build", "release", "fineflow"))
 RUN_CASE = os.path.join(SOURCE, "yade_cases", "run_case.py")

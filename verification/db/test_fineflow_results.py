@@ -1,4 +1,4 @@
-"""results_db/python/fineflow_results.py against a database written by `fineflow db ingest`
+"""fineflow_formats/results_db.py (the results database's Python reader) against a database written by `fineflow db ingest`
 from run folders made here (FINEFLOW_BINARY, set by ctest, is the command)."""
 import json
 import os
@@ -9,10 +9,10 @@ import subprocess
 import numpy as np
 import pytest
 
-import fineflow_results as fr
+from fineflow_formats import results_db as fr
 
 FINEFLOW = os.environ.get("FINEFLOW_BINARY", "")
-MIGRATIONS = pathlib.Path(fr.__file__).resolve().parent.parent / "migrations"
+MIGRATIONS = pathlib.Path(__file__).resolve().parents[2] / "results_db" / "migrations"
 
 
 def write_run(folder, index, code_version="v1", psi_value=None, status="completed", with_metrics=True):

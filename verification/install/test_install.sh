@@ -35,8 +35,9 @@ test -f run/snapshots/final.csv
 # the study pipeline and the YADE cases, installed beside the binary
 test -f "$prefix/share/fineflow/pipeline/__main__.py"
 test -f "$prefix/share/fineflow/yade_cases/README.md"
+test -f "$prefix/share/fineflow/fineflow_formats/snapshots.py"
 PYTHONPATH="$prefix/share/fineflow" PYTHONDONTWRITEBYTECODE=1 /usr/bin/python3 -c \
-  "import pipeline, sys; sys.exit(0 if pipeline.__file__.startswith('$prefix') else 1)"
+  "import pipeline, fineflow_formats.results_db as r, sys; sys.exit(0 if pipeline.__file__.startswith('$prefix') and r.__file__.startswith('$prefix') else 1)"
 # the study from an empty folder, by the installed command alone (its default binary: PREFIX/bin)
 mkdir "$work/empty"
 cd "$work/empty"

@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parents[2]
-PACKAGES = ("pipeline", "yade_cases")
+PACKAGES = ("pipeline", "yade_cases", "fineflow_formats")
 
 
 def modules(root: Path = REPO, packages=PACKAGES) -> dict[str, Path]:
@@ -104,6 +104,17 @@ def test_no_import_cycle():
     assert "pipeline.paper_scale" in g["pipeline.analysis"]  # function-level and relative imports are read
     found = cycles(g)
     assert not found, "import cycles: " + "; ".join(" <-> ".join(c) for c in found)
+
+
+def test_the_formats_import_nothing_above_them():
+    # fineflow_formats is the bottom layer: pipeline, yade_cases and bench import it, never the reverse
+    g = graph()
+    for module, targets in g.items():
+        if module.startswith("fineflow_formats"):
+            above = sorted(t for t in targets if not t.startswith("fineflow_formats"))
+            assert not above, f"{module} imports {above}"
+    assert any("fineflow_formats.snapshots" in g[m] for m in g if m.startswith("yade_cases"))
+    assert "fineflow_formats.results_db" in g["pipeline.db"]
 
 
 def test_a_cycle_is_found(tmp_path):

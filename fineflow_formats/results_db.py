@@ -5,7 +5,7 @@ sqlite3, through a connection that refuses writes (PRAGMA query_only). Every que
 list of dicts (one per row); `columns(rows)` turns them into one list per key, ready for
 numpy.asarray.
 
-    import fineflow_results as fr
+    from fineflow_formats import results_db as fr
     rows = fr.metrics("results.db", name="psi", case_type="spreading", study="paper")
     psi = fr.columns(rows)          # psi["fine_fraction"], psi["value"], psi["seed"], ...
 """
@@ -13,7 +13,7 @@ import os
 import pathlib
 import sqlite3
 
-SCHEMA_VERSION = 1  # the schema these helpers read; results_db/migrations has as many files
+SCHEMA_VERSION = 1  # the schema these helpers read; results_db/migrations/ has as many files
 APPLICATION_ID = 0x66666462  # "ffdb", set by migration 001
 
 

@@ -1,4 +1,4 @@
-"""The Python reader and writer of interchange snapshots (docs/formats.md, version 1): the
+"""The one Python reader and writer of interchange snapshots (docs/formats.md, version 1): the
 figures' views, the cross-code tests, the benchmarks and the YADE runner (yade_cases/) use them."""
 from __future__ import annotations
 
