@@ -139,7 +139,7 @@ def cost_table(jobs: list[Job], args, threads: int, runner) -> str:
             wall_text = "?"
         limit = ""
         if slurm and j.status != "failed":
-            limit = runner.time_limit(j)
+            limit = runner.executor.time_limit(j)
         lines.append(f"{j.case_id or '-':16}  {j.solver:6}  {j.spec.label:34}  {j.particles if j.particles is not None else '?':>9}  "
                      f"{j.planned_steps if j.planned_steps is not None else '?':>13}  "
                      f"{f'{j.particle_steps:.3g}' if j.particle_steps is not None else '?':>14}  "
@@ -179,10 +179,12 @@ def cmd_study(args) -> int:
                       code_version=code_version, retry_failed=not args.skip_failed,
                       progress_seconds=args.progress_seconds, yade=args.yade, case_keys=keys)
     if slurm_options:
-        from .slurm import SlurmRunner
-        runner = SlurmRunner(ff, options, slurm_options)
+        from .slurm import SlurmExecutor
+        executor = SlurmExecutor(slurm_options)
     else:
-        runner = Runner(ff, options)
+        from .local import LocalPool
+        executor = LocalPool()
+    runner = Runner(ff, options, executor)
     try:
         table = cost_table(jobs, args, threads, runner)
     except ValueError as e:

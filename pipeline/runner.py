@@ -1,9 +1,13 @@
-"""The local executor: runs a study's cases on a pool of workers, resumable.
+"""The study loop: a study's jobs driven through an executor, resumable.
 
 A job is one case run by one solver. Its run folder is RUNS/<case_id>/<solver>/ (docs/formats.md)
 and the child's console output goes beside it, RUNS/<case_id>/<solver>.log; RUNS/<label> links to
 RUNS/<case_id>. The study's own record (every job planned into the runs folder, what happened to
-it) is RUNS/studies/<study>.json."""
+it) is RUNS/studies/<study>.json.
+
+`Runner.run` is the one loop (done runs reused, failed ones retried or skipped, progress lines,
+ingest, the study record, interruption); an `Executor` runs the jobs it is handed: the local pool
+of workers (pipeline/local.py) or Slurm job arrays (pipeline/slurm.py)."""
 from __future__ import annotations
 
 import json
@@ -13,9 +17,7 @@ import shutil
 import signal
 import socket
 import sys
-import threading
 import time
-from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -23,7 +25,7 @@ from fineflow_formats.run_folder import read_json, read_metrics, read_run, write
 
 from . import cost
 from . import db as results
-from .solvers import CommandError, Fineflow, same_code_version, spawn, yade_run_argv
+from .solvers import CommandError, Fineflow, same_code_version
 from .sweeps import CaseSpec
 
 
@@ -150,16 +152,77 @@ def _format_seconds(s: float | None) -> str:
     return f"{s}s"
 
 
+class Executor:
+    """What runs a study's jobs behind the one loop (Runner.run). The loop hands it jobs with
+    `submit`, asks with `poll` which have ended, and on an interruption calls `cancel`; the rest
+    has defaults that suit an executor which runs everything it is handed:
+
+    - open(jobs) / close(): before the first and after the last job (close waits for what runs);
+    - adopt(job): whether the executor settles the job before the loop plans it (Slurm: a run
+      complete already, reused here; a job submitted earlier is re-attached by `submit`);
+    - slots(): how many more jobs it takes now (None: any number), active(): how many it holds;
+    - submit(jobs): runs or queues them (their status: running or pending);
+    - poll(): waits a little and returns the jobs that ended since (done, reused or failed; one
+      still `running` was cut off by `cancel` and is run again next time);
+    - cancel(): the study was interrupted (the local pool stops its children; Slurm's tasks go
+      on, and the next invocation re-attaches them);
+    - what the record and the progress line say of it: record_fields(), `waiting` (the word for
+      jobs not yet running), `tells_eta`, running_text(job), interrupt_text, skipped_error()."""
+
+    waiting = "left"
+    tells_eta = False
+    interrupt_text = "stopping; run the same command again to resume"
+
+    def bind(self, runner: "Runner") -> None:
+        self.runner = runner
+
+    def open(self, jobs: list[Job]) -> None:
+        pass
+
+    def close(self) -> None:
+        pass
+
+    def adopt(self, job: Job) -> bool:
+        return False
+
+    def slots(self) -> int | None:
+        return None
+
+    def active(self) -> int:
+        raise NotImplementedError
+
+    def submit(self, jobs: list[Job]) -> None:
+        raise NotImplementedError
+
+    def poll(self) -> list[Job]:
+        raise NotImplementedError
+
+    def cancel(self) -> None:
+        pass
+
+    def record_fields(self) -> dict:
+        return {}
+
+    def running_text(self, job: Job) -> str:
+        return f"{job.key}: {job.progress or 'starting'}"
+
+    def skipped_error(self, earlier: str | None) -> str:
+        return "failed in an earlier invocation (not retried: --skip-failed)"
+
+
 class Runner:
-    def __init__(self, fineflow: Fineflow, options: Options):
+    """A study: its jobs, what is done already, the study record, and the loop that drives an
+    executor (pipeline/local.py's LocalPool, pipeline/slurm.py's SlurmExecutor)."""
+
+    def __init__(self, fineflow: Fineflow, options: Options, executor: Executor):
         self.ff = fineflow
         self.o = options
-        self.lock = threading.Lock()
-        self.children: dict[str, object] = {}
         self.stopping = False
         self.stale_binary_warned = False
         self._completed_in_db: dict[str, set[str]] = {}
         self.state_file = options.runs / "studies" / f"{options.study}.json"
+        self.executor = executor
+        executor.bind(self)
 
     # -- what is already done -----------------------------------------------------------------
     def completed_here(self, job: Job) -> bool:
@@ -189,25 +252,6 @@ class Runner:
             job.status = "reused"  # ran elsewhere and was ingested from there
             return True
         return False
-
-    def execute(self, job: Job) -> None:
-        job.started = time.monotonic()
-        try:
-            if self.reuse(job):
-                return
-            self._replace_old_folder(job)
-            self._run_solver(job)
-            if self.stopping:
-                return
-            self.finish(job)
-        except CommandError as e:
-            job.status = "failed"
-            job.error = str(e)
-        except OSError as e:
-            job.status = "failed"
-            job.error = f"{type(e).__name__}: {e}"
-        finally:
-            job.wall_seconds = time.monotonic() - job.started
 
     def finish(self, job: Job, ingest_unfinished: bool = True) -> None:
         """After the solver ended (here or on a cluster): a completed run is measured (unless its
@@ -249,30 +293,6 @@ class Runner:
             self.ff.ingest(job.run_dir, self.o.db, self.o.study)
         except CommandError as e:
             job.error = (job.error + "; " if job.error else "") + f"ingest: {e}"
-
-    def _run_solver(self, job: Job) -> None:
-        if job.solver == "core":
-            argv = self.ff.run_argv(job.case_file, job.run_dir, self.o.threads)
-            env = None
-        else:
-            argv = yade_run_argv(job.case_file, job.run_dir, self.o.yade)
-            # run_case.py asks `fineflow case` for the case id and initial world: the same binary
-            # as the core runs, so both solvers' runs carry the same case id
-            env = dict(os.environ, OMP_NUM_THREADS=str(self.o.threads), FINEFLOW_BINARY=self.ff.path)
-        job.log.unlink(missing_ok=True)
-        with self.lock:
-            if self.stopping:
-                return
-            try:
-                child = spawn(argv, job.log, env)
-            except OSError as e:
-                raise CommandError(f"{argv[0]}: cannot start ({e})") from None
-            self.children[job.key] = child
-        rc = child.wait()
-        with self.lock:
-            self.children.pop(job.key, None)
-        if rc != 0:
-            job.error = f"{Path(argv[0]).name} exited {rc}: {_log_tail(job.log)}"
 
     def _note_binary_version(self, run: dict) -> None:
         version = run.get("code_version")
@@ -324,34 +344,32 @@ class Runner:
         write_json(self.state_file, {
             "study": self.o.study, "code_version": self.o.code_version, "db": str(self.o.db),
             "updated": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), "case_keys": self.o.case_keys, "jobs": merged,
-            **self.extra_state()})
+            **self.executor.record_fields()})
 
-    def extra_state(self) -> dict:
-        """What an executor adds to the study record (the Slurm executor: its submissions)."""
-        return {}
-
-    def previous_failures(self) -> set[str]:
+    def previous_failures(self) -> dict[str, str | None]:
+        """The jobs of this code version that failed in an earlier invocation, with their errors."""
         old = read_json(self.state_file, required=False) or {}
-        return {f"{j['label']}/{j['solver']}" for j in old.get("jobs", [])
+        return {f"{j['label']}/{j['solver']}": j.get("error") for j in old.get("jobs", [])
                 if j.get("status") == "failed" and j.get("code_version", old.get("code_version")) == self.o.code_version}
 
     def stop(self, *_):
-        with self.lock:
-            self.stopping = True
-            for child in list(self.children.values()):
-                try:
-                    os.killpg(child.pid, signal.SIGTERM)
-                except ProcessLookupError:
-                    pass
+        self.stopping = True
+        self.executor.cancel()
 
     def run(self, jobs: list[Job]) -> list[Job]:
-        skip = set() if self.o.retry_failed else self.previous_failures()
+        """The study loop: every job not done already, through the executor, until all ended or
+        the study is interrupted (Ctrl-C, SIGTERM); the study record is rewritten whenever a job
+        ends."""
+        self.executor.open(jobs)
+        skip = {} if self.o.retry_failed else self.previous_failures()
         todo = []
         for j in jobs:
             if j.status == "failed":
                 continue  # refused before running (an invalid case file)
+            if self.executor.adopt(j):
+                continue
             if j.key in skip:
-                j.status, j.error = "failed", "failed in an earlier invocation (not retried: --skip-failed)"
+                j.status, j.error = "failed", self.executor.skipped_error(skip[j.key])
             else:
                 todo.append(j)
         self.save_state(jobs)
@@ -359,31 +377,31 @@ class Runner:
         started = time.monotonic()
         last_print = 0.0
         try:
-            with ThreadPoolExecutor(max_workers=self.o.workers) as pool:
-                pending = {}
+            try:
                 queue = list(todo)
-                while queue or pending:
-                    while queue and len(pending) < self.o.workers and not self.stopping:
-                        job = queue.pop(0)
-                        job.status = "running"
-                        pending[pool.submit(self.execute, job)] = job
-                    if self.stopping and not pending:
+                while queue or self.executor.active():
+                    if queue and not self.stopping:
+                        n = self.executor.slots()
+                        batch, queue = (queue, []) if n is None else (queue[:n], queue[n:])
+                        if batch:
+                            self.executor.submit(batch)
+                    if not self.executor.active() and (self.stopping or not queue):
                         break
                     now = time.monotonic()
                     if now - last_print >= self.o.progress_seconds:
                         last_print = now
                         self.print_progress(jobs, now - started)
-                    done, _ = wait(pending, timeout=min(1.0, self.o.progress_seconds), return_when=FIRST_COMPLETED)
-                    for f in done:
-                        job = pending.pop(f)
-                        f.result()
+                    ended = self.executor.poll()
+                    for job in ended:
                         if self.stopping and job.status == "running":
                             job.status, job.error = "pending", None  # interrupted: run again next time
                         self._report_finished(job)
-                    if done:
+                    if ended:
                         self.save_state(jobs)
-                    if self.stopping and queue:
+                    if self.stopping:
                         queue.clear()
+            finally:
+                self.executor.close()
         finally:
             for s, h in old_handlers.items():
                 signal.signal(s, h)
@@ -392,11 +410,7 @@ class Runner:
 
     def _on_signal(self, signum, _frame):
         self.stop()  # first: telling the user may fail (a closed stderr) and must not prevent it
-        try:
-            print(f"pipeline: {signal.Signals(signum).name}: stopping the running cases; run the same command "
-                  f"again to resume", file=self.o.stream)
-        except OSError:
-            pass
+        self._say(f"pipeline: {signal.Signals(signum).name}: {self.executor.interrupt_text}")
 
     def _report_finished(self, job: Job) -> None:
         if job.status == "pending":
@@ -445,13 +459,14 @@ class Runner:
     def print_progress(self, jobs: list[Job], elapsed: float) -> None:
         counts = {s: sum(1 for j in jobs if j.status == s) for s in ("done", "reused", "failed", "running", "pending")}
         finished = counts["done"] + counts["reused"] + counts["failed"]
-        eta = self.eta(jobs)
         line = (f"pipeline: {finished}/{len(jobs)} done ({counts['reused']} reused, {counts['failed']} failed), "
-                f"{counts['running']} running, {counts['pending']} left; elapsed {_format_seconds(elapsed)}, "
-                f"ETA of the whole study {_format_seconds(eta)}"
-                + (time.strftime(" (about %H:%M UTC)", time.gmtime(time.time() + eta)) if eta is not None else ""))
-        running = [j for j in jobs if j.status == "running"]
-        for j in running:
-            j.progress = last_progress(j.log)
-            line += f"\n  {j.key}: {j.progress or 'starting'} ({_format_seconds(time.monotonic() - (j.started or time.monotonic()))})"
+                f"{counts['running']} running, {counts['pending']} {self.executor.waiting}; elapsed {_format_seconds(elapsed)}")
+        if self.executor.tells_eta:
+            eta = self.eta(jobs)
+            line += (f", ETA of the whole study {_format_seconds(eta)}"
+                     + (time.strftime(" (about %H:%M UTC)", time.gmtime(time.time() + eta)) if eta is not None else ""))
+        for j in jobs:
+            if j.status == "running":
+                j.progress = last_progress(j.log)
+                line += "\n  " + self.executor.running_text(j)
         self._say(line)

@@ -1,4 +1,5 @@
-"""The Slurm executor (`study --executor slurm`, docs/cluster.md).
+"""The Slurm executor (`study --executor slurm`, docs/cluster.md), behind the study loop
+(pipeline/runner.py).
 
 Each case and solver is one task of a job array; a task runs pipeline/slurm_job.sh, which runs
 the case into its run folder on the shared filesystem (resuming from the folder's checkpoint
@@ -13,7 +14,6 @@ import getpass
 import os
 import re
 import shlex
-import signal
 import socket
 import subprocess
 import time
@@ -23,7 +23,7 @@ from pathlib import Path
 from fineflow_formats.run_folder import read_json, read_run
 
 from . import cost
-from .runner import Job, Runner, _format_seconds, last_progress
+from .runner import Executor, Job
 from .solvers import REPO_ROOT, YADE_RUN_CASE, CommandError, same_code_version
 
 JOB_SCRIPT = REPO_ROOT / "pipeline" / "slurm_job.sh"
@@ -150,20 +150,54 @@ def manifest_line(job: Job) -> str:
     return "\t".join(fields)
 
 
-class SlurmRunner(Runner):
+class SlurmExecutor(Executor):
     """Runs a study's jobs as Slurm job arrays (docs/cluster.md); same record, same database."""
 
-    def __init__(self, fineflow, options, slurm_options: SlurmOptions, slurm: Slurm | None = None):
-        super().__init__(fineflow, options)
+    waiting = "queued in Slurm"
+
+    def __init__(self, slurm_options: SlurmOptions, slurm: Slurm | None = None):
         self.so = slurm_options
         self.slurm = slurm or Slurm()
-        self.name = f"fineflow-{options.study}"
-        self.slurm_dir = options.runs / "slurm" / options.study
         self.submissions: list[dict] = []
+        self.old_jobs: dict[str, dict] = {}
+        self.tracked: list[Job] = []  # submitted (or re-attached) and not seen ending
+        self.jobs: list[Job] = []
 
-    def extra_state(self) -> dict:
+    def bind(self, runner) -> None:
+        super().bind(runner)
+        self.name = f"fineflow-{runner.o.study}"
+        self.slurm_dir = runner.o.runs / "slurm" / runner.o.study
+
+    # what the executor takes of the study (pipeline/runner.py, Runner)
+    @property
+    def o(self):
+        return self.runner.o
+
+    @property
+    def ff(self):
+        return self.runner.ff
+
+    def save_state(self, jobs: list[Job]) -> None:
+        self.runner.save_state(jobs)
+
+    def _say(self, text: str) -> None:
+        self.runner._say(text)
+
+    @property
+    def interrupt_text(self) -> str:
+        return (f"stopping; the submitted jobs keep running (scancel --name {self.name} stops them); run the same "
+                f"command again to re-attach")
+
+    def record_fields(self) -> dict:
         return {"executor": "slurm", "slurm_job_name": self.name, "submissions": self.submissions,
                 "submitter": {"host": socket.gethostname(), "pid": os.getpid()}}
+
+    def running_text(self, job: Job) -> str:
+        return f"{job.key} ({job.slurm['job_id']}): {job.progress or 'starting'}"
+
+    def skipped_error(self, earlier: str | None) -> str:
+        error = earlier or "failed in an earlier invocation"
+        return error if "(not retried" in error else error + " (not retried: --skip-failed)"
 
     # -- sizing ----------------------------------------------------------------------------------
     def estimate_seconds(self, job: Job) -> float | None:
@@ -181,72 +215,69 @@ class SlurmRunner(Runner):
                              f"(rebuild fineflow, or give --time)")
         return cost.sbatch_time(cost.time_limit_minutes(estimate))
 
-    # -- the study -------------------------------------------------------------------------------
-    def run(self, jobs: list[Job]) -> list[Job]:
-        old = read_json(self.state_file, required=False) or {}
+    # -- the executor ----------------------------------------------------------------------------
+    def open(self, jobs: list[Job]) -> None:
+        """The record of earlier invocations: their submissions (of this code version) and jobs;
+        refused while another code version's jobs still run."""
+        self.jobs = jobs
+        old = read_json(self.runner.state_file, required=False) or {}
         same_version = old.get("code_version") == self.o.code_version
         self._refuse_while_other_version_runs(old)
         self.submissions = [s for s in old.get("submissions", []) if s.get("manifest")] if same_version else []
-        old_jobs = {f"{j['label']}/{j['solver']}": j for j in old.get("jobs", [])
-                    if j.get("code_version", old.get("code_version")) == self.o.code_version}
-        skip = set() if self.o.retry_failed else self.previous_failures()
-        self._adopt_unrecorded_submissions(old_jobs)
-        attach, to_submit = [], []
-        for job in jobs:
-            if job.status == "failed":
-                continue  # refused before running (an invalid case file)
-            before = old_jobs.get(job.key)
-            if before and before.get("case_id") == job.case_id and before.get("slurm"):
-                job.slurm = dict(before["slurm"])
-            try:
-                if self.reuse(job):
-                    continue
-            except CommandError as e:
-                job.status, job.error = "failed", str(e)
-                continue
-            if job.slurm and job.slurm.get("job_id") and job.slurm.get("ended") is None:
-                attach.append(job)  # submitted earlier and not seen ending: re-attach
-                job.status = "pending"
-            elif job.key in skip:
-                job.status, job.error = "failed", (before or {}).get("error") or "failed in an earlier invocation"
-                if "(not retried" not in job.error:
-                    job.error += " (not retried: --skip-failed)"
-            else:
-                to_submit.append(job)
-        self.save_state(jobs)
+        self.old_jobs = {f"{j['label']}/{j['solver']}": j for j in old.get("jobs", [])
+                         if j.get("code_version", old.get("code_version")) == self.o.code_version}
+        self._adopt_unrecorded_submissions(self.old_jobs)
 
-        old_handlers = {s: signal.signal(s, self._on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
-        started = time.monotonic()
+    def adopt(self, job: Job) -> bool:
+        """A job keeps its Slurm record of an earlier invocation; one complete already is reused
+        here, before anything is submitted."""
+        before = self.old_jobs.get(job.key)
+        if before and before.get("case_id") == job.case_id and before.get("slurm"):
+            job.slurm = dict(before["slurm"])
         try:
-            # tasks that ended while no one watched are ingested now; a failed one is a failure of
-            # an earlier invocation: submitted again unless --skip-failed
-            self._poll(attach, jobs)
-            for job in attach:
-                if job.status == "failed" and self.o.retry_failed:
-                    self._say(f"pipeline: {job.key}: submitting it again")
-                    to_submit.append(job)
-                elif job.status == "failed":
-                    job.error += " (not retried: --skip-failed)"
-            tracked = [j for j in attach if j.status in ("pending", "running")]
-            for group in self._groups(to_submit):
-                if self.stopping:
-                    break
-                self._submit(group, jobs)
-                tracked += [j for j in group if j.status == "pending"]
-            last_print = 0.0
-            while tracked and not self.stopping:
-                self._sleep(self.so.poll_seconds)
-                self._poll(tracked, jobs)
-                tracked = [j for j in tracked if j.status in ("pending", "running")]
-                now = time.monotonic()
-                if now - last_print >= self.o.progress_seconds:
-                    last_print = now
-                    self.print_progress(jobs, now - started)
-        finally:
-            for s, h in old_handlers.items():
-                signal.signal(s, h)
-            self.save_state(jobs)
-        return jobs
+            return self.runner.reuse(job)
+        except CommandError as e:
+            job.status, job.error = "failed", str(e)
+            return True
+
+    def slots(self) -> None:
+        return None
+
+    def active(self) -> int:
+        return len(self.tracked)
+
+    def submit(self, jobs: list[Job]) -> None:
+        """Jobs submitted earlier and not seen ending are re-attached: those that ended while no
+        one watched are ingested now, and a failed one is a failure of an earlier invocation,
+        submitted again unless --skip-failed. The others go out as job arrays."""
+        attach = [j for j in jobs if j.slurm and j.slurm.get("job_id") and j.slurm.get("ended") is None]
+        to_submit = [j for j in jobs if j not in attach]
+        for job in attach:
+            job.status = "pending"
+        for job in self._poll(attach, self.jobs):
+            self.runner._report_finished(job)
+        for job in attach:
+            if job.status == "failed" and self.o.retry_failed:
+                self._say(f"pipeline: {job.key}: submitting it again")
+                to_submit.append(job)
+            elif job.status == "failed":
+                job.error += " (not retried: --skip-failed)"
+        self.tracked += [j for j in attach if j.status in ("pending", "running")]
+        for group in self._groups(to_submit):
+            if self.runner.stopping:
+                break
+            self._submit(group, self.jobs)
+            self.tracked += [j for j in group if j.status == "pending"]
+
+    def poll(self) -> list[Job]:
+        self._sleep(self.so.poll_seconds)
+        ended = self._poll(self.tracked, self.jobs)
+        self.tracked = [j for j in self.tracked if j.status in ("pending", "running")]
+        return ended
+
+    def cancel(self) -> None:
+        # the tasks keep running on the cluster: the next invocation re-attaches to them
+        self.tracked = []
 
     def _refuse_while_other_version_runs(self, old: dict) -> None:
         """Jobs of the record's other code version that are still queued or running would write
@@ -263,18 +294,9 @@ class SlurmRunner(Runner):
                              f"running ({', '.join(sorted(active)[:5])}{', ...' if len(active) > 5 else ''}): they write "
                              f"the same run folders; wait for them, or stop them (scancel --name {self.name})")
 
-    def stop(self, *_):
-        # the tasks keep running on the cluster: the next invocation re-attaches to them
-        self.stopping = True
-
-    def _on_signal(self, signum, _frame):
-        self.stop()
-        self._say(f"pipeline: {signal.Signals(signum).name}: stopping; the submitted jobs keep running "
-                  f"(scancel --name {self.name} stops them); run the same command again to re-attach")
-
     def _sleep(self, seconds: float) -> None:
         end = time.monotonic() + seconds
-        while not self.stopping and time.monotonic() < end:
+        while not self.runner.stopping and time.monotonic() < end:
             time.sleep(min(0.2, max(0.0, end - time.monotonic())))
 
     def _groups(self, jobs: list[Job]) -> list[list[Job]]:
@@ -297,7 +319,7 @@ class SlurmRunner(Runner):
         checkpoint = (job.run_dir / "checkpoint.json").exists()  # both solvers write it
         if checkpoint and state in STOPPED_FROM_OUTSIDE and same_code_version(self.o.code_version, run.get("code_version")):
             return
-        self._replace_old_folder(job)
+        self.runner._replace_old_folder(job)
 
     def _submit(self, group: list[Job], jobs: list[Job]) -> None:
         solver, limit = group[0].solver, self.time_limit(group[0])
@@ -384,19 +406,21 @@ class SlurmRunner(Runner):
                     self._attach(entry["slurm"], array_id, logs)
             self._say(f"pipeline: found job array {array_id} ({s['manifest']}), submitted before an interruption")
 
-    def _poll(self, tracked: list[Job], jobs: list[Job]) -> None:
+    def _poll(self, tracked: list[Job], jobs: list[Job]) -> list[Job]:
+        """Each tracked job's state in the queue; the jobs that ended."""
         if not tracked:
-            return
+            return []
         try:
             queue = self.slurm.queue(self.name)
         except SlurmError as e:
             self._say(f"pipeline: warning: {e} (retrying)")
-            return
+            return []
         states = {}
         for array_id, tasks, state, reason, _ in queue:
             for task in tasks:
                 states[f"{array_id}_{task}"] = (state, reason)
         changed = False
+        ended = []
         for job in tracked:
             state, reason = states.get(job.slurm["job_id"], (None, None))
             if state in ACTIVE_STATES:
@@ -407,9 +431,11 @@ class SlurmRunner(Runner):
                 job.status, job.slurm["state"], job.slurm["reason"] = status, state, reason
                 continue
             self._ended(job)
+            ended.append(job)
             changed = True
         if changed:
             self.save_state(jobs)
+        return ended
 
     def _ended(self, job: Job) -> None:
         """The task is no longer queued or running: how it ended, then its run folder."""
@@ -423,25 +449,13 @@ class SlurmRunner(Runner):
             job.wall_seconds = time.monotonic() - job.started
         job.error = None
         try:
-            self.finish(job, ingest_unfinished=False)
+            self.runner.finish(job, ingest_unfinished=False)
         except CommandError as e:
             job.status, job.error = "failed", str(e)
         if job.status == "failed" and not (job.error or "").startswith("metrics:"):
             detail = (f"Slurm state {state}, exit code {job.slurm['exit_code']}" if how else
                       "no longer known to Slurm (no accounting, and purged after MinJobAge)")
             job.error = f"{detail}; log {job.slurm['log']}; {job.error}"
-        self._report_finished(job)
-
-    def print_progress(self, jobs: list[Job], elapsed: float) -> None:
-        counts = {s: sum(1 for j in jobs if j.status == s) for s in ("done", "reused", "failed", "running", "pending")}
-        finished = counts["done"] + counts["reused"] + counts["failed"]
-        line = (f"pipeline: {finished}/{len(jobs)} done ({counts['reused']} reused, {counts['failed']} failed), "
-                f"{counts['running']} running, {counts['pending']} queued in Slurm; elapsed {_format_seconds(elapsed)}")
-        for j in jobs:
-            if j.status == "running":
-                j.progress = last_progress(j.log)
-                line += f"\n  {j.key} ({j.slurm['job_id']}): {j.progress or 'starting'}"
-        self._say(line)
 
 
 def check_available() -> str | None:

@@ -9,6 +9,7 @@ import pytest
 
 from conftest import FAKE, REPO, fake_study, pipeline
 from pipeline import cost
+from pipeline.local import LocalPool
 from pipeline.runner import Job, Options, Runner
 from pipeline.solvers import Fineflow
 from pipeline.sweeps import CaseSpec
@@ -70,7 +71,7 @@ def _job(label, status, phases, particles=1000, wall=None):
 
 
 def test_the_eta_is_the_whole_studys_from_the_estimates_corrected_by_what_ran(tmp_path):
-    runner = Runner(Fineflow("/bin/false"), Options(runs=tmp_path, db=tmp_path / "x.db", study="s", workers=2))
+    runner = Runner(Fineflow("/bin/false"), Options(runs=tmp_path, db=tmp_path / "x.db", study="s", workers=2), LocalPool())
     phases = {"deposition": 100000, "spreading": 300000}
     one = cost.estimate_seconds(phases, 1000, "paper", "core", 1)[0]
     jobs = [_job(f"j{k}", "pending", phases) for k in range(4)]
