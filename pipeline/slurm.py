@@ -251,7 +251,8 @@ class SlurmExecutor(Executor):
         one watched are ingested now, and a failed one is a failure of an earlier invocation,
         submitted again unless --skip-failed. The others go out as job arrays."""
         attach = [j for j in jobs if j.slurm and j.slurm.get("job_id") and j.slurm.get("ended") is None]
-        to_submit = [j for j in jobs if j not in attach]
+        attached = {id(j) for j in attach}
+        to_submit = [j for j in jobs if id(j) not in attached]
         for job in attach:
             job.status = "pending"
         for job in self._poll(attach, self.jobs):
