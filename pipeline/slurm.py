@@ -244,7 +244,9 @@ class SlurmExecutor(Executor):
         return None
 
     def active(self) -> int:
-        return len(self.tracked)
+        # once interrupted, nothing is followed (a group submitted as the signal came included):
+        # the tasks go on, and the next invocation re-attaches them
+        return 0 if self.runner.stopping else len(self.tracked)
 
     def submit(self, jobs: list[Job]) -> None:
         """Jobs submitted earlier and not seen ending are re-attached: those that ended while no
