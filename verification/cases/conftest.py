@@ -10,7 +10,7 @@ import pytest
 BINARY = os.environ.get("FINEFLOW_BINARY", "build/release/fineflow")
 SOURCE = Path(os.environ.get("FINEFLOW_SOURCE_DIR", Path(__file__).resolve().parents[2]))
 sys.path.insert(0, str(SOURCE))
-from fineflow_formats import snapshots  # noqa: E402  (the repository's own reader)
+from fineflow_formats import run_folder, snapshots  # noqa: E402  (the repository's own readers)
 
 
 def run(args, check=True, **kw):
@@ -36,7 +36,7 @@ def read_snapshot(path):
 
 
 def run_json(folder):
-    return json.loads((Path(folder) / "run.json").read_text())
+    return run_folder.read_run(folder)
 
 
 @pytest.fixture(scope="session")

@@ -5,6 +5,7 @@ import json, math, os, subprocess, sys
 
 SOURCE = os.environ.get("FINEFLOW_SOURCE_DIR", os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
 sys.path.insert(0, SOURCE)
+from fineflow_formats.run_folder import read_metrics, read_run  # noqa: E402
 from fineflow_formats.snapshots import read_snapshot, snapshot_path  # noqa: E402
 
 BINARY = os.environ.get("FINEFLOW_BINARY", os.path.join(SOURCE, "build", "release", "fineflow"))
@@ -41,7 +42,7 @@ def yade_env():
 def run_yade(case_file, out_dir, *options):
     p = subprocess.run(yade_command(case_file, out_dir, *options), capture_output=True, text=True, timeout=900,
                        env=yade_env())
-    run = json.load(open(os.path.join(out_dir, "run.json")))
+    run = read_run(out_dir)
     assert run["status"] == "completed", "run_case.py failed: %s\n%s" % (run.get("error"), p.stderr[-3000:])
     return RunFolder(out_dir)
 
@@ -49,7 +50,7 @@ def run_yade(case_file, out_dir, *options):
 class RunFolder:
     def __init__(self, path):
         self.path = path
-        self.run = json.load(open(os.path.join(path, "run.json")))
+        self.run = read_run(path)
 
     def snapshot(self, stage):
         s = read_snapshot(snapshot_path(self.path, stage))
@@ -59,7 +60,7 @@ class RunFolder:
         """`fineflow metrics` of the folder: (metrics.json, {(name, stage): value})."""
         p = subprocess.run([BINARY, "metrics", self.path], capture_output=True, text=True, timeout=300)
         assert p.returncode == 0, "fineflow metrics refused the run folder: " + p.stderr[-2000:]
-        doc = json.load(open(os.path.join(self.path, "metrics.json")))
+        doc = read_metrics(self.path)
         return doc, {(m["name"], m["stage"]): m["value"] for m in doc["metrics"]}
 
     def stages(self):
