@@ -66,7 +66,14 @@ def test_a_grid_gives_every_combination_of_its_values(tmp_path):
     ({"grid": {"seed": [1, 2]}}, r"\$.grid.seed: seed is set by --seeds"),
     ({"points": [{"name": "speed-10mms"}], "grid": {"blade.speed": ["10 mm/s"]}},
      r"\$.grid: the grid point blade.speed=10 mm/s would be named 'speed-10mms', which names another point too"),
-    ({"extra": 1}, r"\$.extra: unknown key \(allowed: name, base, points, grid\)"),
+    ({"extra": 1}, r"\$.extra: unknown key \(allowed: name, about, seeds, scale, scales, base, points, grid\)"),
+    ({"builtin": {"label": "x-{scale}"}}, r"\$.builtin: only the built-in sweeps \(pipeline/sweep_files/\) have it"),
+    ({"seeds": 0}, r"\$.seeds: is 0, allowed a whole number >= 1"),
+    ({"scale": "huge"}, r"\$.scale: is 'huge', allowed smoke, quick, paper"),
+    ({"scales": ["quick", "huge"]}, r"\$.scales: is \['quick', 'huge'\], allowed a list of the scales"),
+    ({"about": 3}, r"\$.about: text"),
+    ({"points": [{"name": "a", "set": {"blade.speed": {"per_scale": {"big": "1 mm/s"}}}}]},
+     r"\$.points\[0\].set.blade.speed: a value per scale is \{\"per_scale\": \{SCALE: VALUE, ...\}\}"),
     ({"base": None}, r"\$.base: required"),
     ({"base": "missing.json"}, r"\$.base: cannot read the case file"),
     ({"points": []}, r"\$.points: required"),
@@ -84,6 +91,62 @@ def test_a_bad_sweep_file_is_refused_naming_the_path(tmp_path, change, says):
     with pytest.raises(sweep_file.SweepFileError, match=says) as e:
         sweep_file.read(_write(tmp_path, _sweep(**change)))
     assert str(e.value).startswith(str(tmp_path / "mine.json") + ": ")
+
+
+def test_values_per_scale_fixed_seeds_fixed_scale_and_the_scales_a_sweep_runs_at(tmp_path):
+    speed = {"per_scale": {"smoke": "10 mm/s", "quick": "20 mm/s"}}
+    sweep = sweep_file.read(_write(tmp_path, _sweep(points=[{"name": "a", "set": {"blade.speed": speed}}], seeds=1)))
+    assert [(s.label, s.document["blade"]["speed"]) for s in sweep_file.cases(sweep, "quick", 3)] == \
+        [("z0-scan-a-quick-s1", "20 mm/s")], "the quick value, one seed whatever --seeds"
+    with pytest.raises(sweep_file.SweepFileError, match=r"\$.points\[0\].set.blade.speed: no value for the scale "
+                                                        r"paper \(given for smoke, quick\)"):
+        sweep_file.cases(sweep, "paper", 1)
+    with pytest.raises(sweep_file.SweepFileError, match=r"\$.points\[0\].set.blade.speed: a value per scale needs"):
+        sweep_file.cases(sweep, None, 1)
+    fixed = sweep_file.read(_write(tmp_path, _sweep(scale="smoke", scales=["smoke"])))
+    assert {s.document["scale"] for s in sweep_file.cases(fixed, "paper", 1)} == {"smoke"}, "its scale, whatever --scale"
+    limited = sweep_file.read(_write(tmp_path, _sweep(scales=["quick", "paper"])))
+    assert len(sweep_file.cases(limited, "paper", 1)) == 3
+    with pytest.raises(sweep_file.SweepFileError, match=r"\$.scales: the sweep z0-scan runs at --scale quick or paper "
+                                                        r"only, not smoke"):
+        sweep_file.cases(limited, "smoke", 1)
+
+
+def _builtin_names():
+    return [p.stem for p in sorted(sweep_file.BUILTIN_DIR.glob("*.json"))]
+
+
+def test_every_builtin_sweep_is_a_file_of_a_study():
+    from pipeline import sweeps
+    in_studies = [n for study in sweeps.STUDIES for n in (*sweeps.STUDY_SWEEPS[study], *sweeps.STUDY_OPTIONAL_SWEEPS[study])]
+    assert sorted(in_studies) == _builtin_names(), "one sweep file per sweep of the studies, none left over"
+    for name in _builtin_names():
+        assert sweep_file.builtin(name)["name"] == name
+
+
+@pytest.mark.parametrize("name", _builtin_names())
+def test_a_builtin_sweep_copied_as_a_users_sweep_file_expands_to_the_same_cases(tmp_path, name):
+    """What docs/pipeline.md tells a user to do: copy pipeline/sweep_files/NAME.json, give it a
+    name of one's own and delete `builtin`. Its cases are the study's cases of that sweep but for
+    their names (and labels): the same keys over the same base at every scale, the same seeds."""
+    from pipeline import sweeps
+    doc = json.loads((sweep_file.BUILTIN_DIR / f"{name}.json").read_text())
+    del doc["builtin"]
+    doc["name"] = f"my-{name}"
+    mine = sweep_file.read(_write(tmp_path, doc))
+    study = next(s for s in sweeps.STUDIES if name in (*sweeps.STUDY_SWEEPS[s], *sweeps.STUDY_OPTIONAL_SWEEPS[s]))
+    scales = doc.get("scales", sweep_file.SCALES)
+    for scale in scales:
+        for seeds in (1, 2):
+            theirs = [c for c in sweeps.STUDIES[study](scale, seeds, [name]) if c.value != "default"]  # less the reference
+            ours = sweep_file.cases(mine, scale, seeds)
+            assert len(ours) == len(theirs) > 0
+            for a, b in zip(ours, theirs):
+                point = a.value
+                assert a.document["name"] == f"sweep my-{name} {point}"
+                assert {k: v for k, v in a.document.items() if k != "name"} == \
+                       {k: v for k, v in b.document.items() if k != "name"}, (scale, a.label, b.label)
+                assert a.seed == b.seed and a.sweep == f"my-{name}" and sweep_of_canonical(a.document) == f"my-{name}"
 
 
 def test_a_sweep_file_runs_into_the_database_with_its_own_case_ids(fineflow, tmp_path):

@@ -161,6 +161,8 @@ def test_the_variant_sweeps_set_case_keys_as_a_sweep_file_does():
         for variant, _what, keys in variants:
             for key, value in keys.items():
                 overrides.check_key(key, f"{sweep} {variant} {key}")
-                assert not isinstance(value, dict), f"{sweep} {variant} {key}: a nested object, not a dotted key"
+                # a value per scale (the pile factor) is the one object a point's value may be
+                assert not isinstance(value, dict) or list(value) == ["per_scale"], \
+                    f"{sweep} {variant} {key}: a nested object, not a dotted key"
     doc = next(c.document for c in sweeps.variant_cases("open_choices", "quick", 1) if "blade-friction-0p70" in c.label)
     assert doc["materials"] == {"bladewall": {"friction": 1.05}} and doc["blade"] == {"material": "bladewall"}
