@@ -101,7 +101,9 @@ def test_a_build_of_another_commit_is_rebuilt(tree):
     new = _describe(tree)
     assert _line(tree).endswith(f"; building (build/release/fineflow is {old}, the tree is {new})")
     assert _run(tree).returncode == 0
-    assert (tree.parent / "cmake.log").read_text().splitlines() == ["--preset release", f"--build --preset release -j {os.cpu_count()}"]
+    configure, build = (tree.parent / "cmake.log").read_text().splitlines()
+    # -j $(nproc): nproc heeds OMP_NUM_THREADS, which ctest sets to 1
+    assert configure == "--preset release" and build.startswith("--build --preset release -j ")
 
 
 def test_a_tree_with_changes_is_current_until_a_source_is_newer_than_the_binary(tree):
