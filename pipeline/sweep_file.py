@@ -30,6 +30,7 @@ SCALES = ("smoke", "quick", "paper")
 # the database's readers never take one for the paper's
 NAME_WORD = "sweep"
 BUILTIN_DIR = Path(__file__).resolve().parent / "sweep_files"  # the built-in sweeps, one file each
+STUDY_NAMES = ("paper", "crosscode")  # the built-in studies, of those files (pipeline/sweeps.py, STUDIES)
 
 
 @dataclass(frozen=True)
@@ -61,16 +62,8 @@ class SweepFileError(ValueError):
 
 
 def _reserved() -> set[str]:
-    from .sweeps import STUDIES, STUDY_OPTIONAL_SWEEPS, STUDY_SWEEPS  # the studies are made of these files
-    names = set(STUDIES)
-    for group in (*STUDY_SWEEPS.values(), *STUDY_OPTIONAL_SWEEPS.values()):
-        names |= set(group)
-    return names
-
-
-def _studies() -> set[str]:
-    from .sweeps import STUDIES
-    return set(STUDIES)
+    """The names a user's sweep may not take: the built-in studies' and sweeps'."""
+    return set(STUDY_NAMES) | {p.stem for p in BUILTIN_DIR.glob("*.json")}
 
 
 def _fail(path: Path, where: str, what: str):
@@ -86,7 +79,7 @@ def _name(path: Path, where: str, value) -> str:
 
 def is_sweep_file(study: str) -> bool:
     """Whether `study`'s positional argument names a sweep file rather than a built-in study."""
-    return study not in _studies() and (study.endswith(".json") or "/" in study or Path(study).is_file())
+    return study not in STUDY_NAMES and (study.endswith(".json") or "/" in study or Path(study).is_file())
 
 
 @lru_cache(maxsize=None)
@@ -124,7 +117,7 @@ def read(path: Path, builtin: bool = False) -> dict:
     name = _name(path, "$.name", doc.get("name", path.stem))
     # a built-in sweep's name would make its cases that sweep's points for the database's readers;
     # a study name beginning with "paper-" is compared with the paper (pipeline/__main__.py)
-    if not builtin and (name in _reserved() or name.split("-")[0] in _studies()):
+    if not builtin and (name in _reserved() or name.split("-")[0] in STUDY_NAMES):
         _fail(path, "$.name", f"{name!r} is, or begins with, the name of a built-in study or sweep "
                               f"({', '.join(sorted(_reserved()))}); choose another")
     base = doc.get("base")
