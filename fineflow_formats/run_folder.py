@@ -1,5 +1,6 @@
 """A run folder's JSON files (docs/formats.md, "Run folder"): run.json (provenance and cost),
-case.json (the canonical case) and metrics.json (`fineflow metrics`). The core writes them for
+case.json (the canonical case), metrics.json (`fineflow metrics`) and, of an unfinished run,
+checkpoint.json (where it stands: `read_checkpoint_summary`). The core writes them for
 its runs; in Python, the YADE runner writes run.json and the pipeline writes its study record
 (RUNS/studies/<study>.json) in the same style, through `write_json`; everything reads them
 through `read_json`."""
@@ -9,7 +10,9 @@ import json
 import os
 from pathlib import Path
 
-RUN_JSON, CASE_JSON, METRICS_JSON = "run.json", "case.json", "metrics.json"
+RUN_JSON, CASE_JSON, METRICS_JSON, CHECKPOINT_JSON = "run.json", "case.json", "metrics.json", "checkpoint.json"
+# the two solvers' checkpoint formats (docs/formats.md, "Checkpoint" and "YADE checkpoints")
+CHECKPOINT_SOLVERS = {"fineflow-checkpoint": "core", "fineflow-yade-checkpoint": "yade"}
 
 
 class RunFolderError(ValueError):
@@ -61,3 +64,29 @@ def metric_values(doc: dict, path) -> dict:
         return {(m["name"], m["stage"]): (m["value"], m.get("unit", ""), m.get("note")) for m in doc["metrics"]}
     except (KeyError, TypeError, AttributeError):
         raise RunFolderError(f"{path}: $.metrics must list objects with name, stage and value") from None
+
+
+def read_checkpoint_summary(run_dir):
+    """Where the run in `run_dir` stands by its checkpoint.json, the core's or YADE's: {"solver",
+    "case_id", "code_version", "step"}; None when there is no checkpoint. The core's keeps its code
+    version in $.record (run.json's data when it was written) and its step in $.engine.steps,
+    YADE's both at the top. A file that is not JSON or not one of the two formats is a
+    RunFolderError naming it and the field."""
+    path = Path(run_dir) / CHECKPOINT_JSON
+    if not path.exists():
+        return None
+    doc = read_json(path, what="the checkpoint")
+    solver = CHECKPOINT_SOLVERS.get(doc.get("format")) if isinstance(doc, dict) else None
+    if solver is None:
+        raise RunFolderError(f"{path}: $.format must be one of {', '.join(map(repr, CHECKPOINT_SOLVERS))}")
+    if solver == "core":
+        version = (doc.get("record") or {}).get("code_version") if isinstance(doc.get("record"), dict) else None
+        step = (doc.get("engine") or {}).get("steps") if isinstance(doc.get("engine"), dict) else None
+        fields = ("$.case_id", "$.record.code_version", "$.engine.steps")
+    else:
+        version, step = doc.get("code_version"), doc.get("step")
+        fields = ("$.case_id", "$.code_version", "$.step")
+    for name, value, kind in zip(fields, (doc.get("case_id"), version, step), (str, str, int)):
+        if not isinstance(value, kind) or isinstance(value, bool):
+            raise RunFolderError(f"{path}: {name} must be a {'string' if kind is str else 'whole number'}, is {value!r}")
+    return {"solver": solver, "case_id": doc["case_id"], "code_version": version, "step": step}

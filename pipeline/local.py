@@ -1,7 +1,8 @@
 """The local executor: a pool of `--workers` threads, each running one job at a time as a child
 process (`fineflow run`, or YADE's run_case.py) in its own process group, behind the study loop
 (pipeline/runner.py). A worker first reuses a job complete already (measured if need be and
-ingested), else replaces an old run folder, runs the solver, then measures and ingests the run."""
+ingested), else resumes a run cut off mid-run from its checkpoint (Runner.resume_or_replace) or
+replaces the old run folder, runs the solver, then measures and ingests the run."""
 from __future__ import annotations
 
 import os
@@ -12,7 +13,9 @@ from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
 from pathlib import Path
 
 from .runner import Executor, Job, _format_seconds, _log_tail
-from .solvers import CommandError, spawn, yade_run_argv
+from fineflow_formats.run_folder import read_run
+
+from .solvers import CommandError, spawn, yade_resume_argv, yade_run_argv
 
 
 class LocalPool(Executor):
@@ -74,8 +77,15 @@ class LocalPool(Executor):
         try:
             if r.reuse(job):
                 return
-            r._replace_old_folder(job)
-            self._run_solver(job)
+            resume = r.resume_or_replace(job)
+            self._run_solver(job, resume)
+            if resume and job.error and not r.stopping and self._untouched(job):
+                # the solver refused the checkpoint (another YADE, a changed build): as a refused
+                # resume leaves the folder as it was, the next invocation would refuse it again
+                r._say(f"pipeline: {job.key}: starting again: the resume was refused ({job.error})")
+                r._replace_old_folder(job)
+                job.error = None
+                self._run_solver(job, False)
             if r.stopping:
                 return
             r.finish(job)
@@ -88,17 +98,25 @@ class LocalPool(Executor):
         finally:
             job.wall_seconds = time.monotonic() - job.started
 
-    def _run_solver(self, job: Job) -> None:
+    @staticmethod
+    def _untouched(job: Job) -> bool:
+        run = read_run(job.run_dir, required=False) or {}
+        return run.get("status") not in ("completed", "failed")
+
+    def _run_solver(self, job: Job, resume: bool) -> None:
         r = self.runner
         if job.solver == "core":
-            argv = r.ff.run_argv(job.case_file, job.run_dir, r.o.threads)
+            argv = (r.ff.resume_argv(job.run_dir, r.o.threads) if resume
+                    else r.ff.run_argv(job.case_file, job.run_dir, r.o.threads))
             env = None
         else:
-            argv = yade_run_argv(job.case_file, job.run_dir, r.o.yade)
+            argv = (yade_resume_argv(job.run_dir, r.o.yade) if resume
+                    else yade_run_argv(job.case_file, job.run_dir, r.o.yade))
             # run_case.py asks `fineflow case` for the case id and initial world: the same binary
             # as the core runs, so both solvers' runs carry the same case id
             env = dict(os.environ, OMP_NUM_THREADS=str(r.o.threads), FINEFLOW_BINARY=r.ff.path)
-        job.log.unlink(missing_ok=True)
+        if not resume:
+            job.log.unlink(missing_ok=True)  # a resumed run's console output goes on after the earlier one's
         with self.lock:
             # Runner.stop sets `stopping` before cancel takes the lock: a child started here is
             # either killed by cancel or never started

@@ -17,11 +17,13 @@ import shutil
 import signal
 import socket
 import sys
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from fineflow_formats.run_folder import read_json, read_metrics, read_run, write_json
+from fineflow_formats.run_folder import (RunFolderError, read_checkpoint_summary, read_json, read_metrics, read_run,
+                                        write_json)
 
 from . import cost
 from . import db as results
@@ -218,6 +220,7 @@ class Runner:
         self.ff = fineflow
         self.o = options
         self.stopping = False
+        self.say_lock = threading.RLock()  # reentrant: the signal handler says things on the main thread
         self.stale_binary_warned = False
         self._completed_in_db: dict[str, set[str]] = {}
         self.state_file = options.runs / "studies" / f"{options.study}.json"
@@ -277,6 +280,46 @@ class Runner:
             return
         self.ff.ingest(job.run_dir, self.o.db, self.o.study)
         job.status, job.error = "done", None
+
+    def resume_or_replace(self, job: Job, interrupted: bool | None = None) -> bool:
+        """The one decision of both executors on the run folder an earlier attempt left: True when
+        it is kept, to be resumed from its checkpoint (the run was cut off from outside and its
+        checkpoint.json is of this code version and this case); otherwise the folder is replaced
+        (`_replace_old_folder`) and False. `interrupted`: whether the earlier attempt was cut off
+        from outside (Slurm knows it from the task's state); None: judged by run.json, whose status
+        a killed solver leaves `running` (neither completed nor failed). The progress line says
+        which and why."""
+        if not job.run_dir.exists():
+            return False
+        run = read_run(job.run_dir, required=False) or {}
+        status = run.get("status")
+        if interrupted is None:
+            interrupted = status not in ("completed", "failed")
+        why = None
+        if not interrupted:
+            if status == "failed":
+                why = "the earlier run failed"
+            elif status == "completed":
+                why = f"the completed run is of another code version {run.get('code_version')}"
+            else:
+                why = f"the earlier attempt was not cut off from outside (run.json status {status!r})"
+        else:
+            try:
+                cp = read_checkpoint_summary(job.run_dir)
+            except RunFolderError as e:
+                cp, why = None, f"unreadable checkpoint ({e})"
+            if cp is None:
+                why = why or "the interrupted run left no checkpoint"
+            elif cp["case_id"] != job.case_id:
+                why = f"checkpoint of another case {cp['case_id']}"
+            elif not same_code_version(self.o.code_version, cp["code_version"]):
+                why = f"checkpoint of another code version {cp['code_version']}"
+            else:
+                self._say(f"pipeline: {job.key}: resuming from step {cp['step']} (checkpoint of {cp['code_version']})")
+                return True
+        self._say(f"pipeline: {job.key}: starting again: {why}")
+        self._replace_old_folder(job)
+        return False
 
     def _replace_old_folder(self, job: Job) -> None:
         """A folder from another code version, or an interrupted or failed run, is replaced.
@@ -421,9 +464,13 @@ class Runner:
         self._say(text)
 
     def _say(self, text: str) -> None:
-        # progress is a courtesy: a closed or broken stderr must not stop the study
+        # progress is a courtesy: a closed or broken stderr must not stop the study. One write
+        # under a lock: the local pool's workers say things too, and print's separate write of
+        # the newline would let their lines run into the loop's
         try:
-            print(text, file=self.o.stream, flush=True)
+            with self.say_lock:
+                self.o.stream.write(text + "\n")
+                self.o.stream.flush()
         except (OSError, ValueError):
             pass
 

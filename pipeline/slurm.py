@@ -20,11 +20,11 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from fineflow_formats.run_folder import read_json, read_run
+from fineflow_formats.run_folder import read_json
 
 from . import cost
 from .runner import Executor, Job
-from .solvers import REPO_ROOT, YADE_RUN_CASE, CommandError, same_code_version
+from .solvers import REPO_ROOT, YADE_RUN_CASE, CommandError
 
 JOB_SCRIPT = REPO_ROOT / "pipeline" / "slurm_job.sh"
 # Slurm's default MaxArraySize is 1001 (task ids 0..1000): larger groups are split
@@ -314,15 +314,9 @@ class SlurmExecutor(Executor):
 
     def _prepare_folder(self, job: Job) -> None:
         """A folder whose last attempt was stopped from outside (preempted, out of time,
-        cancelled) and holds a checkpoint of this code version is kept: the task resumes it.
-        Anything else is replaced, as the local executor does (completed or failed runs are
-        ingested first)."""
-        run = read_run(job.run_dir, required=False) or {}
-        state = (job.slurm or {}).get("state")
-        checkpoint = (job.run_dir / "checkpoint.json").exists()  # both solvers write it
-        if checkpoint and state in STOPPED_FROM_OUTSIDE and same_code_version(self.o.code_version, run.get("code_version")):
-            return
-        self.runner._replace_old_folder(job)
+        cancelled) and holds a checkpoint of this code version and case is kept: the task resumes
+        it. Anything else is replaced, as the local executor does (Runner.resume_or_replace)."""
+        self.runner.resume_or_replace(job, interrupted=(job.slurm or {}).get("state") in STOPPED_FROM_OUTSIDE)
 
     def _submit(self, group: list[Job], jobs: list[Job]) -> None:
         solver, limit = group[0].solver, self.time_limit(group[0])

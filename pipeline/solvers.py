@@ -90,6 +90,10 @@ class Fineflow:
     def run_argv(self, case_file: Path, out_dir: Path, threads: int) -> list[str]:
         return [self.path, "run", str(case_file), "--out", str(out_dir), "--threads", str(threads)]
 
+    def resume_argv(self, run_dir: Path, threads: int) -> list[str]:
+        """Continues the run in `run_dir` from its checkpoint.json (as pipeline/slurm_job.sh does)."""
+        return [self.path, "run", "--resume", str(run_dir), "--threads", str(threads)]
+
     def metrics(self, run_dir: Path) -> None:
         _check([self.path, "metrics", str(run_dir)])
 
@@ -99,6 +103,11 @@ class Fineflow:
 
 def yade_run_argv(case_file: Path, out_dir: Path, yade: str = "yade") -> list[str]:
     return [yade, "-n", "-x", str(YADE_RUN_CASE), str(case_file), str(out_dir)]
+
+
+def yade_resume_argv(run_dir: Path, yade: str = "yade") -> list[str]:
+    """Continues the YADE run in `run_dir` from its checkpoint (as pipeline/slurm_job.sh does)."""
+    return [yade, "-n", "-x", str(YADE_RUN_CASE), "--resume", str(run_dir)]
 
 
 def source_code_version(root: Path = REPO_ROOT) -> str:

@@ -4,7 +4,9 @@
 This is a test double, not a stub of the product: `case` and `db` are passed to the real
 binary (FAKE_REAL_FINEFLOW), so case ids and database rows are the real ones; only `run` and
 `metrics` are faked, writing a run folder as docs/formats.md describes (run.json, case.json,
-snapshots/final.csv, metrics.json) in milliseconds. Metric values are synthetic: a smooth
+snapshots/final.csv, metrics.json) in milliseconds; `run --resume DIR` continues a run from the
+checkpoint.json a fake run left (FAKE_CHECKPOINT_AT), refusing one of another code version or
+case as the real solvers do (exit 2, the folder untouched). Metric values are synthetic: a smooth
 function of the swept parameter plus seed noise, so figures, drift and comparison have
 something to measure.
 
@@ -18,6 +20,9 @@ Environment:
   FAKE_NOISE_SALT      changes every seed's noise (drift: a change of realisation only)
   FAKE_SOLVER          "core" (default) or "yade": the solver named in run.json
   FAKE_FAIL_METRICS    when set, `metrics` fails
+  FAKE_CHECKPOINT_AT   a run writes checkpoint.json (the core's or YADE's format, by FAKE_SOLVER)
+                       after this step of its 10, removed when it completes
+  FAKE_REFUSE_RESUME   comma-separated case file stems whose `run --resume` refuses the checkpoint
 """
 import hashlib
 import json
@@ -51,15 +56,36 @@ def write_json(path: Path, data):
     path.write_text(json.dumps(data, indent=2) + "\n")
 
 
+STEPS = 10
+
+
+def case_info(case_file) -> dict:
+    return json.loads(subprocess.run([os.environ["FAKE_REAL_FINEFLOW"], "case", str(case_file)], check=True,
+                                     capture_output=True, text=True).stdout)
+
+
+def log(line: str):
+    if os.environ.get("FAKE_LOG"):
+        with open(os.environ["FAKE_LOG"], "a") as f:
+            f.write(line + "\n")
+
+
+def write_checkpoint(out: Path, record: dict, step: int):
+    if record["solver"] == "yade":
+        doc = {"format": "fineflow-yade-checkpoint", "version": 1, "case_id": record["case_id"],
+               "code_version": record["code_version"], "step": step, "record": record}
+    else:
+        doc = {"format": "fineflow-checkpoint", "version": 1, "case_id": record["case_id"], "code_commit": record["commit"],
+               "record": record, "engine": {"steps": step}}
+    write_json(out / "checkpoint.json", doc)
+
+
 def run(case_file: str, out: str, threads: str):
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    info = json.loads(subprocess.run([os.environ["FAKE_REAL_FINEFLOW"], "case", case_file], check=True,
-                                     capture_output=True, text=True).stdout)
+    info = case_info(case_file)
     stem = Path(case_file).stem
-    if os.environ.get("FAKE_LOG"):
-        with open(os.environ["FAKE_LOG"], "a") as f:
-            f.write(f"run {stem}\n")
+    log(f"run {stem}")
     record = {"solver": os.environ.get("FAKE_SOLVER", "core"), "solver_version": "fake-1",
               "code_version": os.environ["FAKE_CODE_VERSION"], "commit": "0" * 40, "dirty": False,
               "build_type": "Release", "compiler": "fake", "host": socket.gethostname(), "threads": int(threads),
@@ -68,12 +94,41 @@ def run(case_file: str, out: str, threads: str):
               "fake_shift": float(os.environ.get("FAKE_SHIFT", "0"))}
     write_json(out / "run.json", record)
     write_json(out / "case.json", info["canonical"])
+    steps_from(out, record, stem, 0)
+
+
+def resume(out: str):
+    """`run --resume DIR`: as the real solvers, refuses a checkpoint of another code version or
+    case with exit 2 and leaves the folder as it is."""
+    out = Path(out)
+    record = json.loads((out / "run.json").read_text())
+    cp = json.loads((out / "checkpoint.json").read_text())
+    version = cp["code_version"] if cp["format"] == "fineflow-yade-checkpoint" else cp["record"]["code_version"]
+    step = cp["step"] if cp["format"] == "fineflow-yade-checkpoint" else cp["engine"]["steps"]
+    case_id = case_info(out / "case.json")["case_id"]
+    stem = Path(record["case_file"]).stem
+    log(f"resume {stem} {step}")
+    refused = stem in os.environ.get("FAKE_REFUSE_RESUME", "").split(",")
+    if refused or version != os.environ["FAKE_CODE_VERSION"] or cp["case_id"] != case_id:
+        print(f"fineflow run: error: {out}/checkpoint.json: of code {version}, case {cp['case_id']}: refused",
+              file=sys.stderr)
+        sys.exit(2)
+    record = dict(cp["record"], resumed_from_step=step)
+    write_json(out / "run.json", record)
+    steps_from(out, record, stem, step)
+
+
+def steps_from(out: Path, record: dict, stem: str, first: int):
+    """Steps first+1..STEPS of a run, then its outcome."""
     sleep = float(os.environ.get("FAKE_SLEEP", "0"))
-    steps = 10
-    for k in range(1, steps + 1):
+    checkpoint_at = int(os.environ.get("FAKE_CHECKPOINT_AT", "0"))
+    steps = STEPS
+    for k in range(first + 1, steps + 1):
         time.sleep(sleep / steps)
         print(f"[fake] step {k}/{steps} ({100.0 * k / steps:.1f}%) t=0 s  ETA 0 s  1e6 particle-steps/s", file=sys.stderr,
               flush=True)
+        if k == checkpoint_at:
+            write_checkpoint(out, record, k)
     if stem in os.environ.get("FAKE_FAIL", "").split(","):
         record.update(status="failed", error="fake failure for the test", end=now(), wall_seconds=sleep)
         write_json(out / "run.json", record)
@@ -88,8 +143,9 @@ def run(case_file: str, out: str, threads: str):
             for i in range(40)]
     (snapshots / "final.csv").write_text("# fineflow-snapshot " + json.dumps(header) + "\n"
                                          "id,species,radius,mass,x,y,z,vx,vy,vz,wx,wy,wz\n" + "\n".join(rows) + "\n")
+    (out / "checkpoint.json").unlink(missing_ok=True)
     record.update(status="completed", end=now(), wall_seconds=sleep + 0.01, steps=steps, simulated_time=1e-3,
-                  compute_seconds=sleep, particles=40, dt=1e-7, particle_steps_per_second=4e5 * (1 + 0.01 * noise(info["case_id"], "rate")),
+                  compute_seconds=sleep, particles=40, dt=1e-7, particle_steps_per_second=4e5 * (1 + 0.01 * noise(record["case_id"], "rate")),
                   stages=["final"])
     write_json(out / "run.json", record)
 
@@ -132,7 +188,9 @@ def main():
         sys.exit("fake fineflow: a subcommand is required")
     if argv[0] in ("case", "db"):
         real(argv)
-    if argv[0] == "run":
+    if argv[:2] == ["run", "--resume"]:
+        resume(argv[2])
+    elif argv[0] == "run":
         run(argv[1], argv[argv.index("--out") + 1], argv[argv.index("--threads") + 1])
     elif argv[0] == "metrics":
         metrics(argv[1])
