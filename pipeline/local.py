@@ -12,9 +12,9 @@ import time
 from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
 from pathlib import Path
 
-from .runner import Executor, Job, _format_seconds, _log_tail
 from fineflow_formats.run_folder import read_run
 
+from .runner import Executor, Job, _format_seconds, _log_tail
 from .solvers import CommandError, spawn, yade_resume_argv, yade_run_argv
 
 
