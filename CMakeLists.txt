@@ -72,7 +72,7 @@ add_library(fineflow_core
   core/metrics/blade_flow.cpp
   core/metrics/repose.cpp
   core/metrics/adhesion.cpp
-  core/metrics/run_metrics.cpp
+  core/measure/run_metrics.cpp
 )
 # The force kernel's AVX-512 clone writes its lane structs 256 bits at a time; GCC's default is
 # to copy such structs 512 bits at a time, and a 512-bit load of two fresh 256-bit stores stalls

@@ -18,7 +18,7 @@
 #include "core/io/provenance.hpp"
 #include "core/io/run_folder.hpp"
 #include "core/io/snapshot.hpp"
-#include "core/metrics/run_metrics.hpp"
+#include "core/measure/run_metrics.hpp"
 #include "core/model/calibration.hpp"
 
 namespace {
@@ -156,7 +156,7 @@ int vtk_command(const std::string& run_dir) {
 
 int metrics_command(const std::string& run_dir, const std::string& out_file) {
   try {
-    const io::json doc = metrics::write_run_metrics(run_dir, out_file);
+    const io::json doc = measure::write_run_metrics(run_dir, out_file);
     std::printf("fineflow metrics: %zu metrics and %zu series of %zu stages written to %s\n", doc["metrics"].size(),
                 doc["series"].size(), doc["stages"].size(),
                 (out_file.empty() ? run_dir + "/metrics.json" : out_file).c_str());
@@ -251,11 +251,7 @@ int case_command(const std::string& case_path, const std::string& initial_world_
   out["planned_steps_by_phase"] = io::json::object();
   for (const auto& [phase, steps] : plan.phases) out["planned_steps_by_phase"][phase] = steps;
   out["particle_steps"] = plan.particle_steps;
-  const cases::PowderSpec* powder = c.spreading ? &c.spreading->powder
-                                 : c.repose  ? &c.repose->powder
-                                 : c.adhesion ? &c.adhesion->powder
-                                              : nullptr;
-  if (powder) out["powder"] = {{"d50", powder->d50}, {"d_max", powder->d_max}};
+  if (const cases::PowderSpec* powder = cases::powder(c)) out["powder"] = {{"d50", powder->d50}, {"d_max", powder->d_max}};
   if (!initial_world_file.empty()) {
     io::write_snapshot(initial_world_file, {io::snapshot_header(world, "initial", 0, "core"), io::snapshot_rows(world)});
     out["initial_world"] = world_json(world, common.laws.profile);

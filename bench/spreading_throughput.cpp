@@ -106,7 +106,7 @@ Run run_timed(const World& pile, const cases::SpreadingCase& c, int threads, int
 // The pile at the end of deposition: read from `file`, or deposited to the case's settling
 // criterion (at 0.5 x the stability bound) and written there.
 World deposited_pile(const cases::SpreadingCase& c, const std::string& file) {
-  World world = cases::spreading_world(c);
+  World world = cases::initial_world(c);
   if (std::filesystem::exists(file)) {
     const io::Snapshot s = io::read_snapshot(file);
     if (s.particles.size() != world.particles.size())
@@ -178,7 +178,7 @@ int main(int argc, char** argv) {
                           {"scale", scale},
                           {"seed", seed},
                           {"fine_fraction", std::round(psi * 1e10) / 1e12}};
-  const cases::SpreadingCase c = *cases::parse_case(document).spreading;
+  const cases::SpreadingCase c = *cases::parse_case(document).as<cases::SpreadingCase>();
   World pile;
   try {
     pile = deposited_pile(c, pile_file);

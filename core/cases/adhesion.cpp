@@ -97,7 +97,7 @@ RunSummary run_escape(const AdhesionCase& c, io::RunFolder& folder, io::RunRecor
     steps += engine->steps();
     particle_steps += double(engine->steps()) * double(radii.size());
     rounds.push_back(round_json(round));
-    log.write(*engine, "round_" + std::to_string(k));
+    log.write(*engine, AdhesionStages::round(k));
     for (std::size_t i = 0; i < radii.size(); ++i) {
       if (round.outcome[i] < 0) lo = std::max(lo, radii[i]);
       if (round.outcome[i] > 0) hi = hi == 0.0 ? radii[i] : std::min(hi, radii[i]);
@@ -116,7 +116,7 @@ RunSummary run_escape(const AdhesionCase& c, io::RunFolder& folder, io::RunRecor
   const model::Material& m = c.powder.species[0];
   record.data()["escape"]["critical_radius_eq12"] =
       model::critical_radius_from_cutoff(m.z0, m.hamaker, m.density, c.reference_gravity);
-  log.write(*engine, "final");
+  log.write(*engine, kFinalStage);
   RunSummary s;
   s.steps = steps;
   s.simulated_time = engine->time();
@@ -172,7 +172,7 @@ RunSummary run_tapoff(const AdhesionCase& c, io::RunFolder& folder, io::RunRecor
   }
   if (state["phase"] == "layer") {
     settle_phase(engine, c.deposition, "layer", c.common.output.progress_seconds, record, log, state);
-    log.write(engine, "settled");
+    log.write(engine, AdhesionStages::settled);
     // the tap tests the energy statement (docs/study.md Case 3): gravity off, the plate leaves at V_tap
     World& world = engine.world();
     world.gravity = Vec3::Zero();
@@ -192,28 +192,48 @@ RunSummary run_tapoff(const AdhesionCase& c, io::RunFolder& folder, io::RunRecor
     progress.update(engine.steps() - s0, engine.time());
   }
   progress.finish(steps, engine.time());
-  log.write(engine, "final");
+  log.write(engine, kFinalStage);
   return summarise(engine, start, log);
 }
 
 }  // namespace
 
-RunSummary run_adhesion(const AdhesionCase& c, io::RunFolder& folder, io::RunRecord& record,
-                        const RunControl& control) {
-  return c.mode == "escape" ? run_escape(c, folder, record, control) : run_tapoff(c, folder, record, control);
+RunSummary run(const AdhesionCase& c, io::RunFolder& folder, io::RunRecord& record, const RunControl& control) {
+  return c.escape() ? run_escape(c, folder, record, control) : run_tapoff(c, folder, record, control);
 }
 
-namespace {
-}  // namespace
+World initial_world(const AdhesionCase& c) { return c.escape() ? escape_world(c, c.escape_radii) : tapoff_world(c); }
 
-AdhesionCase read_adhesion(ObjectReader& root) {
+PlannedSteps planned_steps(const AdhesionCase& c, const World& initial, double dt) {
+  PlannedSteps plan;
+  const double particles = double(initial.particles.size());
+  if (c.escape()) {
+    // round 0 launches the listed radii, each refinement round radii_per_round new ones (each
+    // round's dt is taken as round 0's: the refined radii lie inside round 0's bracket)
+    for (int k = 0; k <= c.refine_rounds; ++k)
+      plan.add(AdhesionStages::round(k), c.escape_time, dt, k == 0 ? particles : double(c.radii_per_round));
+  } else {
+    plan.add("layer", c.deposition.max_time, dt, particles);
+    plan.add("tap", c.tap_time, dt, particles);
+  }
+  return plan;
+}
+
+std::optional<std::vector<std::string>> measured_stages(const AdhesionCase& c) {
+  std::vector<std::string> out;
+  if (c.escape())
+    for (int k = 0; k <= c.refine_rounds; ++k) out.push_back(AdhesionStages::round(k));
+  out.push_back(kFinalStage);
+  return out;
+}
+
+AdhesionCase AdhesionCase::read(ObjectReader& root) {
   AdhesionCase c;
-  c.common = read_common(root, "adhesion");
+  c.common = read_common(root, kType);
   c.scale = read_scale(root);
   c.mode = root.text("mode", "escape", {"escape", "tapoff"});
   // the escape test runs without gravity (docs/study.md Case 3a); W_g uses escape.reference_gravity
-  const bool escape = c.mode == "escape";
-  c.powder = read_powder(root, escape ? "fines" : "pda", false, escape ? Vec3::Zero() : Vec3(0.0, 0.0, -9.81));
+  c.powder = read_powder(root, c.escape() ? "fines" : "pda", false, c.escape() ? Vec3::Zero() : Vec3(0.0, 0.0, -9.81));
   // a sparse layer of particles down to 5 um: a threshold at their scale (1 mm/s at 5 um ~ 2e-19 J)
   c.deposition = read_deposition(root, 1e-18);
   {

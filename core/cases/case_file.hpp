@@ -1,6 +1,6 @@
 #pragma once
-#include <optional>
 #include <string>
+#include <variant>
 
 #include "core/cases/adhesion.hpp"
 #include "core/cases/repose.hpp"
@@ -9,17 +9,22 @@
 
 namespace ff::cases {
 
+// The case types, by the `case_type` key each names as kType (the one list of them: the parser's
+// allowed values and every dispatch in cases.hpp come from it). Each type's header holds all its
+// knowledge: its keys (T::read), its world, run, planned steps, checkpoint support, stages and
+// powder.
+using CaseSpec = std::variant<SceneCase, SpreadingCase, ReposeCase, AdhesionCase>;
+
 // A validated case: its canonical form (sorted keys, SI units, defaults filled) and its id.
 struct CaseFile {
   json canonical;
   std::string case_id;  // 16 hex digits of a 64-bit FNV-1a hash of canonical.dump()
   std::string case_type;
-  std::optional<SceneCase> scene;
-  std::optional<SpreadingCase> spreading;
-  std::optional<ReposeCase> repose;
-  std::optional<AdhesionCase> adhesion;
+  CaseSpec spec;
 
   const CommonSpec& common() const;
+  // The case's spec if it is of type T, else null.
+  template <class T> const T* as() const { return std::get_if<T>(&spec); }
 };
 
 // Validates a parsed case document; throws InputError naming the JSON path on bad input.

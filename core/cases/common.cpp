@@ -1,5 +1,7 @@
 #include "core/cases/common.hpp"
 
+#include <cmath>
+
 #include "core/io/json_shapes.hpp"
 
 
@@ -59,6 +61,18 @@ const model::Material& find_material(const std::map<std::string, model::Material
     throw InputError(path, "unknown material \"" + name + "\" (defined: " + known + ")");
   }
   return it->second;
+}
+
+std::int64_t PlannedSteps::total() const {
+  std::int64_t n = 0;
+  for (const auto& phase : phases) n += phase.second;
+  return n;
+}
+
+void PlannedSteps::add(const std::string& phase, double seconds, double dt, double particles) {
+  const auto n = std::int64_t(std::ceil(seconds / dt - 1e-9));
+  phases.emplace_back(phase, n);
+  particle_steps += double(n) * particles;
 }
 
 CommonSpec read_common(ObjectReader& root, const std::string& case_type) {

@@ -6,7 +6,10 @@
 #include <vector>
 
 #include "core/engine/engine.hpp"
+#include "core/io/checkpoint.hpp"
 #include "core/io/json_reader.hpp"
+#include "core/io/provenance.hpp"
+#include "core/io/run_folder.hpp"
 #include "core/world/world.hpp"
 
 namespace ff::cases {
@@ -51,6 +54,30 @@ struct RunSummary {
   double particle_steps_per_second = 0.0;
   std::vector<std::string> stages;
 };
+
+// The stage every run ends with (snapshots/final.csv).
+inline constexpr const char* kFinalStage = "final";
+
+// How a run is driven: where checkpoints go, and the checkpoint it resumes from (if any; its
+// world is the case's world with the checkpoint's state laid over it).
+struct RunControl {
+  io::Checkpointer* checkpointer = nullptr;
+  const io::Checkpoint* resume = nullptr;
+};
+
+// The most steps a run of the case can take, phase by phase, at timestep dt: each phase's budget
+// (a settling phase stops earlier once at rest, the spreading once no particle is ahead of the
+// blade), and those steps times the particles they move. What a cluster job sizes its time by.
+struct PlannedSteps {
+  std::vector<std::pair<std::string, std::int64_t>> phases;
+  double particle_steps = 0.0;
+  std::int64_t total() const;
+  // adds a phase of `seconds` at timestep dt, moving `particles`
+  void add(const std::string& phase, double seconds, double dt, double particles);
+};
+
+// The powder of the powder case types (powder_case.hpp); a scene has none.
+struct PowderSpec;
 
 // The keys every case type shares: name, seed, model, timestep, output, engine.
 CommonSpec read_common(ObjectReader& root, const std::string& case_type);

@@ -57,13 +57,6 @@ void add_particles(World& world, const std::vector<double>& diameters, const std
 // The index of the wall named `name` (the case runners name their walls; docs/case_files.md).
 int wall_index(const World& world, const std::string& name);
 
-// How a run is driven: where checkpoints go, and the checkpoint it resumes from (if any; its
-// world is the case's world with the checkpoint's state laid over it).
-struct RunControl {
-  io::Checkpointer* checkpointer = nullptr;
-  const io::Checkpoint* resume = nullptr;
-};
-
 // The engine a run starts with: fresh from `initial` or, when resuming, the checkpoint's.
 Engine start_engine(World initial, const CommonSpec& common, const RunControl& control);
 

@@ -11,7 +11,7 @@
 
 namespace ff::cases {
 
-World repose_world(const ReposeCase& c) {
+World initial_world(const ReposeCase& c) {
   const double R = c.cylinder_radius, half = c.domain_half_width;
   PeriodicBox box;
   box.lo = Vec3(-half, -half, 0.0);
@@ -59,10 +59,9 @@ World repose_world(const ReposeCase& c) {
   return world;
 }
 
-RunSummary run_repose(const ReposeCase& c, io::RunFolder& folder, io::RunRecord& record,
-                      const RunControl& control) {
+RunSummary run(const ReposeCase& c, io::RunFolder& folder, io::RunRecord& record, const RunControl& control) {
   const auto start = Clock::now();
-  Engine engine = start_engine(control.resume ? World{} : repose_world(c), c.common, control);
+  Engine engine = start_engine(control.resume ? World{} : initial_world(c), c.common, control);
   const std::size_t n = engine.world().particles.size();
   StageLog log(folder, record, control);
   json state = control.resume ? control.resume->runner
@@ -74,11 +73,11 @@ RunSummary run_repose(const ReposeCase& c, io::RunFolder& folder, io::RunRecord&
     record.write();
     std::fprintf(stderr, "repose: %zu particles, cylinder radius %.4g m, dt = %.3g s\n", n, c.cylinder_radius,
                  engine.dt());
-    log.write(engine, "inserted");
+    log.write(engine, ReposeStages::inserted);
   }
   if (state["phase"] == "fill") {
     settle_phase(engine, c.deposition, "fill", c.common.output.progress_seconds, record, log, state);
-    log.write(engine, "filled");
+    log.write(engine, ReposeStages::filled);
     // lift until the bottom edge is one largest diameter above the top of the column
     double top = 0.0;
     const Particles& p = engine.world().particles;
@@ -102,14 +101,14 @@ RunSummary run_repose(const ReposeCase& c, io::RunFolder& folder, io::RunRecord&
       progress.update(engine.steps() - s0, engine.time());
     }
     progress.finish(steps, engine.time());
-    log.write(engine, "lifted");
+    log.write(engine, ReposeStages::lifted);
     // the cylinder is clear of the heap: remove it so it cannot touch a bouncing particle
     engine.world().walls[wall_index(engine.world(), "cylinder")].active = false;
     engine.walls_changed();
     state = {{"phase", "heap"}, {"t0", engine.time()}, {"s0", engine.steps()}};
   }
   settle_phase(engine, c.deposition, "heap", c.common.output.progress_seconds, record, log, state);
-  log.write(engine, "final");
+  log.write(engine, kFinalStage);
   return summarise(engine, start, log);
 }
 
@@ -120,9 +119,19 @@ double repose_scale(const std::string& scale) { return scale == "paper" ? 1.0 : 
 
 }  // namespace
 
-ReposeCase read_repose(ObjectReader& root) {
+PlannedSteps planned_steps(const ReposeCase& c, const World& initial, double dt) {
+  PlannedSteps plan;
+  const double particles = double(initial.particles.size());
+  plan.add("fill", c.deposition.max_time, dt, particles);
+  // the lift clears the column's top by d_max; the column is no taller than its insertion
+  plan.add("lift", (c.insertion_height + c.powder.d_max) / c.lift_speed, dt, particles);
+  plan.add("heap", c.deposition.max_time, dt, particles);
+  return plan;
+}
+
+ReposeCase ReposeCase::read(ObjectReader& root) {
   ReposeCase c;
-  c.common = read_common(root, "repose");
+  c.common = read_common(root, kType);
   c.scale = read_scale(root);
   c.powder = read_powder(root, "baseline", true);
   c.deposition = read_deposition(root, 1e-15);

@@ -26,15 +26,21 @@ Engine scene_engine(const SceneCase& scene) {
   }
 }
 
-namespace {
-std::string stage_name(int index) {
+std::string scene_stage(int index) {
   char b[16];
   std::snprintf(b, sizeof b, "t%04d", index);
   return b;
 }
-}  // namespace
 
-RunSummary run_scene(const SceneCase& scene, io::RunFolder& folder, io::RunRecord& record) {
+World initial_world(const SceneCase& scene) { return scene.world; }
+
+PlannedSteps planned_steps(const SceneCase& scene, const World& initial, double dt) {
+  PlannedSteps plan;
+  plan.add("scene", scene.duration, dt, double(initial.particles.size()));
+  return plan;
+}
+
+RunSummary run(const SceneCase& scene, io::RunFolder& folder, io::RunRecord& record, const RunControl&) {
   Engine engine = scene_engine(scene);
   const double dt = engine.dt();
   const std::int64_t total = std::int64_t(std::ceil(scene.duration / dt - 1e-9));
@@ -48,23 +54,23 @@ RunSummary run_scene(const SceneCase& scene, io::RunFolder& folder, io::RunRecor
 
   RunSummary summary;
   int index = 0;
-  summary.stages.push_back(stage_name(index));
-  folder.write_stage(engine.world(), engine.steps(), stage_name(index++));
+  summary.stages.push_back(scene_stage(index));
+  folder.write_stage(engine.world(), engine.steps(), scene_stage(index++));
   folder.append_series(engine.time(), engine.steps(), engine.energy());
   io::Progress progress("scene", total, engine.world().particles.size(), scene.common.output.progress_seconds);
   const double start = progress.elapsed();
   for (std::int64_t s = 1; s <= total; ++s) {
     engine.step();
     if (s % every == 0 && s != total) {
-      summary.stages.push_back(stage_name(index));
-      folder.write_stage(engine.world(), engine.steps(), stage_name(index++));
+      summary.stages.push_back(scene_stage(index));
+      folder.write_stage(engine.world(), engine.steps(), scene_stage(index++));
       folder.append_series(engine.time(), engine.steps(), engine.energy());
     }
     progress.update(s, engine.time());
   }
   folder.append_series(engine.time(), engine.steps(), engine.energy());
-  summary.stages.push_back("final");
-  folder.write_stage(engine.world(), engine.steps(), "final");
+  summary.stages.push_back(kFinalStage);
+  folder.write_stage(engine.world(), engine.steps(), kFinalStage);
   progress.finish(total, engine.time());
   summary.steps = total;
   summary.simulated_time = engine.time();
@@ -74,9 +80,9 @@ RunSummary run_scene(const SceneCase& scene, io::RunFolder& folder, io::RunRecor
   return summary;
 }
 
-SceneCase read_scene(ObjectReader& root) {
+SceneCase SceneCase::read(ObjectReader& root) {
   SceneCase s;
-  s.common = read_common(root, "scene");
+  s.common = read_common(root, kType);
   const auto materials = read_materials(root);
   World& world = s.world;
 

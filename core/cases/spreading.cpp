@@ -23,7 +23,7 @@ Wall box_wall(const std::string& name, const Vec3& lo, const Vec3& hi, int mater
 }
 }  // namespace
 
-World spreading_world(const SpreadingCase& c) {
+World initial_world(const SpreadingCase& c) {
   const double L = c.pile_length, W = c.width, t = c.blade_thickness, margin = 2.0 * c.powder.d_max;
   PeriodicBox box;
   box.lo = Vec3(-t - margin, 0.0, 0.0);
@@ -74,10 +74,9 @@ void start_blade(World& world, const SpreadingCase& c) {
   blade.motion.end = world.time + c.max_travel / c.blade_speed;
 }
 
-RunSummary run_spreading(const SpreadingCase& c, io::RunFolder& folder, io::RunRecord& record,
-                         const RunControl& control) {
+RunSummary run(const SpreadingCase& c, io::RunFolder& folder, io::RunRecord& record, const RunControl& control) {
   const auto start = Clock::now();
-  Engine engine = start_engine(control.resume ? World{} : spreading_world(c), c.common, control);
+  Engine engine = start_engine(control.resume ? World{} : initial_world(c), c.common, control);
   const std::size_t n = engine.world().particles.size();
   StageLog log(folder, record, control);
   json state = control.resume ? control.resume->runner
@@ -92,12 +91,12 @@ RunSummary run_spreading(const SpreadingCase& c, io::RunFolder& folder, io::RunR
     record.write();
     std::fprintf(stderr, "spreading: %zu particles (%lld fine), dt = %.3g s\n", n, static_cast<long long>(fines),
                  engine.dt());
-    log.write(engine, "inserted");
+    log.write(engine, SpreadingStages::inserted);
   }
 
   if (state["phase"] == "deposition") {
     settle_phase(engine, c.deposition, "pile", c.common.output.progress_seconds, record, log, state);
-    log.write(engine, "deposited");
+    log.write(engine, SpreadingStages::deposited);
     if (c.stop_after_deposition) {
       record.data()["end_reason"] = "stop after deposition";
       return summarise(engine, start, log);
@@ -120,7 +119,7 @@ RunSummary run_spreading(const SpreadingCase& c, io::RunFolder& folder, io::RunR
     if (s > 0 && (s % check_every == 0 || s >= total)) {
       const double travel = c.blade_speed * (engine.time() - t_start);
       while (next_stage <= c.stages && travel >= next_stage * c.stage_spacing)
-        log.write(engine, "blade_" + std::to_string(next_stage++));
+        log.write(engine, SpreadingStages::blade(next_stage++));
       progress.update(s, engine.time());
       const Particles& p = engine.world().particles;
       bool ahead = false;
@@ -141,7 +140,7 @@ RunSummary run_spreading(const SpreadingCase& c, io::RunFolder& folder, io::RunR
   const double travel = c.blade_speed * (engine.time() - t_start);
   record.data()["end_reason"] = end_reason;
   record.data()["blade_travel"] = travel;
-  log.write(engine, "final");
+  log.write(engine, kFinalStage);
   std::fprintf(stderr, "spreading: ended (%s) at blade travel %.4g m\n", end_reason.c_str(), travel);
   return summarise(engine, start, log);
 }
@@ -166,9 +165,26 @@ SpreadingScale spreading_scale(const std::string& scale) {
 }
 }  // namespace
 
-SpreadingCase read_spreading(ObjectReader& root) {
+PlannedSteps planned_steps(const SpreadingCase& c, const World& initial, double dt) {
+  PlannedSteps plan;
+  const double particles = double(initial.particles.size());
+  plan.add("deposition", c.deposition.max_time, dt, particles);
+  if (!c.stop_after_deposition) plan.add("spreading", c.max_travel / c.blade_speed, dt, particles);
+  return plan;
+}
+
+std::optional<std::vector<std::string>> measured_stages(const SpreadingCase& c) {
+  std::vector<std::string> out{SpreadingStages::deposited};
+  if (!c.stop_after_deposition) {
+    for (int k = 1; k <= c.stages; ++k) out.push_back(SpreadingStages::blade(k));
+    out.push_back(kFinalStage);
+  }
+  return out;
+}
+
+SpreadingCase SpreadingCase::read(ObjectReader& root) {
   SpreadingCase s;
-  s.common = read_common(root, "spreading");
+  s.common = read_common(root, kType);
   s.scale = read_scale(root);
   s.powder = read_powder(root, "baseline", true);
   s.deposition = read_deposition(root, 1e-15);

@@ -10,7 +10,7 @@
 #include "core/cases/case_file.hpp"
 #include "core/io/json_shapes.hpp"
 #include "core/io/snapshot.hpp"
-#include "core/metrics/run_metrics.hpp"
+#include "core/measure/run_metrics.hpp"
 #include "core/model/calibration.hpp"
 #include <random>
 #include <set>
@@ -97,12 +97,12 @@ Folder spreading_folder(const std::string& name) {
   Folder f;
   f.dir = scratch(name);
   json doc = {{"case_type", "spreading"}, {"scale", "smoke"}};
-  const double d50 = ff::cases::parse_case(doc).spreading->powder.d50;
+  const double d50 = ff::cases::parse_case(doc).as<ff::cases::SpreadingCase>()->powder.d50;
   const double p = 2.0 * d50;
   doc["geometry"] = {{"width", 3.0 * p}};
   f.c = ff::cases::parse_case(doc);
   f.write_case();
-  const ff::cases::SpreadingCase& s = *f.c.spreading;
+  const ff::cases::SpreadingCase& s = *f.c.as<ff::cases::SpreadingCase>();
   const Vec3 lo(-s.blade_thickness, 0.0, 0.0), hi(s.bed_length, s.width, s.blade_height);
 
   // deposited: a pair 1 nm apart, one coarse particle on the bed (1 nm overlap), one fine alone,
@@ -160,7 +160,7 @@ TEST(MetricsCommand, SpreadingFolderNamesAndValues) {
   // final: psi = (pi/6)(1 + 1e-6)^3 of the lattice (the caps beyond the box and the lenses are
   // below 1e-12), alpha = 4 neighbours + the bed, the rays' closed form (offsets +-d50/4 and
   // +-3 d50/4 from the centres: 4 of 16 rays miss), no fines for PI
-  const double d50 = f.c.spreading->powder.d50, p = 2.0 * d50, r = d50 * (1.0 + 1e-6);
+  const double d50 = f.c.as<ff::cases::SpreadingCase>()->powder.d50, p = 2.0 * d50, r = d50 * (1.0 + 1e-6);
   EXPECT_NEAR(value(doc, "sampling_length", "final"), 4.0 * p, 1e-15);
   EXPECT_NEAR(value(doc, "psi", "final"), kPi / 6.0 * std::pow(1.0 + 1e-6, 3), 1e-9);
   EXPECT_DOUBLE_EQ(value(doc, "alpha_range", "final"), 5.0);  // every neighbour overlaps: the two sets agree
@@ -211,12 +211,12 @@ TEST(MetricsCommand, SpreadingBladeStageFlowByHand) {
   Folder f;
   f.dir = scratch("blade_flow");
   json doc = {{"case_type", "spreading"}, {"scale", "smoke"}};
-  const double d50 = ff::cases::parse_case(doc).spreading->powder.d50;
+  const double d50 = ff::cases::parse_case(doc).as<ff::cases::SpreadingCase>()->powder.d50;
   doc["geometry"] = {{"width", 6.0 * d50}};
   doc["blade"] = {{"thickness", d50}};
   f.c = ff::cases::parse_case(doc);
   f.write_case();
-  const ff::cases::SpreadingCase& s = *f.c.spreading;
+  const ff::cases::SpreadingCase& s = *f.c.as<ff::cases::SpreadingCase>();
   const Vec3 lo(-s.blade_thickness, 0.0, 0.0), hi(s.bed_length, s.width, s.blade_height);
   const double r = d50 / 8.0, front = 1.3 * d50;
   for (int i = 0; i < 20; ++i)
@@ -259,9 +259,9 @@ TEST(MetricsCommand, CorruptSnapshotIsAClearError) {
 
 TEST(MetricsCommand, MissingCaseFileNamesIt) {
   const fs::path dir = scratch("nocase");
-  EXPECT_THROW(ff::metrics::run_metrics(dir.string()), ff::io::InputError);
+  EXPECT_THROW(ff::measure::run_metrics(dir.string()), ff::io::InputError);
   try {
-    ff::metrics::run_metrics(dir.string());
+    ff::measure::run_metrics(dir.string());
   } catch (const std::exception& e) {
     EXPECT_NE(std::string(e.what()).find("case.json"), std::string::npos) << e.what();
   }
@@ -283,7 +283,7 @@ TEST(MetricsCommand, SceneGammaAndContacts) {
   f.add(r, Vec3(300e-6, 100e-6, 200e-6));  // alone
   const json floor = {{"name", "floor"}, {"type", "plane"}, {"point", {0, 0, 0}}, {"normal", {0, 0, 1}}, {"velocity", {0, 0, 0}}, {"active", true}};
   f.snapshot("final", json::array({floor}), Vec3(0, 0, 0), Vec3(400e-6, 400e-6, 400e-6), {false, true, false});
-  const json out = ff::metrics::run_metrics(f.dir.string());
+  const json out = ff::measure::run_metrics(f.dir.string());
   const double force = kA / (6 * kZ0 * kZ0) * (r / 2 + 2 * r);  // one pair (R/2), two on the floor (R)
   EXPECT_NEAR(value(out, "gamma_f", "final") / (force / (3 * mass(r) * kG)), 1.0, 1e-9);
   EXPECT_NEAR(value(out, "mean_contact_count", "final"), 4.0 / 3.0, 1e-15);  // (2 + 2 + 0) / 3
@@ -303,7 +303,7 @@ TEST(MetricsCommand, SceneSlabSolidFraction) {
   f.add(r, Vec3(200e-6, 200e-6, r));  // on the floor: the bed is 2r high, the slab 0.4r..1.4r
   const json floor = {{"name", "floor"}, {"type", "plane"}, {"point", {0, 0, 0}}, {"normal", {0, 0, 1}}, {"velocity", {0, 0, 0}}, {"active", true}};
   f.snapshot("final", json::array({floor}), Vec3(0, 0, 0), Vec3(side, side, side), {false, true, false});
-  const json out = ff::metrics::run_metrics(f.dir.string());
+  const json out = ff::measure::run_metrics(f.dir.string());
   // the sphere between -0.6r and +0.4r of its centre: pi (r^2 z - z^3 / 3) over that range
   auto below = [&](double z) { return kPi * (r * r * z - z * z * z / 3.0); };
   const double expected = (below(0.4 * r) - below(-0.6 * r)) / (side * side * r);
@@ -326,7 +326,7 @@ TEST(MetricsCommand, ReposeFolderAngle) {
   const json cylinder = {{"name", "cylinder"}, {"type", "cylinder"}, {"center", {0, 0, 1e-3}}, {"radius", 200e-6},
                          {"height", 1e-3}, {"velocity", {0, 0, 0}}, {"active", true}};
   f.snapshot("final", {bed_wall(), cylinder}, Vec3(-1e-3, -1e-3, 0), Vec3(1e-3, 1e-3, 2e-3), {false, false, false});
-  const json out = ff::metrics::run_metrics(f.dir.string());
+  const json out = ff::measure::run_metrics(f.dir.string());
   EXPECT_NEAR(value(out, "repose_angle_fit", "final"), 30.0, 1.0);
   // atan(2H/D) takes the foot particles' outer edge: biased low by about atan's change for
   // D -> D + 2R (0.8 deg for R = 20 um on a 600 um base)
@@ -350,7 +350,7 @@ TEST(MetricsCommand, EscapeFolderBracketAgainstEq12) {
   round("round_0", {5e-6, 10e-6, 15e-6, 20e-6});
   round("round_1", {8e-6, 9e-6, 10.5e-6, 11e-6, 12e-6});
   round("final", {8e-6, 9e-6, 10.5e-6, 11e-6, 12e-6});
-  const json out = ff::metrics::run_metrics(f.dir.string());
+  const json out = ff::measure::run_metrics(f.dir.string());
   ASSERT_GT(rc, 10e-6);
   ASSERT_LT(rc, 10.5e-6);
   EXPECT_DOUBLE_EQ(value(out, "escape_largest_adhering_radius", "final"), 10e-6);
@@ -382,7 +382,7 @@ TEST(MetricsCommand, TapOffFolderOfAFailedRun) {
   json bed = bed_wall();
   bed["point"] = {0, 0, plate};
   f.snapshot("final", json::array({bed}), Vec3(0, 0, -1), Vec3(1, 1, 1), {false, false, false});
-  const json out = ff::metrics::run_metrics(f.dir.string());
+  const json out = ff::measure::run_metrics(f.dir.string());
   EXPECT_EQ(out["run_status"], "failed");
   EXPECT_EQ(value(out, "adhered_particles", "final"), 2);
   EXPECT_DOUBLE_EQ(value(out, "adhered_fraction", "final"), 0.5);

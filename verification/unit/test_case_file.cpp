@@ -35,11 +35,12 @@ using io::write_snapshot;
 
 TEST(CaseFile, MinimalSceneParsesWithDefaults) {
   const CaseFile c = parse_case(minimal_scene());
-  ASSERT_TRUE(c.scene);
-  EXPECT_EQ(c.scene->world.particles.size(), 2u);
-  EXPECT_DOUBLE_EQ(c.scene->world.particles.radius[0], 20e-6);
-  EXPECT_DOUBLE_EQ(c.scene->duration, 1e-4);
-  EXPECT_DOUBLE_EQ(c.scene->world.species[0].z0, 0.7e-9);
+  const cases::SceneCase* scene = c.as<cases::SceneCase>();
+  ASSERT_TRUE(scene);
+  EXPECT_EQ(scene->world.particles.size(), 2u);
+  EXPECT_DOUBLE_EQ(scene->world.particles.radius[0], 20e-6);
+  EXPECT_DOUBLE_EQ(scene->duration, 1e-4);
+  EXPECT_DOUBLE_EQ(scene->world.species[0].z0, 0.7e-9);
   EXPECT_DOUBLE_EQ(c.canonical["materials"]["steel"]["modulus"].get<double>(), 10e6);
   EXPECT_EQ(c.case_id.size(), 16u);
 }
@@ -119,7 +120,7 @@ TEST(CaseFile, OverlappingParticlesAreRefusedNamingThem) {
   d["particles"][1]["position"] = {"140 um", "100 um", "30 um"};  // 10 um overlap, tolerance 0.2 um
   const CaseFile c = parse_case(d);
   try {
-    cases::scene_engine(*c.scene);
+    cases::scene_engine(*c.as<cases::SceneCase>());
     FAIL() << "overlap accepted";
   } catch (const InputError& e) {
     EXPECT_EQ(e.path(), "$.particles[0]") << e.what();
@@ -129,7 +130,7 @@ TEST(CaseFile, OverlappingParticlesAreRefusedNamingThem) {
   d["particles"][1]["position"] = {"200 um", "100 um", "20 um"};  // 10 um into the bed plane
   const CaseFile on_wall = parse_case(d);
   try {
-    cases::scene_engine(*on_wall.scene);
+    cases::scene_engine(*on_wall.as<cases::SceneCase>());
     FAIL() << "wall overlap accepted";
   } catch (const InputError& e) {
     EXPECT_EQ(e.path(), "$.particles[1]") << e.what();
@@ -142,7 +143,8 @@ TEST(CaseFile, TimestepAboveTheBoundIsRefusedUnlessForced) {
   d["timestep"] = {{"dt", "1 ms"}};
   const CaseFile c = parse_case(d);
   try {
-    cases::make_engine(c.scene->world, c.scene->common);
+    const cases::SceneCase& scene = *c.as<cases::SceneCase>();
+    cases::make_engine(scene.world, scene.common);
     FAIL() << "dt above the bound accepted";
   } catch (const InputError& e) {
     EXPECT_EQ(e.path(), "$.timestep.dt");
@@ -150,7 +152,8 @@ TEST(CaseFile, TimestepAboveTheBoundIsRefusedUnlessForced) {
   }
   d["timestep"]["force"] = true;
   const CaseFile forced = parse_case(d);
-  EXPECT_NO_THROW(cases::make_engine(forced.scene->world, forced.scene->common));
+  const cases::SceneCase& forced_scene = *forced.as<cases::SceneCase>();
+  EXPECT_NO_THROW(cases::make_engine(forced_scene.world, forced_scene.common));
   d["timestep"] = {{"dt", "1 ns"}, {"safety", 0.1}};
   expect_error(d, "$.timestep", "either dt or safety");
   d["timestep"] = {{"safety", 1.5}};
@@ -176,7 +179,7 @@ TEST(CaseFile, UnreadableOrMalformedFileIsNamed) {
 
 TEST(Snapshot, RoundTripIsExactAndOrderedById) {
   const CaseFile c = parse_case(minimal_scene());
-  World w = c.scene->world;
+  World w = c.as<cases::SceneCase>()->world;
   w.particles.v[1] = Vec3(1.0 / 3.0, -2e-7, M_PI);
   w.time = 1.0 / 7.0;
   const auto file = (std::filesystem::temp_directory_path() / "fineflow_snapshot_test.csv").string();
@@ -197,7 +200,8 @@ TEST(Snapshot, CorruptOrNewerFilesAreRefused) {
   std::ofstream(file) << "hello\n";
   EXPECT_THROW(read_snapshot(file), InputError);
   const CaseFile c = parse_case(minimal_scene());
-  write_snapshot(file, {snapshot_header(c.scene->world, "x", 0, "core"), snapshot_rows(c.scene->world)});
+  const World& world = c.as<cases::SceneCase>()->world;
+  write_snapshot(file, {snapshot_header(world, "x", 0, "core"), snapshot_rows(world)});
   std::ofstream(file, std::ios::app) << "1,2,3\n";
   try {
     read_snapshot(file);

@@ -16,8 +16,8 @@ using testing::expect_error;
 
 TEST(SpreadingCase, PaperScaleDefaultsAreStudyValues) {
   const CaseFile c = parse_case(json{{"case_type", "spreading"}, {"scale", "paper"}});
-  ASSERT_TRUE(c.spreading);
-  const SpreadingCase& s = *c.spreading;
+  ASSERT_TRUE(c.as<SpreadingCase>());
+  const SpreadingCase& s = *c.as<SpreadingCase>();
   EXPECT_DOUBLE_EQ(s.pile_length, 1400e-6);
   EXPECT_DOUBLE_EQ(s.width, 1400e-6);
   EXPECT_NEAR(s.powder.d50, 89e-6, 0.5e-6);               // baseline table, docs/study.md
@@ -40,10 +40,10 @@ TEST(SpreadingCase, PaperScaleDefaultsAreStudyValues) {
 TEST(SpreadingCase, ScalesShrinkTheDomainNotThePhysics) {
   const CaseFile paper = parse_case(json{{"case_type", "spreading"}, {"scale", "paper"}});
   const CaseFile smoke = parse_case(json{{"case_type", "spreading"}, {"scale", "smoke"}});
-  EXPECT_LT(smoke.spreading->pile_length, paper.spreading->pile_length);
-  EXPECT_EQ(smoke.spreading->blade_gap, paper.spreading->blade_gap);
-  EXPECT_EQ(smoke.spreading->blade_speed, paper.spreading->blade_speed);
-  EXPECT_EQ(smoke.spreading->powder.species[0].z0, paper.spreading->powder.species[0].z0);
+  EXPECT_LT(smoke.as<SpreadingCase>()->pile_length, paper.as<SpreadingCase>()->pile_length);
+  EXPECT_EQ(smoke.as<SpreadingCase>()->blade_gap, paper.as<SpreadingCase>()->blade_gap);
+  EXPECT_EQ(smoke.as<SpreadingCase>()->blade_speed, paper.as<SpreadingCase>()->blade_speed);
+  EXPECT_EQ(smoke.as<SpreadingCase>()->powder.species[0].z0, paper.as<SpreadingCase>()->powder.species[0].z0);
   EXPECT_NE(smoke.case_id, paper.case_id);
 }
 
@@ -51,8 +51,8 @@ TEST(SpreadingCase, ScalesShrinkTheDomainNotThePhysics) {
 // volume per unit footprint (pile_volume_factor L^3 / (L W)) is the paper's 0.40 x 1400 um, and
 // so is the most a pile may hold relative to it (1.5x), whatever L and W are.
 TEST(SpreadingCase, QuickIsAHalfLengthHalfWidthSliceAtThePapersHeight) {
-  const SpreadingCase paper = *parse_case(json{{"case_type", "spreading"}, {"scale", "paper"}}).spreading;
-  const SpreadingCase quick = *parse_case(json{{"case_type", "spreading"}, {"scale", "quick"}}).spreading;
+  const SpreadingCase paper = *parse_case(json{{"case_type", "spreading"}, {"scale", "paper"}}).as<SpreadingCase>();
+  const SpreadingCase quick = *parse_case(json{{"case_type", "spreading"}, {"scale", "quick"}}).as<SpreadingCase>();
   EXPECT_DOUBLE_EQ(quick.pile_length, 700e-6);
   EXPECT_DOUBLE_EQ(quick.width, 700e-6);
   const auto solid_height = [](const SpreadingCase& s) {
@@ -64,7 +64,7 @@ TEST(SpreadingCase, QuickIsAHalfLengthHalfWidthSliceAtThePapersHeight) {
   EXPECT_EQ(quick.sampling_trailing_margin, paper.sampling_trailing_margin);
   // a narrower slice keeps the height too, and a pile above 1.5x the paper's height is refused
   const SpreadingCase narrow = *parse_case(json{{"case_type", "spreading"}, {"scale", "quick"},
-                                                {"geometry", {{"width", "350 um"}}}}).spreading;
+                                                {"geometry", {{"width", "350 um"}}}}).as<SpreadingCase>();
   EXPECT_NEAR(solid_height(narrow), solid_height(paper), 1e-15);
   parse_case(json{{"case_type", "spreading"}, {"scale", "quick"}, {"geometry", {{"pile_volume_factor", 1.2}}}});
   expect_error({{"case_type", "spreading"}, {"scale", "quick"}, {"geometry", {{"pile_volume_factor", 1.21}}}},
@@ -96,7 +96,7 @@ TEST(SpreadingCase, BladeMaterialIsItsOwnAndAbsentFromTheCanonicalByDefault) {
   const CaseFile slick = parse_case(doc);
   EXPECT_EQ(slick.canonical["blade"]["material"], "slick");
   EXPECT_NE(slick.case_id, plain.case_id);
-  const World w = spreading_world(*slick.spreading);
+  const World w = initial_world(*slick.as<SpreadingCase>());
   const auto material_of = [&](const std::string& name) {
     for (const Wall& wall : w.walls)
       if (wall.name == name) return w.wall_materials.at(wall.material).friction;
@@ -120,7 +120,7 @@ TEST(SpreadingCase, BladeEdgeRadiusRoundsTheBladeOnly) {
   const CaseFile rounded = parse_case(doc);
   EXPECT_DOUBLE_EQ(rounded.canonical["blade"]["edge_radius"].get<double>(), 30e-6);
   EXPECT_NE(rounded.case_id, plain.case_id);
-  const World w = spreading_world(*rounded.spreading);
+  const World w = initial_world(*rounded.as<SpreadingCase>());
   const auto wall = [&](const std::string& name) -> const Wall& {
     for (const Wall& x : w.walls)
       if (x.name == name) return x;
@@ -128,7 +128,7 @@ TEST(SpreadingCase, BladeEdgeRadiusRoundsTheBladeOnly) {
   };
   EXPECT_DOUBLE_EQ(wall("blade").edge_radius, 30e-6);
   EXPECT_EQ(wall("gap_closure").edge_radius, 0.0);
-  const double gap = rounded.spreading->blade_gap;
+  const double gap = rounded.as<SpreadingCase>()->blade_gap;
   EXPECT_NEAR(wall("gap_closure").center.z() + wall("gap_closure").half_extents.z(), gap + 30e-6, 1e-15);
   // the gap stays the blade's lowest point
   EXPECT_NEAR(wall("blade").center.z() - wall("blade").half_extents.z(), gap, 1e-15);
@@ -162,11 +162,11 @@ TEST(SpreadingCase, BadInputNamesThePath) {
 
 TEST(ReposeCase, PaperDefaultsAndBadInput) {
   const CaseFile c = parse_case(json{{"case_type", "repose"}, {"scale", "paper"}});
-  ASSERT_TRUE(c.repose);
-  EXPECT_DOUBLE_EQ(c.repose->cylinder_radius, 800e-6);
-  EXPECT_EQ(c.repose->particle_count, 9716);  // paper Figure 5
-  EXPECT_DOUBLE_EQ(c.repose->lift_speed, 0.01);
-  EXPECT_NEAR(c.repose->bin_width, c.repose->powder.d50, 1e-15);
+  ASSERT_TRUE(c.as<ReposeCase>());
+  EXPECT_DOUBLE_EQ(c.as<ReposeCase>()->cylinder_radius, 800e-6);
+  EXPECT_EQ(c.as<ReposeCase>()->particle_count, 9716);  // paper Figure 5
+  EXPECT_DOUBLE_EQ(c.as<ReposeCase>()->lift_speed, 0.01);
+  EXPECT_NEAR(c.as<ReposeCase>()->bin_width, c.as<ReposeCase>()->powder.d50, 1e-15);
   expect_error({{"case_type", "repose"}, {"cylinder", {{"radius", "100 um"}}}}, "$.cylinder.radius", "twice");
   expect_error({{"case_type", "repose"}, {"angle", {{"fit_low", 0.9}, {"fit_high", 0.1}}}}, "$.angle.fit_high",
                "fit_low");
@@ -174,12 +174,12 @@ TEST(ReposeCase, PaperDefaultsAndBadInput) {
 
 TEST(AdhesionCase, EscapeRunsWithoutGravityAndTapoffWithIt) {
   const CaseFile e = parse_case(json{{"case_type", "adhesion"}, {"mode", "escape"}});
-  EXPECT_EQ(e.adhesion->powder.gravity.norm(), 0.0);
-  EXPECT_EQ(e.adhesion->escape_radii.size(), 12u);
+  EXPECT_EQ(e.as<AdhesionCase>()->powder.gravity.norm(), 0.0);
+  EXPECT_EQ(e.as<AdhesionCase>()->escape_radii.size(), 12u);
   const CaseFile t = parse_case(json{{"case_type", "adhesion"}, {"mode", "tapoff"}});
-  EXPECT_DOUBLE_EQ(t.adhesion->powder.gravity.z(), -9.81);
-  EXPECT_DOUBLE_EQ(t.adhesion->tap_speed, 7e-3);
-  EXPECT_EQ(t.adhesion->powder.coarse.name, "pda");
+  EXPECT_DOUBLE_EQ(t.as<AdhesionCase>()->powder.gravity.z(), -9.81);
+  EXPECT_DOUBLE_EQ(t.as<AdhesionCase>()->tap_speed, 7e-3);
+  EXPECT_EQ(t.as<AdhesionCase>()->powder.coarse.name, "pda");
   expect_error({{"case_type", "adhesion"}, {"mode", "tapoff"}, {"fine_fraction", 0.1}}, "$.fine_fraction",
                "must be 0");
   expect_error({{"case_type", "adhesion"}, {"escape", {{"radii", {"10 um"}}}}}, "$.escape.radii", "at least 2");
@@ -197,7 +197,7 @@ TEST(PowderCases, InitialWorldsAreOverlapFreeAndInsideTheirContainers) {
     volume += v;
     if (p.species[i] == 1) fine_volume += v;
     EXPECT_GE(p.x[i].x() - p.radius[i], 0.0);
-    EXPECT_LE(p.x[i].x() + p.radius[i], s.spreading->pile_length);
+    EXPECT_LE(p.x[i].x() + p.radius[i], s.as<SpreadingCase>()->pile_length);
     EXPECT_GE(p.x[i].z() - p.radius[i], 0.0);
     for (std::size_t j = 0; j < i; ++j)
       EXPECT_GE(w.box.minimum_image(p.x[j] - p.x[i]).norm(), p.radius[i] + p.radius[j]);
@@ -210,7 +210,7 @@ TEST(PowderCases, InitialWorldsAreOverlapFreeAndInsideTheirContainers) {
   EXPECT_EQ(wr.particles.size(), 150u);
   for (std::size_t i = 0; i < wr.particles.size(); ++i)
     EXPECT_LE(std::hypot(wr.particles.x[i].x(), wr.particles.x[i].y()) + wr.particles.radius[i],
-              r.repose->cylinder_radius * (1 + 1e-12));
+              r.as<ReposeCase>()->cylinder_radius * (1 + 1e-12));
 
   const CaseFile t = parse_case(json{{"case_type", "adhesion"}, {"mode", "tapoff"}, {"scale", "smoke"}});
   const World wt = cases::initial_world(t);
@@ -244,7 +244,7 @@ TEST(PlannedSteps, EachPhaseIsItsLongestDurationOverDt) {
   EXPECT_EQ(pr.phases[2].second, 25000);
   // the lift clears at most the insertion height plus d_max, at 10 mm/s
   EXPECT_EQ(pr.phases[1].second,
-            std::int64_t(std::ceil((r.repose->insertion_height + r.repose->powder.d_max) / 0.01 / dt - 1e-9)));
+            std::int64_t(std::ceil((r.as<ReposeCase>()->insertion_height + r.as<ReposeCase>()->powder.d_max) / 0.01 / dt - 1e-9)));
   EXPECT_DOUBLE_EQ(pr.particle_steps, double(pr.total()) * 150.0);
 
   const CaseFile t = parse_case(json{{"case_type", "adhesion"}, {"mode", "tapoff"}, {"scale", "smoke"},
@@ -261,6 +261,48 @@ TEST(PlannedSteps, EachPhaseIsItsLongestDurationOverDt) {
   ASSERT_EQ(pe.phases.size(), 3u);
   EXPECT_EQ(pe.total(), 30000);
   EXPECT_DOUBLE_EQ(pe.particle_steps, 30000.0 * 12.0);
+}
+
+// Each case type answers for itself (case_file.hpp's CaseSpec): the spec it parses to, whether
+// it checkpoints, the stages `fineflow metrics` measures (those its runner writes) and its powder.
+TEST(CaseTypes, EachTypeGivesItsSpecStagesCheckpointsAndPowder) {
+  const CaseFile spreading = parse_case(json{{"case_type", "spreading"}, {"scale", "smoke"}, {"spreading", {{"stages", 2}}}});
+  ASSERT_TRUE(spreading.as<SpreadingCase>());
+  EXPECT_FALSE(spreading.as<ReposeCase>());
+  EXPECT_EQ(spreading.case_type, SpreadingCase::kType);
+  EXPECT_EQ(*measured_stages(spreading), (std::vector<std::string>{"deposited", "blade_1", "blade_2", "final"}));
+  EXPECT_TRUE(supports_checkpoints(spreading));
+  EXPECT_EQ(powder(spreading), &spreading.as<SpreadingCase>()->powder);
+
+  const CaseFile deposit = parse_case(json{{"case_type", "spreading"}, {"scale", "smoke"},
+                                           {"spreading", {{"stop_after_deposition", true}}}});
+  EXPECT_EQ(*measured_stages(deposit), (std::vector<std::string>{"deposited"}));
+
+  const CaseFile repose = parse_case(json{{"case_type", "repose"}, {"scale", "smoke"}});
+  ASSERT_TRUE(repose.as<ReposeCase>());
+  EXPECT_EQ(*measured_stages(repose), (std::vector<std::string>{"final"}));
+  EXPECT_TRUE(supports_checkpoints(repose));
+  EXPECT_EQ(powder(repose), &repose.as<ReposeCase>()->powder);
+
+  const CaseFile escape = parse_case(json{{"case_type", "adhesion"}, {"mode", "escape"}, {"escape", {{"refine_rounds", 1}}}});
+  ASSERT_TRUE(escape.as<AdhesionCase>());
+  EXPECT_EQ(*measured_stages(escape), (std::vector<std::string>{"round_0", "round_1", "final"}));
+  EXPECT_FALSE(supports_checkpoints(escape)) << "rounds of milliseconds run again from the start";
+  const CaseFile tapoff = parse_case(json{{"case_type", "adhesion"}, {"mode", "tapoff"}, {"scale", "smoke"}});
+  EXPECT_EQ(*measured_stages(tapoff), (std::vector<std::string>{"final"}));
+  EXPECT_TRUE(supports_checkpoints(tapoff));
+
+  const CaseFile scene = parse_case(json{{"case_type", "scene"},
+                                         {"domain", {{"lo", {0, 0, 0}}, {"hi", {"1 mm", "1 mm", "1 mm"}}}},
+                                         {"duration", "0.1 ms"},
+                                         {"particles", json::array({{{"radius", "20 um"}, {"position", {"0.5 mm", "0.5 mm", "0.5 mm"}}}})}});
+  ASSERT_TRUE(scene.as<SceneCase>());
+  EXPECT_FALSE(measured_stages(scene)) << "a scene's stages are the snapshots it wrote";
+  EXPECT_FALSE(supports_checkpoints(scene));
+  EXPECT_EQ(powder(scene), nullptr);
+
+  // the allowed case types are the variant's, in its order
+  expect_error(json{{"case_type", "heap"}}, "$.case_type", "allowed: \"scene\", \"spreading\", \"repose\", \"adhesion\"");
 }
 
 }  // namespace

@@ -156,7 +156,7 @@ TEST(ViscelProfile, CaseFileProfileTurnsRollingAndVdwOff) {
   EXPECT_EQ(c.canonical["model"]["profile"], "yade_viscel");
   EXPECT_EQ(c.canonical["model"]["rolling"], "none");
   EXPECT_EQ(c.canonical["model"]["adhesion"], "none");
-  EXPECT_TRUE(c.scene->common.laws.profile == Profile::yade_viscel);
+  EXPECT_TRUE(c.common().laws.profile == Profile::yade_viscel);
   doc["model"]["adhesion"] = "vdw_ramp";
   try {
     cases::parse_case(doc);

@@ -1,5 +1,6 @@
-// `fineflow metrics RUN_DIR`: every metric of a run from its snapshots alone.
-#include "core/metrics/run_metrics.hpp"
+// `fineflow metrics RUN_DIR`: every metric of a run from its snapshots alone, each case type
+// measured by its own function below from the stages its type lists (core/cases).
+#include "core/measure/run_metrics.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -9,7 +10,7 @@
 #include <limits>
 #include <set>
 
-#include "core/cases/case_file.hpp"
+#include "core/cases/cases.hpp"
 #include "core/io/provenance.hpp"
 #include "core/io/snapshot.hpp"
 #include "core/metrics/adhesion.hpp"
@@ -25,7 +26,9 @@
 #include "core/metrics/volume.hpp"
 #include "core/model/calibration.hpp"
 
-namespace ff::metrics {
+namespace ff::measure {
+
+using namespace metrics;  // the metrics themselves, as pure functions
 
 namespace fs = std::filesystem;
 using io::json;
@@ -68,6 +71,11 @@ class Document {
       throw std::logic_error("metric " + name + " at stage " + stage + " written twice");
   }
   std::set<std::string> seen_;
+};
+
+// One handler per case type for std::visit.
+template <class... F> struct Overloaded : F... {
+  using F::operator()...;
 };
 
 struct Stage {
@@ -194,20 +202,9 @@ void bed_undefined(Document& doc, const std::string& st, const std::string& note
 }
 
 std::vector<std::string> expected_stages(const cases::CaseFile& c, const fs::path& snapshots) {
-  std::vector<std::string> out;
-  if (c.spreading) {
-    out.push_back("deposited");
-    if (!c.spreading->stop_after_deposition) {
-      for (int k = 1; k <= c.spreading->stages; ++k) out.push_back("blade_" + std::to_string(k));
-      out.push_back("final");
-    }
-  } else if (c.repose) {
-    out = {"final"};
-  } else if (c.adhesion) {
-    if (c.adhesion->mode == "escape")
-      for (int k = 0; k <= c.adhesion->refine_rounds; ++k) out.push_back("round_" + std::to_string(k));
-    out.push_back("final");
-  } else if (fs::is_directory(snapshots)) {  // scene: every snapshot written
+  if (auto stages = cases::measured_stages(c)) return *stages;
+  std::vector<std::string> out;  // every snapshot the run wrote
+  if (fs::is_directory(snapshots)) {
     for (const auto& e : fs::directory_iterator(snapshots))
       if (e.path().extension() == ".csv") out.push_back(e.path().stem().string());
     std::sort(out.begin(), out.end());
@@ -258,15 +255,15 @@ void spreading_stage(Document& doc, const cases::SpreadingCase& c, const Stage& 
   doc.metric("lambda", s.name, pc.lambda, "1", "no fine particles ahead of the blade");
   doc.metric("comoving_fraction", s.name, pc.comoving_fraction, "1", "no particles ahead of the blade");
   doc.metric("blade_front_x", s.name, front, "m");
-  if (s.name == "deposited") return;
+  if (s.name == cases::SpreadingStages::deposited) return;
   const double back = blade.center.x() - blade.half_extents.x();
-  if (s.name.rfind("blade_", 0) == 0) blade_flow(doc, c, s, bed_z, back, front);
+  if (cases::SpreadingStages::is_blade(s.name)) blade_flow(doc, c, s, bed_z, back, front);
   // the bed: x from the pile's initial front edge to the margin behind the blade's back face
   Region region;
   region.lo = Vec3(c.pile_length, s.box.lo.y(), bed_z);
   region.hi = Vec3(back - c.sampling_trailing_margin, s.box.hi.y(), bed_z + c.sampling_height);
   const double length = region.hi.x() - region.lo.x();
-  const bool final_stage = s.name == "final";
+  const bool final_stage = s.name == cases::kFinalStage;
   if (length <= 0.0 && !final_stage) return;  // blade stages: only once the bed has begun
   doc.metric("sampling_length", s.name, length, "m");
   if (!s.box.periodic[1])
@@ -308,7 +305,7 @@ void escape_results(Document& doc, const cases::AdhesionCase& c, const std::vect
     adhered.insert(adhered.end(), flags.begin(), flags.end());
   }
   const EscapeBracket b = escape_bracket(radii, adhered);
-  const std::string st = "final";
+  const std::string st = cases::kFinalStage;
   doc.metric("escape_largest_adhering_radius", st, b.largest_adhering, "m", "no particle adhered");
   doc.metric("escape_smallest_escaping_radius", st, b.smallest_escaping, "m", "no particle escaped");
   doc.metric("escape_bracket_consistent", st, b.consistent ? 1.0 : 0.0, "1");
@@ -405,14 +402,25 @@ json run_metrics(const std::string& run_dir) {
     stages.push_back(load_stage(file, name));
     measured.push_back(name);
   }
-  for (const Stage& s : stages) {
-    const fs::path file = snapshots / (s.name + ".csv");
-    if (c.spreading) spreading_stage(doc, *c.spreading, s, file);
-    else if (c.repose) repose_final(doc, *c.repose, s, file);
-    else if (c.scene) scene_stage(doc, *c.scene, s, file);
-    else if (c.adhesion && c.adhesion->mode == "tapoff") tapoff_results(doc, *c.adhesion, s, file);
-  }
-  if (c.adhesion && c.adhesion->mode == "escape" && !stages.empty()) escape_results(doc, *c.adhesion, stages, snapshots);
+  const auto file_of = [&](const Stage& s) { return snapshots / (s.name + ".csv"); };
+  std::visit(Overloaded{
+                 [&](const cases::SceneCase& t) {
+                   for (const Stage& s : stages) scene_stage(doc, t, s, file_of(s));
+                 },
+                 [&](const cases::SpreadingCase& t) {
+                   for (const Stage& s : stages) spreading_stage(doc, t, s, file_of(s));
+                 },
+                 [&](const cases::ReposeCase& t) {
+                   for (const Stage& s : stages) repose_final(doc, t, s, file_of(s));
+                 },
+                 [&](const cases::AdhesionCase& t) {
+                   if (!t.escape())
+                     for (const Stage& s : stages) tapoff_results(doc, t, s, file_of(s));
+                   else if (!stages.empty())
+                     escape_results(doc, t, stages, snapshots);
+                 },
+             },
+             c.spec);
 
   json out;
   out["format"] = "fineflow-metrics";
@@ -443,4 +451,4 @@ json write_run_metrics(const std::string& run_dir, const std::string& out_file) 
   return doc;
 }
 
-}  // namespace ff::metrics
+}  // namespace ff::measure

@@ -3,7 +3,7 @@
 
 #include "core/io/json_reader.hpp"
 
-namespace ff::metrics {
+namespace ff::measure {
 
 // metrics.json of a run folder (docs/formats.md, docs/metrics.md): reads RUN_DIR/case.json,
 // RUN_DIR/run.json and the stage snapshots RUN_DIR/snapshots/<stage>.csv. Stages without a
@@ -14,4 +14,4 @@ io::json run_metrics(const std::string& run_dir);
 // Computes and writes it atomically to `out_file` (empty: RUN_DIR/metrics.json); returns it.
 io::json write_run_metrics(const std::string& run_dir, const std::string& out_file);
 
-}  // namespace ff::metrics
+}  // namespace ff::measure
