@@ -50,6 +50,7 @@ add_library(fineflow_core
   core/io/provenance.cpp
   core/io/run_folder.cpp
   core/io/checkpoint.cpp
+  core/io/world_export.cpp
   core/cases/common.cpp
   core/cases/case_file.cpp
   core/cases/scene.cpp

@@ -14,10 +14,10 @@
 #include "core/cases/cases.hpp"
 #include "core/cases/case_file.hpp"
 #include "core/io/checkpoint.hpp"
-#include "core/io/json_shapes.hpp"
 #include "core/io/provenance.hpp"
 #include "core/io/run_folder.hpp"
 #include "core/io/snapshot.hpp"
+#include "core/io/world_export.hpp"
 #include "core/measure/run_metrics.hpp"
 #include "core/model/calibration.hpp"
 
@@ -168,63 +168,6 @@ int metrics_command(const std::string& run_dir, const std::string& out_file) {
   }
 }
 
-io::json mixed_json(const model::MixedMaterial& m) {
-  return {{"modulus", m.modulus},   {"modulus_b", m.modulus_b},   {"beta", m.beta},
-          {"stiffness_ratio", m.stiffness_ratio}, {"friction", m.friction}, {"rolling_friction", m.rolling_friction},
-          {"hamaker", m.hamaker},   {"z0", m.z0},                 {"shear_per_normal", m.shear_per_normal},
-          {"shear_damping", m.shear_damping}};
-}
-
-// Every contact's coefficients as the engine computes them (model::pair_coefficients and
-// wall_coefficients of the profile's mixed materials), one CSV row per particle pair and per
-// particle and wall, so another solver needs no copy of the mixing rules or Eq. 1-7 and 5.
-// N (N - 1) / 2 rows: for the small cases the YADE paper profile runs.
-void write_contact_coefficients(const std::string& file, const World& w, model::Profile profile) {
-  std::ofstream out(file);
-  if (!out) throw std::invalid_argument("--contact-coefficients: cannot write " + file);
-  out << "# fineflow-contact-coefficients {\"format\":\"fineflow-contact-coefficients\",\"version\":1}\n"
-         "i,j,wall,kn,ks,eta_n,eta_s,kr,friction,rolling_friction,req,hamaker,z0,vdw_range\n";
-  char line[512];
-  auto row = [&](long i, long j, long wall, const model::ContactCoefficients& c) {
-    std::snprintf(line, sizeof line, "%ld,%ld,%ld,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", i,
-                  j, wall, c.kn, c.ks, c.eta_n, c.eta_s, c.kr, c.friction, c.rolling_friction, c.req, c.hamaker, c.z0,
-                  model::vdw_range(c.req));
-    out << line;
-  };
-  const Particles& p = w.particles;
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    for (std::size_t j = i + 1; j < p.size(); ++j)
-      row(long(i), long(j), -1,
-          model::pair_coefficients(model::mix(w.species[p.species[i]], w.species[p.species[j]], profile), p.radius[i],
-                                   p.radius[j], p.mass[i], p.mass[j]));
-    for (std::size_t k = 0; k < w.walls.size(); ++k)
-      row(long(i), -1, long(k),
-          model::wall_coefficients(model::mix(w.species[p.species[i]], w.wall_materials[w.walls[k].material], profile),
-                                   p.radius[i], p.mass[i]));
-  }
-  if (!out.flush()) throw std::invalid_argument("--contact-coefficients: cannot write " + file);
-}
-
-// What a snapshot header leaves out of a world: the materials, and per wall its material, vdW
-// flag and motion (times in s; `end` null = never stops).
-io::json world_json(const World& w, model::Profile profile) {
-  io::json out = {{"species", io::json::array()}, {"wall_materials", io::json::array()}, {"walls", io::json::array()},
-                  {"gravity", io::vec3_json(w.gravity)}, {"particles", w.particles.size()}};
-  for (const auto& m : w.species) out["species"].push_back(io::material_json(m));
-  for (const auto& m : w.wall_materials) out["wall_materials"].push_back(io::material_json(m));
-  // the mixed materials the engine uses (model::mix for the case's profile): species x species
-  // and species x wall material
-  out["mixed_materials"] = io::json::array(), out["wall_mixed_materials"] = io::json::array();
-  for (const auto& a : w.species) {
-    io::json pairs = io::json::array(), walls = io::json::array();
-    for (const auto& b : w.species) pairs.push_back(mixed_json(model::mix(a, b, profile)));
-    for (const auto& b : w.wall_materials) walls.push_back(mixed_json(model::mix(a, b, profile)));
-    out["mixed_materials"].push_back(pairs), out["wall_mixed_materials"].push_back(walls);
-  }
-  for (const Wall& wall : w.walls) out["walls"].push_back(io::wall_json(wall, io::WallForm::World));
-  return out;
-}
-
 // The validated case for other solvers (yade_cases/run_case.py): one JSON object on stdout with
 // the canonical case, its id, the dt a run uses (the bound of the case's initial world) and, for
 // the powder cases, the diameters the runners derive lengths from, so no other code
@@ -254,11 +197,15 @@ int case_command(const std::string& case_path, const std::string& initial_world_
   if (const cases::PowderSpec* powder = cases::powder(c)) out["powder"] = {{"d50", powder->d50}, {"d_max", powder->d_max}};
   if (!initial_world_file.empty()) {
     io::write_snapshot(initial_world_file, {io::snapshot_header(world, "initial", 0, "core"), io::snapshot_rows(world)});
-    out["initial_world"] = world_json(world, common.laws.profile);
+    out["initial_world"] = io::world_json(world, common.laws.profile);
     out["initial_world"]["file"] = initial_world_file;
   }
   if (!coefficients_file.empty()) {
-    write_contact_coefficients(coefficients_file, world, common.laws.profile);
+    try {
+      io::write_contact_coefficients(coefficients_file, world, common.laws.profile);
+    } catch (const std::runtime_error& e) {
+      throw std::invalid_argument(std::string("--contact-coefficients: ") + e.what());
+    }
     out["contact_coefficients"] = coefficients_file;
   }
   std::printf("%s\n", out.dump().c_str());
