@@ -35,63 +35,69 @@ add_custom_target(fineflow_version
   BYPRODUCTS ${FINEFLOW_GENERATED}/fineflow_version.hpp
   COMMENT "Recording the code version")
 
-add_library(fineflow_core
-  core/model/contact_model.cpp
-  core/model/calibration.cpp
-  core/world/walls.cpp
-  core/search/neighbour_list.cpp
-  core/engine/engine.cpp
-  core/io/units.cpp
-  core/io/json_reader.cpp
-  core/io/json_shapes.cpp
-  core/io/canonical.cpp
-  core/io/snapshot.cpp
-  core/io/vtk.cpp
-  core/io/provenance.cpp
-  core/io/run_folder.cpp
-  core/io/checkpoint.cpp
-  core/io/world_export.cpp
-  core/cases/common.cpp
-  core/cases/case_file.cpp
-  core/cases/scene.cpp
-  core/cases/psd.cpp
-  core/cases/packing.cpp
-  core/cases/deposition.cpp
-  core/cases/powder_case.cpp
-  core/cases/spreading.cpp
-  core/cases/repose.cpp
-  core/cases/adhesion.cpp
-  core/cases/cases.cpp
-  core/metrics/particle_set.cpp
-  core/metrics/volume.cpp
-  core/metrics/coordination.cpp
-  core/metrics/surface.cpp
-  core/metrics/projection_index.cpp
-  core/metrics/flowability.cpp
-  core/metrics/lognormal.cpp
-  core/metrics/pile.cpp
-  core/metrics/blade_flow.cpp
-  core/metrics/repose.cpp
-  core/metrics/adhesion.cpp
-  core/measure/run_metrics.cpp
-)
+# One static library per layer (docs/architecture.md, "Layers"), each linked to the layers it may
+# use, so the build enforces the layering: a layer's include root is a folder of the build tree
+# holding a link to its own folder alone, and it sees the headers of the layers it links and no
+# others, so an include of a higher layer's header fails to compile.
+set(FINEFLOW_LAYERS ${CMAKE_CURRENT_BINARY_DIR}/layers)
+function(fineflow_layer target folder)
+  cmake_parse_arguments(PARSE_ARGV 2 arg "" "" "SOURCES;USES")
+  set(root ${FINEFLOW_LAYERS}/${target})
+  get_filename_component(parent ${root}/${folder} DIRECTORY)
+  file(MAKE_DIRECTORY ${parent})
+  if(NOT IS_SYMLINK ${root}/${folder})
+    file(CREATE_LINK ${PROJECT_SOURCE_DIR}/${folder} ${root}/${folder} SYMBOLIC)
+  endif()
+  add_library(${target} STATIC ${arg_SOURCES})
+  target_include_directories(${target} PUBLIC ${root})
+  target_link_libraries(${target} PUBLIC ${arg_USES})
+endfunction()
+
+fineflow_layer(fineflow_model core/model
+  SOURCES core/model/contact_model.cpp core/model/calibration.cpp)
+# every layer is built with the same flags and definitions, the lowest layer's
+target_link_libraries(fineflow_model PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
+target_compile_definitions(fineflow_model PUBLIC
+  FINEFLOW_BUILD_TYPE="${CMAKE_BUILD_TYPE}"
+  FINEFLOW_COMPILER="${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}"
+  FINEFLOW_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+fineflow_layer(fineflow_world core/world SOURCES core/world/walls.cpp USES fineflow_model)
+fineflow_layer(fineflow_search core/search SOURCES core/search/neighbour_list.cpp USES fineflow_world)
+fineflow_layer(fineflow_engine core/engine SOURCES core/engine/engine.cpp USES fineflow_search)
+fineflow_layer(fineflow_io core/io
+  SOURCES core/io/units.cpp core/io/json_reader.cpp core/io/json_shapes.cpp core/io/canonical.cpp
+          core/io/snapshot.cpp core/io/vtk.cpp core/io/provenance.cpp core/io/run_folder.cpp
+          core/io/checkpoint.cpp core/io/world_export.cpp
+  USES fineflow_world)
+add_dependencies(fineflow_io fineflow_version)
+target_include_directories(fineflow_io PRIVATE ${FINEFLOW_GENERATED})
+fineflow_layer(fineflow_metrics core/metrics
+  SOURCES core/metrics/particle_set.cpp core/metrics/volume.cpp core/metrics/coordination.cpp
+          core/metrics/surface.cpp core/metrics/projection_index.cpp core/metrics/flowability.cpp
+          core/metrics/lognormal.cpp core/metrics/pile.cpp core/metrics/blade_flow.cpp
+          core/metrics/repose.cpp core/metrics/adhesion.cpp
+  USES fineflow_search fineflow_io)
+fineflow_layer(fineflow_cases core/cases
+  SOURCES core/cases/common.cpp core/cases/case_file.cpp core/cases/scene.cpp core/cases/psd.cpp
+          core/cases/packing.cpp core/cases/deposition.cpp core/cases/powder_case.cpp
+          core/cases/spreading.cpp core/cases/repose.cpp core/cases/adhesion.cpp core/cases/cases.cpp
+  USES fineflow_engine fineflow_io)
+fineflow_layer(fineflow_measure core/measure SOURCES core/measure/run_metrics.cpp USES fineflow_cases fineflow_metrics)
 # The force kernel's AVX-512 clone writes its lane structs 256 bits at a time; GCC's default is
 # to copy such structs 512 bits at a time, and a 512-bit load of two fresh 256-bit stores stalls
-# (no store forwarding). Copies and stores capped at 256 bits: spreading pile +9% on one core
-# (docs/architecture.md). The same instructions otherwise, so the same numbers.
+# (no store forwarding). Copies and stores capped at 256 bits: the same instructions otherwise,
+# so the same numbers (docs/architecture.md).
 include(CheckCXXCompilerFlag)
 check_cxx_compiler_flag("-mmove-max=256 -mstore-max=256" FINEFLOW_HAS_MOVE_MAX)
 if(FINEFLOW_HAS_MOVE_MAX)
   set_source_files_properties(core/engine/engine.cpp PROPERTIES COMPILE_OPTIONS "-mmove-max=256;-mstore-max=256")
 endif()
-add_dependencies(fineflow_core fineflow_version)
-target_include_directories(fineflow_core PRIVATE ${FINEFLOW_GENERATED})
-target_include_directories(fineflow_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(fineflow_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
-target_compile_definitions(fineflow_core PUBLIC
-  FINEFLOW_BUILD_TYPE="${CMAKE_BUILD_TYPE}"
-  FINEFLOW_COMPILER="${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}"
-  FINEFLOW_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+
+# All of core, for what sits above it (the command, the benchmarks, the tests), which include
+# from the repository root.
+add_library(fineflow_core INTERFACE)
+target_include_directories(fineflow_core INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(fineflow_core INTERFACE fineflow_measure)
 
 add_subdirectory(results_db)
 

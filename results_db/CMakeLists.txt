@@ -13,5 +13,6 @@ add_custom_command(
   COMMENT "Embedding the results_db schema and migrations"
   VERBATIM)
 
-add_library(fineflow_results_db STATIC results_db.cpp ingest.cpp ${results_db_embedded})
-target_link_libraries(fineflow_results_db PUBLIC fineflow_core SQLite::SQLite3)
+# a layer above core/io (fineflow_layer, the top-level CMakeLists.txt)
+fineflow_layer(fineflow_results_db results_db SOURCES results_db.cpp ingest.cpp ${results_db_embedded}
+  USES fineflow_io SQLite::SQLite3)

@@ -124,3 +124,19 @@ if(TARGET fineflow)
   add_test(NAME install COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/test_install.sh ${PROJECT_BINARY_DIR})
   set_tests_properties(install PROPERTIES LABELS unit TIMEOUT 300 ENVIRONMENT "OMP_NUM_THREADS=1")
 endif()
+
+# The build enforces the layering (docs/architecture.md, "Layers"): a layer that includes a
+# higher layer's header does not compile. Each check is an object library left out of the build,
+# linked to its layer alone; its test builds it and passes when the compiler cannot find the
+# higher layer's header (and fails if it compiles, or fails for another reason).
+foreach(check world:engine metrics:cases)
+  string(REPLACE ":" ";" pair ${check})
+  list(GET pair 0 layer)
+  list(GET pair 1 above)
+  add_library(layer_check_${layer} OBJECT EXCLUDE_FROM_ALL layers/${layer}_includes_${above}.cpp)
+  target_link_libraries(layer_check_${layer} PRIVATE fineflow_${layer})
+  add_test(NAME layering.${layer}_cannot_include_${above}
+           COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target layer_check_${layer})
+  set_tests_properties(layering.${layer}_cannot_include_${above} PROPERTIES LABELS unit RESOURCE_LOCK build_tree
+    PASS_REGULAR_EXPRESSION "core/${above}/[a-z_]+\\.hpp: No such file or directory")
+endforeach()
