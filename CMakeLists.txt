@@ -62,13 +62,15 @@ target_compile_definitions(fineflow_model PUBLIC
   FINEFLOW_COMPILER="${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}"
   FINEFLOW_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 fineflow_layer(fineflow_world core/world SOURCES core/world/walls.cpp USES fineflow_model)
-fineflow_layer(fineflow_search core/search SOURCES core/search/neighbour_list.cpp USES fineflow_world)
+# the thread team sits beside the model: no physics, used by the search, the engine and provenance
+fineflow_layer(fineflow_threads core/threads SOURCES core/threads/team.cpp USES fineflow_model)
+fineflow_layer(fineflow_search core/search SOURCES core/search/neighbour_list.cpp USES fineflow_world fineflow_threads)
 fineflow_layer(fineflow_engine core/engine SOURCES core/engine/engine.cpp USES fineflow_search)
 fineflow_layer(fineflow_io core/io
   SOURCES core/io/units.cpp core/io/json_reader.cpp core/io/json_shapes.cpp core/io/canonical.cpp
           core/io/snapshot.cpp core/io/vtk.cpp core/io/provenance.cpp core/io/run_folder.cpp
           core/io/checkpoint.cpp core/io/world_export.cpp
-  USES fineflow_world)
+  USES fineflow_world fineflow_threads)
 add_dependencies(fineflow_io fineflow_version)
 target_include_directories(fineflow_io PRIVATE ${FINEFLOW_GENERATED})
 fineflow_layer(fineflow_metrics core/metrics

@@ -1,6 +1,5 @@
 // The `fineflow` command: run a case, measure a run folder, print its timestep bound, calibrate z0
 // (Eq. 12), the results database.
-#include <omp.h>
 
 #include <CLI/CLI.hpp>
 #include <cmath>
@@ -20,6 +19,7 @@
 #include "core/io/world_export.hpp"
 #include "core/measure/run_metrics.hpp"
 #include "core/model/calibration.hpp"
+#include "core/threads/team.hpp"
 
 namespace {
 
@@ -32,7 +32,7 @@ struct CheckpointOptions {
 
 int run_command(std::string case_path, std::string out_dir, int threads, const std::string& resume_dir,
                 const CheckpointOptions& checkpoints) {
-  if (threads > 0) omp_set_num_threads(threads);
+  if (threads > 0) set_threads(threads);
   const bool resuming = !resume_dir.empty();
   if (resuming) {
     out_dir = resume_dir;
@@ -245,7 +245,7 @@ int main(int argc, char** argv) {
                   "wall-clock seconds between checkpoints (default 600; 0 = none by time)")->check(CLI::NonNegativeNumber);
   run->add_option("--checkpoint-every-steps", checkpoints.every_steps,
                   "also checkpoint every N steps (tests)")->check(CLI::NonNegativeNumber);
-  run->add_option("--threads", threads, "OpenMP threads (default: all)")->check(CLI::PositiveNumber);
+  run->add_option("--threads", threads, "threads (default: the engine picks from the work, at most the cores or OMP_NUM_THREADS)")->check(CLI::PositiveNumber);
 
   auto* timestep = app.add_subcommand("timestep", "print the timestep bound per mode and the dt a case uses");
   timestep->add_option("case", case_path, "case file (JSON)")->required();

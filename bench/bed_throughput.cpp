@@ -6,7 +6,6 @@
 // one-thread core run and the references run back to back in rounds, each round gives its own
 // ratios, and the medians over the rounds are the figures. A benchmark, not a test: it asserts
 // nothing.
-#include <omp.h>
 #include <sched.h>
 
 #include <CLI/CLI.hpp>
@@ -23,6 +22,7 @@
 #include "core/cases/packing.hpp"
 #include "core/cases/psd.hpp"
 #include "core/engine/engine.hpp"
+#include "core/threads/team.hpp"
 #include "core/io/provenance.hpp"
 #include "core/io/snapshot.hpp"
 
@@ -100,7 +100,7 @@ double cpu_seconds() {
 
 Rate run_timed(const World& world, const model::Laws& laws, double dt, int threads, int steps,
                std::size_t* pairs) {
-  omp_set_num_threads(threads);
+  set_threads(threads);
   EngineOptions o;
   o.dt = dt;
   o.track_energy = false;

@@ -2,7 +2,6 @@
 // fines included) from its `deposited` stage, its walls, the blade moving. Reports particle-steps
 // per second at 1 and 2 threads, pairs per particle, the share of touching / vdW-only /
 // skin-only pairs, and the wall time of each pass. A benchmark, not a test: it asserts nothing.
-#include <omp.h>
 #include <sched.h>
 
 #include <CLI/CLI.hpp>
@@ -17,6 +16,7 @@
 #include "core/cases/scene.hpp"
 #include "core/cases/spreading.hpp"
 #include "core/engine/engine.hpp"
+#include "core/threads/team.hpp"
 #include "core/cases/case_file.hpp"
 #include "core/io/provenance.hpp"
 #include "core/io/snapshot.hpp"
@@ -76,7 +76,7 @@ struct Run {
 };
 
 Run run_timed(const World& pile, const cases::SpreadingCase& c, int threads, int warmup, int steps) {
-  omp_set_num_threads(threads);
+  set_threads(threads);
   World world = pile;
   cases::start_blade(world, c);
   const model::TimestepBound bound = timestep_bound(world, c.common.laws);

@@ -4,9 +4,7 @@
 // the thread count. Each thread takes one contiguous share of the blocks, balanced by what the
 // blocks cost, so the two force passes' shares nearly coincide and a thread sums the forces of
 // rows whose pairs it computed, in its own cache; then it helps with what is left of the
-// others' shares (BlockClaims). Which thread runs a block never changes a result.
-#include <omp.h>
-
+// others' shares (the team's Claims). Which thread runs a block never changes a result.
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -16,6 +14,7 @@
 #include <vector>
 
 #include "core/model/vec.hpp"
+#include "core/threads/team.hpp"
 
 namespace ff {
 
@@ -39,55 +38,18 @@ inline std::pair<int, int> share(const std::vector<double>& before, int thread, 
   return {std::min(blocks, first_from(thread)), thread + 1 == threads ? blocks : std::min(blocks, first_from(thread + 1))};
 }
 
-// The blocks of one pass for the calling thread, one at a time: first its own share in order,
-// then whatever is left at the end of each other thread's share, from the end down. Each block
-// goes to exactly one thread (an atomic claim, the claims zeroed before the pass), so a thread
-// that a slower core holds back is helped instead of waited for at the barrier.
-class BlockClaims {
- public:
-  BlockClaims(int* claimed, const std::vector<double>& before)
-      : claimed_(claimed), before_(before), thread_(omp_get_thread_num()), threads_(omp_get_num_threads()) {
-    std::tie(next_, end_) = share(before_, thread_, threads_);
-  }
-  // Whether the last block came from another thread's share.
-  bool taking_over() const { return other_ > 0; }
-  // The next block to run, or -1 when every block is taken.
-  FF_INLINE int next() {
-    if (other_ == 0) {
-      if (next_ < end_ && take(next_)) return next_++;
-      enter_other(1);
-    }
-    while (other_ < threads_) {
-      if (down_ >= low_ && take(down_)) return down_--;
-      enter_other(other_ + 1);
-    }
-    return -1;
-  }
-
- private:
-  FF_INLINE bool take(int b) { return std::atomic_ref<int>(claimed_[b]).exchange(1, std::memory_order_relaxed) == 0; }
-  void enter_other(int other) {
-    other_ = other;
-    if (other_ >= threads_) return;
-    const auto [begin, end] = share(before_, (thread_ + other_) % threads_, threads_);
-    low_ = begin;
-    down_ = end - 1;
-  }
-  int* claimed_;
-  const std::vector<double>& before_;
-  int thread_, threads_;
-  int other_ = 0, next_ = 0, end_ = 0, low_ = 0, down_ = -1;
-};
-
 // The calling thread's blocks of one pass, as a loop: `for (BlockRun run = ...; run.next();)
 // work(run.block());`. Times each block when the pass is timed, and counts the blocks taken
-// over from another thread's share.
+// over from another thread's share (the team's claims, core/threads/team.hpp).
 class BlockRun {
  public:
-  BlockRun(int* claimed, const std::vector<double>& before, double* seconds, std::int64_t* taken_over)
-      : claims_(claimed, before), seconds_(seconds), taken_over_(taken_over) {}
+  BlockRun(Claims& claims, double* seconds, std::int64_t* taken_over)
+      : claims_(claims), seconds_(seconds), taken_over_(taken_over) {}
   FF_INLINE bool next() {
-    if (seconds_ && block_ >= 0) seconds_[block_] = seconds_now() - started_;
+    if (block_ >= 0) {
+      if (seconds_) seconds_[block_] = seconds_now() - started_;
+      claims_.done();
+    }
     block_ = claims_.next();
     if (block_ < 0) return false;
     if (taken_over_) *taken_over_ += claims_.taking_over();
@@ -97,7 +59,7 @@ class BlockRun {
   int block() const { return block_; }
 
  private:
-  BlockClaims claims_;
+  Claims& claims_;
   double* seconds_;            // each block's seconds, when the pass is timed
   std::int64_t* taken_over_;   // blocks taken over, when counted
   int block_ = -1;
@@ -139,9 +101,9 @@ class BlockSchedule {
     for (PassCosts& c : costs_)
       if (!c.measured) c.set(rows_plus_pairs);
   }
-  // Starts the force passes (pairs, then gather) over `blocks` blocks.
-  void start_forces(int blocks) {
-    start(blocks, timing_due(blocks, passes_++), {BlockPass::pairs, BlockPass::gather});
+  // Starts the force passes (pairs, then gather) over `blocks` blocks on `threads` threads.
+  void start_forces(int blocks, int threads) {
+    start(blocks, threads, timing_due(blocks, threads, passes_++), {BlockPass::pairs, BlockPass::gather});
   }
   void finish_forces() {
     if (timed_) {
@@ -150,34 +112,39 @@ class BlockSchedule {
     }
   }
   // Starts the drift, timed in the steps whose force pass is timed.
-  void start_drift(int blocks) { start(blocks, timing_due(blocks, passes_), {BlockPass::drift}); }
+  void start_drift(int blocks, int threads) {
+    start(blocks, threads, timing_due(blocks, threads, passes_), {BlockPass::drift});
+  }
   void finish_drift() {
     if (timed_) costs_[int(BlockPass::drift)].blend_in();
   }
-  // In the parallel region: the calling thread's blocks of `pass` (taken_over: the thread's
-  // count of blocks taken over, or null).
-  BlockRun run(BlockPass pass, std::int64_t* taken_over) {
-    PassCosts& c = costs_[int(pass)];
-    return BlockRun(claims_.data() + (pass == BlockPass::gather ? blocks_ : 0), c.before,
-                    timed_ ? c.now.data() : nullptr, taken_over);
+  // The threads' shares of `pass` for the team (threads + 1 boundaries).
+  const int* starts(BlockPass pass) const { return starts_[int(pass)].data(); }
+  // In a team's job: the calling thread's blocks of `pass` (taken_over: the thread's count of
+  // blocks taken over, or null).
+  BlockRun run(BlockPass pass, Claims& claims, std::int64_t* taken_over) {
+    return BlockRun(claims, timed_ ? costs_[int(pass)].now.data() : nullptr, taken_over);
   }
 
  private:
   // Blocks are timed where there are threads to balance.
-  bool timing_due(int blocks, std::int64_t pass) const {
-    return blocks > 1 && omp_get_max_threads() > 1 && pass % kMeasureEvery == 0;
+  bool timing_due(int blocks, int threads, std::int64_t pass) const {
+    return blocks > 1 && threads > 1 && pass % kMeasureEvery == 0;
   }
-  void start(int blocks, bool timed, std::initializer_list<BlockPass> passes) {
-    blocks_ = blocks;
+  void start(int blocks, int threads, bool timed, std::initializer_list<BlockPass> passes) {
     timed_ = timed;
-    if (timed_)
-      for (BlockPass pass : passes) costs_[int(pass)].now.assign(blocks, 0.0);
-    claims_.assign(passes.size() * blocks, 0);
+    for (BlockPass pass : passes) {
+      PassCosts& c = costs_[int(pass)];
+      if (timed_) c.now.assign(blocks, 0.0);
+      std::vector<int>& s = starts_[int(pass)];
+      s.resize(threads + 1);
+      for (int t = 0; t < threads; ++t) s[t] = share(c.before, t, threads).first;
+      s[threads] = blocks;
+    }
   }
-  PassCosts costs_[3];        // by BlockPass
-  std::vector<int> claims_;   // which blocks of the passes under way a thread has taken
-  std::int64_t passes_ = 0;   // force passes so far
-  int blocks_ = 0;
+  PassCosts costs_[3];                // by BlockPass
+  std::vector<int> starts_[3];        // by BlockPass: the threads' shares of the pass under way
+  std::int64_t passes_ = 0;           // force passes so far
   bool timed_ = false;
 };
 

@@ -13,7 +13,7 @@
 #include <stdexcept>
 #include <unordered_map>
 
-#include <omp.h>
+#include "core/threads/team.hpp"
 
 namespace ff {
 
@@ -303,7 +303,7 @@ void Engine::rebuild_with(const HistoryMap& pair_history, const HistoryMap& wall
     p.permute(order);
   }
 
-  list_.build(p, world_.box, world_.walls, world_.time, laws_, options_.skin);
+  list_.build(p, world_.box, world_.walls, world_.time, laws_, options_.skin, threads_wanted());
   PassState& s = *state_;
   const std::size_t pairs = list_.pair_count();
   s.pass_pairs.resize(pairs);
@@ -314,8 +314,11 @@ void Engine::rebuild_with(const HistoryMap& pair_history, const HistoryMap& wall
   std::vector<PairKind> kind_at_rebuild(pairs);
   const int n = int(p.size());
   // Every row writes only its own pairs (and the maps are only read), so rows run in parallel.
-#pragma omp parallel for schedule(static) if (n > 256)
-  for (int i = 0; i < n; ++i) {
+  Team& team = Team::shared();
+  const int threads = threads_wanted();
+  team.run(n > 256 ? threads : 1, block_count(n), nullptr, [&](Claims& claims) {
+   for (int b; (b = claims.next()) >= 0; claims.done())
+    for (int i = b * kBlock; i < std::min(n, (b + 1) * kBlock); ++i) {
     for (int q = list_.row_begin[i]; q < list_.row_begin[i + 1]; ++q) {
       const int j = list_.partner[q];
       model::ContactHistory h;
@@ -349,7 +352,8 @@ void Engine::rebuild_with(const HistoryMap& pair_history, const HistoryMap& wall
         const auto it = wall_history.find(std::uint64_t(p.id[i]) << 16 | std::uint64_t(list_.wall_index[c]));
         if (it != wall_history.end()) s.wall_history[c] = it->second;
       }
-  }
+    }
+  });
 
   s.partner_load.assign(pairs, PartnerLoad{});
   const int blocks = block_count(n);
@@ -358,21 +362,26 @@ void Engine::rebuild_with(const HistoryMap& pair_history, const HistoryMap& wall
   s.block_segments.resize(blocks);
   {
     const std::vector<PassPair> in_list_order = s.pass_pairs;
-#pragma omp parallel for schedule(static) if (blocks > 4)
-    for (int b = 0; b < blocks; ++b) {
-      const int first = list_.row_begin[b * kBlock], last = list_.row_begin[std::min(n, (b + 1) * kBlock)];
-      const auto [vdw_begin, apart_begin] = sort_by_kind(
-          in_list_order.data() + first, last - first, s.pass_pairs.data() + first,
-          [&](const PassPair& pair) { return kind_at_rebuild[pair.pair]; });
-      s.block_segments[b] = {first, first + vdw_begin, first + apart_begin, last};
-    }
+    team.run(blocks > 4 ? threads : 1, blocks, nullptr, [&](Claims& claims) {
+      for (int b; (b = claims.next()) >= 0; claims.done()) {
+        const int first = list_.row_begin[b * kBlock], last = list_.row_begin[std::min(n, (b + 1) * kBlock)];
+        const auto [vdw_begin, apart_begin] = sort_by_kind(
+            in_list_order.data() + first, last - first, s.pass_pairs.data() + first,
+            [&](const PassPair& pair) { return kind_at_rebuild[pair.pair]; });
+        s.block_segments[b] = {first, first + vdw_begin, first + apart_begin, last};
+      }
+    });
   }
   s.slots.resize(pairs);
-#pragma omp parallel for schedule(static) if (pairs > 4096)
-  for (int k = 0; k < int(pairs); ++k) {
-    const int q = s.pass_pairs[k].pair;
-    for_each_column([&](auto& to, const auto& from) { to[k] = from[q]; }, s.slots, by_pair);
-  }
+  constexpr int kSlotChunk = 4096;
+  const int chunks = int((pairs + kSlotChunk - 1) / kSlotChunk);
+  team.run(chunks > 1 ? threads : 1, chunks, nullptr, [&](Claims& claims) {
+    for (int c; (c = claims.next()) >= 0; claims.done())
+      for (int k = c * kSlotChunk; k < std::min(int(pairs), (c + 1) * kSlotChunk); ++k) {
+        const int q = s.pass_pairs[k].pair;
+        for_each_column([&](auto& to, const auto& from) { to[k] = from[q]; }, s.slots, by_pair);
+      }
+  });
   std::vector<double> rows_plus_pairs(blocks);
   s.block_pairs = 0;
   for (int b = 0; b < blocks; ++b) {
@@ -393,11 +402,16 @@ void Engine::rebuild_with(const HistoryMap& pair_history, const HistoryMap& wall
   last_rebuild_step_ = steps_;
 }
 
+int Engine::threads_wanted() const {
+  const int set = threads_set();
+  return set > 0 ? set : threads_for_particles(int(world_.particles.size()));
+}
+
 // Scratch and counts for every thread the next parallel region can have (the count may change
 // between steps).
 void Engine::prepare_threads() {
   PassState& s = *state_;
-  const std::size_t threads = std::max<std::size_t>(s.scratch.size(), std::max(1, omp_get_max_threads()));
+  const std::size_t threads = std::max<std::size_t>(s.scratch.size(), threads_wanted());
   s.scratch.resize(threads);
   s.counts.resize(threads);
   for (PairScratch& scratch : s.scratch) scratch.reserve(s.block_pairs);
@@ -435,39 +449,52 @@ struct LawSet {
   static constexpr bool normal = kN, tangential = kT, rolling = kR, adhesion = kA, energy = kE, clipped = kC;
 };
 
+// One thread's blocks of the pair pass and of the gather pass (each a team's job), on the
+// thread's own copy of the pass, whose pointers then stay in registers.
+//
 // Runtime dispatch: an AVX-512 (x86-64-v4) or AVX2 (x86-64-v3) clone where the CPU has it, the
 // baseline elsewhere, so the default build stays portable. FMA contraction is off (CMakeLists),
 // so every clone rounds alike. The AVX-512 clone is the faster even with four-wide lanes: its 32
 // vector registers hold the lanes' state that spills in AVX2. The passes' methods are forced
-// inline into each clone (pair_pass.hpp).
-template <bool kN, bool kT, bool kR, bool kA, bool kE, bool kC>
+// inline into each clone (pair_pass.hpp). The clones are these functions, not the job's lambda
+// (compiled for the baseline, it only calls them).
+template <class L>
 __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+void pair_blocks(const PairPass<L>& pass, PassState& state, Claims& claims) {
+  const int thread = claims.thread();
+  PairPass<L> pairs = pass;
+  pairs.use(state.scratch[thread], state.counts[thread]);
+  std::int64_t* const taken_over = &state.counts[thread].taken_over;
+  for (BlockRun run = state.schedule.run(BlockPass::pairs, claims, taken_over); run.next();) pairs.block(run.block());
+}
+
+template <class L>
+__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+void gather_blocks(const GatherPass<L>& pass, PassState& state, Claims& claims) {
+  GatherPass<L> gather = pass;
+  std::int64_t* const taken_over = &state.counts[claims.thread()].taken_over;
+  for (BlockRun run = state.schedule.run(BlockPass::gather, claims, taken_over); run.next();) gather.block(run.block());
+}
+
+template <bool kN, bool kT, bool kR, bool kA, bool kE, bool kC>
 void Engine::compute_forces(double history_dt, double kick) {
   using L = LawSet<kN, kT, kR, kA, kE, kC>;
   PassState& state = *state_;
   const int blocks = block_count(int(world_.particles.size()));
   if constexpr (kE) state.block_tally.assign(2 * blocks, EnergyTally{});
-  if (int(state.scratch.size()) < omp_get_max_threads()) prepare_threads();
+  const int threads = blocks > 1 ? threads_wanted() : 1;
+  if (int(state.scratch.size()) < threads) prepare_threads();
   const bool timed = options_.time_passes;
   const double started = timed ? seconds_now() : 0.0;
-  double pairs_done = 0.0;
-  state.schedule.start_forces(blocks);
+  state.schedule.start_forces(blocks, threads);
   const PairPass<L> pair_pass(world_.particles, list_, state, pair_mix_.data(), history_dt);
   const GatherPass<L> gather_pass(world_, list_, state, wall_mix_.data(), history_dt, kick);
-
-#pragma omp parallel if (blocks > 1)
-  {
-    // Each thread works on its own copies of the passes, whose pointers then stay in registers.
-    const int thread = omp_get_thread_num();
-    PairPass<L> pairs = pair_pass;
-    pairs.use(state.scratch[thread], state.counts[thread]);
-    std::int64_t* const taken_over = &state.counts[thread].taken_over;
-    for (BlockRun run = state.schedule.run(BlockPass::pairs, taken_over); run.next();) pairs.block(run.block());
-#pragma omp barrier
-    if (timed && thread == 0) pairs_done = seconds_now();
-    GatherPass<L> gather = gather_pass;
-    for (BlockRun run = state.schedule.run(BlockPass::gather, taken_over); run.next();) gather.block(run.block());
-  }
+  Team& team = Team::shared();
+  team.run(threads, blocks, state.schedule.starts(BlockPass::pairs),
+           [&](Claims& claims) { pair_blocks(pair_pass, state, claims); });
+  const double pairs_done = timed ? seconds_now() : 0.0;
+  team.run(threads, blocks, state.schedule.starts(BlockPass::gather),
+           [&](Claims& claims) { gather_blocks(gather_pass, state, claims); });
 
   state.schedule.finish_forces();
   if constexpr (kE)
@@ -519,14 +546,15 @@ void Engine::step() {
   double max_d2 = 0.0;
   const int blocks = block_count(n);
   BlockSchedule& schedule = state_->schedule;
-  schedule.start_drift(blocks);
-#pragma omp parallel reduction(max : max_d2) if (n > 4 * kBlock)
-  {
-    // Shares balanced by the blocks' measured drift costs. They start as the gather's (each
-    // thread drifts the particles whose forces it has just summed, in its cache; an even split by
-    // count moved them between the cores) and move to where the two threads finish together: the
-    // particles the other thread read in the pair pass cost their owner a cache line's return.
-
+  const int threads = n > 4 * kBlock ? threads_wanted() : 1;
+  schedule.start_drift(blocks, threads);
+  std::vector<double>& block_d2 = state_->block_d2;
+  block_d2.assign(blocks, 0.0);
+  // Shares balanced by the blocks' measured drift costs. They start as the gather's (each
+  // thread drifts the particles whose forces it has just summed, in its cache; an even split by
+  // count moved them between the cores) and move to where the two threads finish together: the
+  // particles the other thread read in the pair pass cost their owner a cache line's return.
+  Team::shared().run(threads, blocks, schedule.starts(BlockPass::drift), [&](Claims& claims) {
     // raw pointers, as in the gather
     Vec3* const x = p.x.data();
     Vec3* const v = p.v.data();
@@ -536,16 +564,19 @@ void Engine::step() {
     const double* const inv_mass = p.inv_mass.data();
     const double* const inv_inertia = p.inv_inertia.data();
     const Vec3* const reference_x = reference_x_.data();
-    for (BlockRun run = schedule.run(BlockPass::drift, nullptr); run.next();) {
+    for (BlockRun run = schedule.run(BlockPass::drift, claims, nullptr); run.next();) {
       const int b = run.block(), end = std::min(n, (b + 1) * kBlock);
+      double d2 = 0.0;
       for (int i = b * kBlock; i < end; ++i) {
         v[i] += half * inv_mass[i] * f[i];
         w[i] += half * inv_inertia[i] * t[i];
         x[i] += dt * v[i];
-        max_d2 = std::max(max_d2, (x[i] - reference_x[i]).squaredNorm());
+        d2 = std::max(d2, (x[i] - reference_x[i]).squaredNorm());
       }
+      block_d2[b] = d2;
     }
-  }
+  });
+  for (double d2 : block_d2) max_d2 = std::max(max_d2, d2);
   schedule.finish_drift();
   world_.time += dt;
   ++steps_;

@@ -116,6 +116,10 @@ class Engine {
   // Blocks of the pair and gather passes that a thread ran from another thread's share since the
   // engine started (the block schedule's claims): the work one thread took over from a slower one.
   std::int64_t blocks_taken_over() const;
+  // The threads the passes run on: threads_set() where it is set, else the pick for this
+  // world's particle count (threads_for_particles, core/threads/team.hpp). A pass may run on
+  // fewer: on the caller alone while another thread's core is taken (Team).
+  int threads_wanted() const;
   // Pairs whose kind at the last pass is not that of the pass-order segment they are in: zero
   // after every step, since the moves keep the segments exact (a check for tests; walks every
   // pair).

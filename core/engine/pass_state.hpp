@@ -135,7 +135,7 @@ struct PairScratch {
 // What one thread counts over the engine's life.
 struct ThreadCounts {
   std::int64_t moves = 0;       // pairs moved to another segment of the pass order
-  std::int64_t taken_over = 0;  // blocks run from another thread's share (BlockClaims)
+  std::int64_t taken_over = 0;  // blocks run from another thread's share (the team's Claims)
 };
 
 // The engine's kernel state beside the World and the neighbour list: the pass order with its
@@ -154,6 +154,7 @@ struct PassState {
   BlockSchedule schedule;
   std::size_t block_pairs = 0;  // most pairs in one block
   std::vector<EnergyTally> block_tally;  // per block: the pair pass's, then the gather's
+  std::vector<double> block_d2;          // per block: the drift's largest squared displacement
 };
 
 }  // namespace ff

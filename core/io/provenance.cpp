@@ -1,6 +1,6 @@
 #include "core/io/provenance.hpp"
 
-#include <omp.h>
+#include "core/threads/team.hpp"
 #include <unistd.h>
 
 #include <cstdio>
@@ -29,7 +29,7 @@ json provenance() {
           {"build_type", FINEFLOW_BUILD_TYPE},
           {"compiler", FINEFLOW_COMPILER},
           {"host", host},
-          {"threads", omp_get_max_threads()}};
+          {"threads", threads_set() > 0 ? threads_set() : threads_available()}};
 }
 
 RunRecord::RunRecord(std::string run_dir, json initial)

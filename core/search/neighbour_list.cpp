@@ -5,7 +5,7 @@
 #include <stdexcept>
 #include <string>
 
-#include <omp.h>
+#include "core/threads/team.hpp"
 
 namespace ff {
 
@@ -73,8 +73,9 @@ std::vector<std::pair<int, int>> CellGrid::neighbours(const std::array<int, 3>& 
 
 void NeighbourList::build(const Particles& p, const PeriodicBox& box,
                           const std::vector<Wall>& walls, double time, const model::Laws& laws,
-                          double skin) {
+                          double skin, int threads) {
   const int n = int(p.size());
+  if (threads <= 0) threads = threads_set() > 0 ? threads_set() : threads_available();
   const Vec3 length = box.length();
   for (int sz = -1; sz <= 1; ++sz)
     for (int sy = -1; sy <= 1; ++sy)
@@ -105,41 +106,41 @@ void NeighbourList::build(const Particles& p, const PeriodicBox& box,
       int j, code;
       bool operator<(const Found& o) const { return gap != o.gap ? gap < o.gap : j != o.j ? j < o.j : code < o.code; }
     };
-    // Rows are independent: each thread finds a contiguous run of them into its own part, and the
+    // Rows are independent: the threads find runs of kRun rows, each into its own part, and the
     // parts are joined in row order, so the list is the same for any thread count.
     struct Part {
       std::vector<int> partner;
       std::vector<std::uint8_t> image;
     };
-    std::vector<Part> parts(std::max(1, omp_get_max_threads()));
-#pragma omp parallel num_threads(int(parts.size())) if (n > 256)
-    {
-      const int t = omp_get_thread_num(), threads = omp_get_num_threads();
-      const int first = int(std::int64_t(n) * t / threads), last = int(std::int64_t(n) * (t + 1) / threads);
-      Part& part = parts[t];
+    constexpr int kRun = 256;
+    std::vector<Part> parts((n + kRun - 1) / kRun);
+    Team::shared().run(n > kRun ? threads : 1, int(parts.size()), nullptr, [&](Claims& claims) {
       std::vector<Found> found;
-      for (int i = first; i < last; ++i) {
-        found.clear();
-        for (const auto& [cell, code] : stencil[cell_of[i]]) {
-          const Vec3 s = shifts[code];
-          for (int m = cell_begin[cell]; m < cell_begin[cell + 1]; ++m) {
-            const int j = members[m];
-            if (j <= i) continue;
-            const double cut = pair_cutoff(laws, p.radius[i], p.radius[j], skin);
-            const double d2 = (p.x[j] + s - p.x[i]).squaredNorm();
-            if (d2 < cut * cut) found.push_back({std::sqrt(d2) - p.radius[i] - p.radius[j], j, code});
+      for (int r; (r = claims.next()) >= 0; claims.done()) {
+        Part& part = parts[r];
+        for (int i = r * kRun; i < std::min(n, (r + 1) * kRun); ++i) {
+          found.clear();
+          for (const auto& [cell, code] : stencil[cell_of[i]]) {
+            const Vec3 s = shifts[code];
+            for (int m = cell_begin[cell]; m < cell_begin[cell + 1]; ++m) {
+              const int j = members[m];
+              if (j <= i) continue;
+              const double cut = pair_cutoff(laws, p.radius[i], p.radius[j], skin);
+              const double d2 = (p.x[j] + s - p.x[i]).squaredNorm();
+              if (d2 < cut * cut) found.push_back({std::sqrt(d2) - p.radius[i] - p.radius[j], j, code});
+            }
           }
+          // Nearest first (a fixed order: gap, then partner, then image); the pair pass's order
+          // sorts each block's pairs by kind and keeps this order within a kind.
+          std::sort(found.begin(), found.end());
+          for (const auto& [gap, j, code] : found) {
+            part.partner.push_back(j);
+            part.image.push_back(std::uint8_t(code));
+          }
+          row_begin[i + 1] = int(found.size());  // a count until the prefix sum below
         }
-        // Nearest first (a fixed order: gap, then partner, then image); the pair pass's order
-        // sorts each block's pairs by kind and keeps this order within a kind.
-        std::sort(found.begin(), found.end());
-        for (const auto& [gap, j, code] : found) {
-          part.partner.push_back(j);
-          part.image.push_back(std::uint8_t(code));
-        }
-        row_begin[i + 1] = int(found.size());  // a count until the prefix sum below
       }
-    }
+    });
     for (int i = 0; i < n; ++i) row_begin[i + 1] += row_begin[i];
     partner.reserve(row_begin[n]);
     image.reserve(row_begin[n]);

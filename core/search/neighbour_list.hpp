@@ -54,8 +54,10 @@ class NeighbourList {
   std::vector<int> wall_index;
   std::array<Vec3, 27> shifts{};
 
+  // `threads`: how many threads find the rows (the list is the same for any count); 0: as
+  // threads_set() says, else threads_available() (core/threads/team.hpp).
   void build(const Particles& p, const PeriodicBox& box, const std::vector<Wall>& walls,
-             double time, const model::Laws& laws, double skin);
+             double time, const model::Laws& laws, double skin, int threads = 0);
 
   std::size_t pair_count() const { return partner.size(); }
   Vec3 shift(int pair) const { return shifts[image[pair]]; }

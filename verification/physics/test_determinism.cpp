@@ -1,8 +1,7 @@
 // Determinism across thread counts (docs/architecture.md, "How the step runs"): a polydisperse assembly
 // with every slot on (vdW included) falling onto a floor in a y-periodic box, run from identical
-// inputs with one and with two OpenMP threads, must give bit-identical states.
+// inputs with one and with two threads, must give bit-identical states.
 #include <gtest/gtest.h>
-#include <omp.h>
 
 #include <algorithm>
 #include <cmath>
@@ -10,6 +9,7 @@
 #include <string>
 
 #include "core/engine/engine.hpp"
+#include "core/threads/team.hpp"
 
 namespace ff {
 namespace {
@@ -61,8 +61,7 @@ struct RunResult {
 };
 
 RunResult run(const World& world, int threads, int steps, bool time_passes = false) {
-  omp_set_num_threads(threads);
-  EXPECT_EQ(omp_get_max_threads(), threads);
+  set_threads(threads);
   model::Laws laws;  // all on, vdW included
   EngineOptions opt;
   opt.dt = 0.2 * timestep_bound(world, laws).dt_critical;
@@ -108,10 +107,10 @@ TEST(Determinism, OneAndTwoThreadsGiveBitIdenticalStates) {
   const World world = falling_assembly();
   ASSERT_EQ(world.particles.size(), 600u);
   const int steps = 3000;
-  const int before = omp_get_max_threads();
+  const int before = threads_set();
   const RunResult one = run(world, 1, steps);
   const RunResult two = run(world, 2, steps);
-  omp_set_num_threads(before);
+  set_threads(before);
 
   // The run must have done something worth comparing: many list rebuilds (so re-sorting and
   // history carry-over are exercised), pairs moved between pass-order segments, loaded contacts,
@@ -145,10 +144,10 @@ TEST(Determinism, OneAndTwoThreadsGiveBitIdenticalStates) {
 TEST(Determinism, BlocksTakenOverFromAnotherThreadChangeNothing) {
   const World world = falling_assembly();
   const int steps = 1500;
-  const int before = omp_get_max_threads();
+  const int before = threads_set();
   const RunResult one = run(world, 1, steps);
   const RunResult three = run(world, 3, steps);
-  omp_set_num_threads(before);
+  set_threads(before);
   EXPECT_EQ(one.taken_over, 0);
   EXPECT_GT(three.taken_over, 0) << "no block was taken over: the test did not exercise it";
   EXPECT_EQ(particles_differing(one, three, "3 threads"), 0) << "particles with a different state at 3 threads";
@@ -157,13 +156,27 @@ TEST(Determinism, BlocksTakenOverFromAnotherThreadChangeNothing) {
   EXPECT_EQ(one.energy.stored(), three.energy.stored());
 }
 
+// The engine picks one thread for a world this small unless the count is set.
+TEST(Determinism, ASmallWorldRunsOnOneThreadUnlessSet) {
+  const World world = falling_assembly();
+  const int before = threads_set();
+  model::Laws laws;
+  EngineOptions opt;
+  opt.dt = 0.2 * timestep_bound(world, laws).dt_critical;
+  set_threads(0);
+  EXPECT_EQ(Engine(world, laws, opt).threads_wanted(), 1);
+  set_threads(2);
+  EXPECT_EQ(Engine(world, laws, opt).threads_wanted(), 2);
+  set_threads(before);
+}
+
 // The pass timers (benchmarks) only read the clock: a timed run is the same run.
 TEST(Determinism, TimingThePassesChangesNothing) {
   const World world = falling_assembly();
-  const int before = omp_get_max_threads();
+  const int before = threads_set();
   const RunResult plain = run(world, 1, 600);
   const RunResult timed = run(world, 2, 600, true);
-  omp_set_num_threads(before);
+  set_threads(before);
   EXPECT_EQ(particles_differing(plain, timed, "timed"), 0) << "particles with a different state when timed";
   EXPECT_EQ(plain.energy.dissipated(), timed.energy.dissipated());
 }

@@ -3,7 +3,6 @@
 // closed loading cycle, one-contact evaluation = the engine's force, neighbour search = brute
 // force (with periodic images), contact history carried across a neighbour-list rebuild.
 #include <gtest/gtest.h>
-#include <omp.h>
 
 #include <algorithm>
 #include <cmath>
@@ -856,13 +855,9 @@ TEST(NeighbourSearch, ListIsTheSameForAnyThreadCount) {
   const Particles p = random_particles(600, box, rng);
   Wall floor;
   floor.name = "floor";
-  const int before = omp_get_max_threads();
   std::vector<NeighbourList> lists(3);
-  for (int threads = 1; threads <= 3; ++threads) {
-    omp_set_num_threads(threads);
-    lists[threads - 1].build(p, box, {floor}, 0.0, model::Laws{}, 2.5e-6);
-  }
-  omp_set_num_threads(before);
+  for (int threads = 1; threads <= 3; ++threads)
+    lists[threads - 1].build(p, box, {floor}, 0.0, model::Laws{}, 2.5e-6, threads);
   ASSERT_GT(lists[0].pair_count(), 1000u);
   for (int k = 1; k < 3; ++k) {
     EXPECT_EQ(lists[k].row_begin, lists[0].row_begin) << k + 1 << " threads";
