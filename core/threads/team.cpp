@@ -121,7 +121,10 @@ void Team::run_job(int threads, int blocks, const int* starts, const void* body,
   job.blocks = blocks;
   job.body = body;
   job.invoke = invoke;
-  threads = std::min(threads, blocks);
+  if (threads > blocks) {  // more threads than blocks: one block each at most, shares by count
+    threads = blocks;
+    starts = nullptr;
+  }
   bool shared = threads > 1 && !busy_.exchange(true, std::memory_order_acquire);
   double now = 0.0;
   if (shared) {

@@ -27,6 +27,18 @@ TEST(Team, EveryBlockOfEveryJobRunsOnce) {
   }
 }
 
+// More threads than blocks (a small scene at --threads 3): the shares given for three threads
+// are dropped for one block each, and every block still runs.
+TEST(Team, MoreThreadsThanBlocks) {
+  std::vector<int> runs(2, 0);
+  const int starts[4] = {0, 1, 1, 2};
+  for (int j = 0; j < 500; ++j)
+    Team::shared().run(3, 2, starts, [&](Claims& claims) {
+      for (int b; (b = claims.next()) >= 0; claims.done()) ++runs[b];
+    });
+  EXPECT_EQ(runs, (std::vector<int>{500, 500}));
+}
+
 TEST(Team, TheCallerAloneRunsEveryBlockInOrder) {
   std::vector<int> order;
   Team::shared().run(1, 5, nullptr, [&](Claims& claims) {
