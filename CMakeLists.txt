@@ -11,6 +11,9 @@ endif()
 
 option(FINEFLOW_BUILD_TESTS "Build the verification suites" ON)
 option(FINEFLOW_BUILD_BENCH "Build the benchmarks" ON)
+# FINEFLOW_FAIL_WRITE (core/io/file_write.hpp): the verification suites fail a chosen write to
+# check what it leaves behind; a build without them ignores the variable.
+option(FINEFLOW_FAULT_INJECTION "Honour FINEFLOW_FAIL_WRITE (test builds)" ${FINEFLOW_BUILD_TESTS})
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.10 REQUIRED)
@@ -67,7 +70,7 @@ fineflow_layer(fineflow_threads core/threads SOURCES core/threads/team.cpp USES 
 fineflow_layer(fineflow_search core/search SOURCES core/search/neighbour_list.cpp USES fineflow_world fineflow_threads)
 fineflow_layer(fineflow_engine core/engine SOURCES core/engine/engine.cpp USES fineflow_search)
 fineflow_layer(fineflow_io core/io
-  SOURCES core/io/units.cpp core/io/json_reader.cpp core/io/json_shapes.cpp core/io/canonical.cpp
+  SOURCES core/io/units.cpp core/io/file_write.cpp core/io/json_reader.cpp core/io/json_shapes.cpp core/io/canonical.cpp
           core/io/snapshot.cpp core/io/vtk.cpp core/io/provenance.cpp core/io/run_folder.cpp
           core/io/checkpoint.cpp core/io/world_export.cpp
   USES fineflow_world fineflow_threads)
@@ -100,6 +103,9 @@ endif()
 add_library(fineflow_core INTERFACE)
 target_include_directories(fineflow_core INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(fineflow_core INTERFACE fineflow_measure)
+if(FINEFLOW_FAULT_INJECTION)
+  set_source_files_properties(core/io/file_write.cpp PROPERTIES COMPILE_DEFINITIONS FINEFLOW_FAULT_INJECTION)
+endif()
 
 add_subdirectory(results_db)
 

@@ -13,6 +13,8 @@
 #include "core/cases/cases.hpp"
 #include "core/cases/case_file.hpp"
 #include "core/io/checkpoint.hpp"
+#include "core/io/file_write.hpp"
+#include "core/io/json_shapes.hpp"
 #include "core/io/provenance.hpp"
 #include "core/io/run_folder.hpp"
 #include "core/io/snapshot.hpp"
@@ -43,69 +45,81 @@ int run_command(std::string case_path, std::string out_dir, int threads, const s
                  resuming ? "--resume" : "--out", out_dir.c_str());
     return 2;
   }
-  std::filesystem::create_directories(out_dir);
   const std::string checkpoint_file = out_dir + "/checkpoint.json";
   std::optional<io::Checkpoint> checkpoint;
   std::optional<cases::CaseFile> loaded;
   io::json initial = {{"case_file", case_path}};
   try {
+    std::filesystem::create_directories(out_dir);
     loaded = cases::load_case(case_path);
     if (resuming && cases::supports_checkpoints(*loaded)) {
       if (!std::filesystem::exists(checkpoint_file))
         throw io::InputError(checkpoint_file, "no checkpoint to resume from (run the case again)");
       checkpoint = io::read_checkpoint(checkpoint_file, loaded->case_id, cases::initial_world(*loaded));
-      initial = checkpoint->record;
+      initial = checkpoint->record;  // with its start and the segments run so far
       initial["resumed_from_step"] = checkpoint->engine.steps;
     } else if (resuming) {
       std::fprintf(stderr, "fineflow run: %s cases write no checkpoints; running it again from the start\n",
                    loaded->case_type.c_str());
     }
   } catch (const std::exception& e) {
-    // a bad case or checkpoint: refuse before touching what the run folder already holds
+    // a bad case or checkpoint: refuse before touching what the run folder already holds; a
+    // fresh run's folder gets one run.json, the failed one
     std::fprintf(stderr, "fineflow run: error: %s\n", e.what());
-    if (!resuming) io::RunRecord(out_dir, initial).fail(e.what());
+    if (!resuming && std::filesystem::is_directory(out_dir)) io::RunRecord(out_dir, initial, false).fail(e.what());
     return 2;
   }
-  io::RunRecord record(out_dir, initial);
+  std::optional<io::RunRecord> record;
+  try {
+    record.emplace(out_dir, initial);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "fineflow run: error: %s; the run does not start\n", e.what());
+    return 2;
+  }
+  std::string error;
   try {
     const cases::CaseFile& c = *loaded;
-    record.data()["case_id"] = c.case_id;
-    record.data()["case_type"] = c.case_type;
-    record.data()["seed"] = c.canonical.value("seed", 0);
-    if (!resuming) {
-      std::ofstream out(out_dir + "/case.json");
-      out << c.canonical.dump(2) << '\n';
-    }
-    record.write();
+    record->data()["case_id"] = c.case_id;
+    record->data()["case_type"] = c.case_type;
+    record->data()["seed"] = c.canonical.value("seed", 0);
+    if (!resuming) io::write_atomically(out_dir + "/case.json", c.canonical.dump(2) + '\n', "case.json");
+    record->write();
     io::Checkpointer checkpointer(cases::supports_checkpoints(c) ? checkpoint_file : "", c.case_id,
                                   checkpoints.interval_seconds, checkpoints.every_steps);
     cases::RunControl control{&checkpointer, checkpoint ? &*checkpoint : nullptr};
     std::optional<io::RunFolder> folder;
     if (checkpoint) folder.emplace(out_dir, c.common().output.vtk, checkpoint->engine.steps, checkpoint->stages);
     else folder.emplace(out_dir, c.common().output.vtk);
-    const cases::RunSummary summary = cases::run_case(c, *folder, record, control);
-    record.data()["steps"] = summary.steps;
-    record.data()["simulated_time"] = summary.simulated_time;
-    record.data()["compute_seconds"] = summary.wall_seconds;
-    record.data()["particle_steps_per_second"] = summary.particle_steps_per_second;
-    record.data()["stages"] = summary.stages;
-    record.data()["checkpoints_written"] = checkpointer.written();
-    record.complete();
-    std::filesystem::remove(checkpoint_file);  // the run is complete; its result is the run folder
+    const cases::RunSummary summary = cases::run_case(c, *folder, *record, control);
+    record->data()["steps"] = summary.steps;
+    record->data()["simulated_time"] = summary.simulated_time;
+    record->data()["stages"] = summary.stages;
+    io::RunSegment segment = summary.segment;
+    segment.checkpoints_written = checkpointer.written();
+    if (!record->complete(segment)) return 2;  // said on stderr
+    // the run is complete; its result is the run folder
+    std::error_code ec;
+    std::filesystem::remove(checkpoint_file, ec);
+    if (ec)
+      std::fprintf(stderr, "fineflow run: warning: cannot remove %s (%s); the run is complete all the same\n",
+                   checkpoint_file.c_str(), ec.message().c_str());
     std::printf("fineflow run: %s case %s completed: %lld steps, %.4g s simulated, %.3g particle-steps/s\n"
                 "  stages (%zu): ",
                 c.case_type.c_str(), c.case_id.c_str(), static_cast<long long>(summary.steps),
-                summary.simulated_time, summary.particle_steps_per_second, summary.stages.size());
+                summary.simulated_time, record->data()["particle_steps_per_second"].get<double>(), summary.stages.size());
     for (const auto& stage : summary.stages) std::printf("%s ", stage.c_str());
     std::printf("\n  snapshots in %s/snapshots, ParaView %s/vtk/run.pvd, run record %s/run.json\n"
                 "  metrics: fineflow metrics %s\n",
                 out_dir.c_str(), out_dir.c_str(), out_dir.c_str(), out_dir.c_str());
     return 0;
   } catch (const std::exception& e) {
-    record.fail(e.what());
-    std::fprintf(stderr, "fineflow run: error: %s\n", e.what());
-    return 2;
+    error = e.what();
+  } catch (...) {
+    error = "an unknown error";
   }
+  std::fprintf(stderr, "fineflow run: error: %s\n", error.c_str());
+  record->fail(error);
+  return 2;
 }
 
 int timestep_command(const std::string& case_path) {

@@ -83,7 +83,7 @@ RunSummary run_escape(const AdhesionCase& c, io::RunFolder& folder, io::RunRecor
   const auto start = Clock::now();
   RunControl fresh;
   (void)control;
-  StageLog log(folder, record, fresh);
+  StageLog log(folder, record, fresh, start);
   std::vector<double> radii = c.escape_radii;
   std::sort(radii.begin(), radii.end());
   json rounds = json::array();
@@ -120,8 +120,9 @@ RunSummary run_escape(const AdhesionCase& c, io::RunFolder& folder, io::RunRecor
   RunSummary s;
   s.steps = steps;
   s.simulated_time = engine->time();
-  s.wall_seconds = std::chrono::duration<double>(Clock::now() - start).count();
-  s.particle_steps_per_second = s.wall_seconds > 0 ? particle_steps / s.wall_seconds : 0.0;
+  s.segment.steps = steps;  // every round's, each with its own particles
+  s.segment.particle_steps = particle_steps;
+  s.segment.compute_seconds = std::chrono::duration<double>(Clock::now() - start).count();
   s.stages = log.stages();
   return s;
 }
@@ -161,7 +162,7 @@ RunSummary run_tapoff(const AdhesionCase& c, io::RunFolder& folder, io::RunRecor
   const auto start = Clock::now();
   Engine engine = start_engine(control.resume ? World{} : tapoff_world(c), c.common, control);
   const std::size_t n = engine.world().particles.size();
-  StageLog log(folder, record, control);
+  StageLog log(folder, record, control, start);
   json state = control.resume ? control.resume->runner
                               : json{{"phase", "layer"}, {"t0", engine.time()}, {"s0", engine.steps()}};
   if (!control.resume) {
@@ -193,7 +194,7 @@ RunSummary run_tapoff(const AdhesionCase& c, io::RunFolder& folder, io::RunRecor
   }
   progress.finish(steps, engine.time());
   log.write(engine, kFinalStage);
-  return summarise(engine, start, log);
+  return summarise(engine, log);
 }
 
 }  // namespace

@@ -46,12 +46,12 @@ struct CommonSpec {
   double overlap_tolerance = 0.01;
 };
 
-// What a finished run reports (run.json).
+// What a finished run reports (run.json): the run's totals and what this segment of it ran
+// (its checkpoints are the command's to count).
 struct RunSummary {
-  std::int64_t steps = 0;
+  std::int64_t steps = 0;  // the run's, over all its segments
   double simulated_time = 0.0;
-  double wall_seconds = 0.0;
-  double particle_steps_per_second = 0.0;
+  io::RunSegment segment;
   std::vector<std::string> stages;
 };
 

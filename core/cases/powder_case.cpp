@@ -151,14 +151,31 @@ Engine start_engine(World initial, const CommonSpec& common, const RunControl& c
   return Engine(control.resume->world, common.laws, engine_options(common, bound), control.resume->engine);
 }
 
-StageLog::StageLog(io::RunFolder& folder, io::RunRecord& record, const RunControl& control)
-    : folder_(folder), record_(record), checkpointer_(control.checkpointer) {
-  if (control.resume) stages_ = control.resume->stages;
+StageLog::StageLog(io::RunFolder& folder, io::RunRecord& record, const RunControl& control, Clock::time_point start)
+    : folder_(folder), record_(record), checkpointer_(control.checkpointer), start_(start) {
+  if (control.resume) {
+    stages_ = control.resume->stages;
+    first_step_ = control.resume->engine.steps;
+  }
+}
+
+io::RunSegment StageLog::segment(const Engine& engine) const {
+  io::RunSegment s;
+  s.first_step = first_step_;
+  s.steps = engine.steps() - first_step_;
+  s.particle_steps = double(s.steps) * double(engine.world().particles.size());
+  s.compute_seconds = std::chrono::duration<double>(Clock::now() - start_).count();
+  s.checkpoints_written = checkpointer_ ? checkpointer_->written() : 0;
+  return s;
 }
 
 void StageLog::after_step(const Engine& engine, const std::function<json()>& state) {
-  if (checkpointer_ && checkpointer_->due(engine.rebuilt_last_step(), engine.steps()))
-    checkpointer_->write(engine.world(), engine.checkpoint(), state(), stages_, record_.data());
+  if (checkpointer_ && checkpointer_->due(engine.rebuilt_last_step(), engine.steps())) {
+    // the record a resume starts from: this segment counted up to here, this checkpoint included
+    io::RunSegment so_far = segment(engine);
+    ++so_far.checkpoints_written;
+    checkpointer_->write(engine.world(), engine.checkpoint(), state(), stages_, record_.with_segment(so_far));
+  }
 }
 
 void StageLog::write(const Engine& engine, const std::string& stage) {
@@ -189,14 +206,11 @@ SettleResult settle_phase(Engine& engine, const DepositionSpec& spec, const std:
   return r;
 }
 
-RunSummary summarise(const Engine& engine, Clock::time_point start, const StageLog& log) {
-  const double wall_seconds = std::chrono::duration<double>(Clock::now() - start).count();
+RunSummary summarise(const Engine& engine, const StageLog& log) {
   RunSummary s;
   s.steps = engine.steps();
   s.simulated_time = engine.time();
-  s.wall_seconds = wall_seconds;
-  s.particle_steps_per_second =
-      wall_seconds > 0 ? double(s.steps) * double(engine.world().particles.size()) / wall_seconds : 0.0;
+  s.segment = log.segment(engine);
   s.stages = log.stages();
   return s;
 }

@@ -60,21 +60,28 @@ int wall_index(const World& world, const std::string& name);
 // The engine a run starts with: fresh from `initial` or, when resuming, the checkpoint's.
 Engine start_engine(World initial, const CommonSpec& common, const RunControl& control);
 
-// Writes the named stages of a run and keeps their list (and a series row each) for run.json,
-// and writes checkpoints with the runner's state when they are due.
+using Clock = std::chrono::steady_clock;
+
+// Writes the named stages of a run and keeps their list (and a series row each) in run.json,
+// and writes checkpoints with the runner's state and this segment's counts when they are due.
 class StageLog {
  public:
-  StageLog(io::RunFolder& folder, io::RunRecord& record, const RunControl& control);
+  // `start`: when the runner began (this segment's compute time counts from there).
+  StageLog(io::RunFolder& folder, io::RunRecord& record, const RunControl& control, Clock::time_point start);
   void write(const Engine& engine, const std::string& stage);
   const std::vector<std::string>& stages() const { return stages_; }
   // Call after every step; `state` gives the runner's phase and counters when a checkpoint is due.
   void after_step(const Engine& engine, const std::function<json()>& state);
+  // This segment so far: the steps from the one it started at, the particle-steps, compute time.
+  io::RunSegment segment(const Engine& engine) const;
 
  private:
   io::RunFolder& folder_;
   io::RunRecord& record_;
   io::Checkpointer* checkpointer_;
   std::vector<std::string> stages_;
+  Clock::time_point start_;
+  std::int64_t first_step_ = 0;
 };
 
 // Settles to the case's kinetic-energy threshold and records the outcome in run.json under
@@ -83,8 +90,7 @@ class StageLog {
 SettleResult settle_phase(Engine& engine, const DepositionSpec& spec, const std::string& phase,
                           double progress_seconds, io::RunRecord& record, StageLog& log, const json& state);
 
-// The summary of a finished run from the engine's counters and the wall time since `start`.
-using Clock = std::chrono::steady_clock;
-RunSummary summarise(const Engine& engine, Clock::time_point start, const StageLog& log);
+// The summary of a finished run from the engine's counters and the log's segment.
+RunSummary summarise(const Engine& engine, const StageLog& log);
 
 }  // namespace ff::cases

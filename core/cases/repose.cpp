@@ -63,7 +63,7 @@ RunSummary run(const ReposeCase& c, io::RunFolder& folder, io::RunRecord& record
   const auto start = Clock::now();
   Engine engine = start_engine(control.resume ? World{} : initial_world(c), c.common, control);
   const std::size_t n = engine.world().particles.size();
-  StageLog log(folder, record, control);
+  StageLog log(folder, record, control, start);
   json state = control.resume ? control.resume->runner
                               : json{{"phase", "fill"}, {"t0", engine.time()}, {"s0", engine.steps()}};
   if (!control.resume) {
@@ -109,7 +109,7 @@ RunSummary run(const ReposeCase& c, io::RunFolder& folder, io::RunRecord& record
   }
   settle_phase(engine, c.deposition, "heap", c.common.output.progress_seconds, record, log, state);
   log.write(engine, kFinalStage);
-  return summarise(engine, start, log);
+  return summarise(engine, log);
 }
 
 namespace {

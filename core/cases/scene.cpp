@@ -6,6 +6,7 @@
 #include <map>
 #include <sstream>
 
+#include "core/cases/powder_case.hpp"
 #include "core/io/json_shapes.hpp"
 #include "core/io/run_folder.hpp"
 
@@ -41,6 +42,7 @@ PlannedSteps planned_steps(const SceneCase& scene, const World& initial, double 
 }
 
 RunSummary run(const SceneCase& scene, io::RunFolder& folder, io::RunRecord& record, const RunControl&) {
+  const auto start = Clock::now();
   Engine engine = scene_engine(scene);
   const double dt = engine.dt();
   const std::int64_t total = std::int64_t(std::ceil(scene.duration / dt - 1e-9));
@@ -52,32 +54,19 @@ RunSummary run(const SceneCase& scene, io::RunFolder& folder, io::RunRecord& rec
   record.data()["total_steps"] = total;
   record.write();
 
-  RunSummary summary;
+  // the stages go into run.json as they are written, as the other case types' do
+  StageLog log(folder, record, RunControl{}, start);
   int index = 0;
-  summary.stages.push_back(scene_stage(index));
-  folder.write_stage(engine.world(), engine.steps(), scene_stage(index++));
-  folder.append_series(engine.time(), engine.steps(), engine.energy());
+  log.write(engine, scene_stage(index++));
   io::Progress progress("scene", total, engine.world().particles.size(), scene.common.output.progress_seconds);
-  const double start = progress.elapsed();
   for (std::int64_t s = 1; s <= total; ++s) {
     engine.step();
-    if (s % every == 0 && s != total) {
-      summary.stages.push_back(scene_stage(index));
-      folder.write_stage(engine.world(), engine.steps(), scene_stage(index++));
-      folder.append_series(engine.time(), engine.steps(), engine.energy());
-    }
+    if (s % every == 0 && s != total) log.write(engine, scene_stage(index++));
     progress.update(s, engine.time());
   }
-  folder.append_series(engine.time(), engine.steps(), engine.energy());
-  summary.stages.push_back(kFinalStage);
-  folder.write_stage(engine.world(), engine.steps(), kFinalStage);
+  log.write(engine, kFinalStage);
   progress.finish(total, engine.time());
-  summary.steps = total;
-  summary.simulated_time = engine.time();
-  summary.wall_seconds = progress.elapsed() - start;
-  summary.particle_steps_per_second =
-      summary.wall_seconds > 0 ? double(total) * double(engine.world().particles.size()) / summary.wall_seconds : 0.0;
-  return summary;
+  return summarise(engine, log);
 }
 
 SceneCase SceneCase::read(ObjectReader& root) {

@@ -78,7 +78,7 @@ RunSummary run(const SpreadingCase& c, io::RunFolder& folder, io::RunRecord& rec
   const auto start = Clock::now();
   Engine engine = start_engine(control.resume ? World{} : initial_world(c), c.common, control);
   const std::size_t n = engine.world().particles.size();
-  StageLog log(folder, record, control);
+  StageLog log(folder, record, control, start);
   json state = control.resume ? control.resume->runner
                               : json{{"phase", "deposition"}, {"t0", engine.time()}, {"s0", engine.steps()}};
   if (!control.resume) {
@@ -99,7 +99,7 @@ RunSummary run(const SpreadingCase& c, io::RunFolder& folder, io::RunRecord& rec
     log.write(engine, SpreadingStages::deposited);
     if (c.stop_after_deposition) {
       record.data()["end_reason"] = "stop after deposition";
-      return summarise(engine, start, log);
+      return summarise(engine, log);
     }
     start_blade(engine.world(), c);
     engine.walls_changed();
@@ -142,7 +142,7 @@ RunSummary run(const SpreadingCase& c, io::RunFolder& folder, io::RunRecord& rec
   record.data()["blade_travel"] = travel;
   log.write(engine, kFinalStage);
   std::fprintf(stderr, "spreading: ended (%s) at blade travel %.4g m\n", end_reason.c_str(), travel);
-  return summarise(engine, start, log);
+  return summarise(engine, log);
 }
 
 namespace {

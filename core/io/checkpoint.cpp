@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <fstream>
 
+#include "core/io/file_write.hpp"
 #include "core/io/json_shapes.hpp"
 #include "fineflow_version.hpp"
 
@@ -61,13 +62,7 @@ void write_checkpoint(const std::string& file, const Checkpoint& c) {
                                  e.tally.rolling, e.tally.wall_work}},
                  {"pair_history", history_json(e.pair_history)},
                  {"wall_history", history_json(e.wall_history)}};
-  const std::string partial = file + ".partial";
-  {
-    std::ofstream out(partial);
-    out << j.dump() << '\n';
-    if (!out) throw std::runtime_error("cannot write " + partial);
-  }
-  if (std::rename(partial.c_str(), file.c_str()) != 0) throw std::runtime_error("cannot rename " + partial);
+  write_atomically(file, j.dump(-1, ' ', false, json::error_handler_t::replace) + '\n', "checkpoint");
 }
 
 Checkpoint read_checkpoint(const std::string& file, const std::string& expected_case_id, World world) {

@@ -7,6 +7,7 @@
 #include <ctime>
 #include <fstream>
 
+#include "core/io/file_write.hpp"
 #include "fineflow_version.hpp"
 
 namespace ff::io {
@@ -32,40 +33,86 @@ json provenance() {
           {"threads", threads_set() > 0 ? threads_set() : threads_available()}};
 }
 
-RunRecord::RunRecord(std::string run_dir, json initial)
-    : file_(std::move(run_dir) + "/run.json"), data_(std::move(initial)) {
+RunRecord::RunRecord(std::string run_dir, json initial, bool write_now)
+    : file_(std::move(run_dir) + "/run.json"), data_(std::move(initial)), segment_start_(utc_now()) {
   data_.update(provenance());
   data_["solver"] = "core";
   data_["solver_version"] = FINEFLOW_GIT_DESCRIBE;
-  data_["start"] = utc_now();
+  if (!data_.contains("start")) data_["start"] = segment_start_;  // a resumed run keeps its own
   data_["status"] = "running";
   data_["error"] = nullptr;
-  write();
+  if (write_now) write();
+}
+
+double RunRecord::elapsed() const {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
 }
 
 void RunRecord::write() const {
-  const std::string partial = file_ + ".partial";
-  {
-    std::ofstream out(partial);
-    if (!out) throw std::runtime_error("cannot write " + partial);
-    out << data_.dump(2) << '\n';
+  // a message may quote bytes of a file that is not UTF-8: written replaced, never refused
+  write_atomically(file_, data_.dump(2, ' ', false, json::error_handler_t::replace) + "\n", "run.json");
+}
+
+json RunRecord::with_segment(const RunSegment& s) const {
+  json out = data_;
+  json& segments = out["segments"];
+  if (!segments.is_array()) segments = json::array();
+  segments.push_back({{"start", segment_start_}, {"end", utc_now()}, {"host", data_.value("host", "")},
+                      {"threads", data_.value("threads", 0)}, {"first_step", s.first_step}, {"steps", s.steps},
+                      {"particle_steps", s.particle_steps}, {"compute_seconds", s.compute_seconds},
+                      {"wall_seconds", elapsed()}, {"checkpoints_written", s.checkpoints_written}});
+  double wall = 0.0, compute = 0.0, particle_steps = 0.0;
+  std::int64_t checkpoints = 0;
+  for (const json& e : segments) {
+    wall += e.value("wall_seconds", 0.0);
+    compute += e.value("compute_seconds", 0.0);
+    particle_steps += e.value("particle_steps", 0.0);
+    checkpoints += e.value("checkpoints_written", std::int64_t(0));
   }
-  std::rename(partial.c_str(), file_.c_str());
+  out["wall_seconds"] = wall;
+  out["compute_seconds"] = compute;
+  out["checkpoints_written"] = checkpoints;
+  out["particle_steps_per_second"] = compute > 0.0 ? particle_steps / compute : 0.0;
+  return out;
 }
 
-void RunRecord::fail(const std::string& error) {
-  data_["status"] = "failed";
-  data_["error"] = error;
-  data_["end"] = utc_now();
-  data_["wall_seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
-  write();
+bool RunRecord::write_final() noexcept {
+  try {
+    write();
+    return true;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "fineflow: error: the run's final status (%s) is not recorded: %s; %s keeps its last good state\n",
+                 data_.value("status", "?").c_str(), e.what(), file_.c_str());
+  } catch (...) {
+    std::fprintf(stderr, "fineflow: error: the run's final status is not recorded in %s\n", file_.c_str());
+  }
+  return false;
 }
 
-void RunRecord::complete() {
-  data_["status"] = "completed";
-  data_["end"] = utc_now();
-  data_["wall_seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
-  write();
+bool RunRecord::complete(const RunSegment& segment) noexcept {
+  try {
+    data_ = with_segment(segment);
+    data_["status"] = "completed";
+    data_["end"] = utc_now();
+  } catch (...) {
+    return fail("the run completed but its record could not be made");
+  }
+  return write_final();
+}
+
+bool RunRecord::fail(const std::string& error) noexcept {
+  try {
+    data_["status"] = "failed";
+    data_["error"] = error;
+    data_["end"] = utc_now();
+    // the earlier segments' wall time and this one's (a failed segment adds no steps to the run)
+    double wall = elapsed();
+    if (data_.contains("segments") && data_["segments"].is_array())
+      for (const json& e : data_["segments"]) wall += e.value("wall_seconds", 0.0);
+    data_["wall_seconds"] = wall;
+  } catch (...) {
+  }
+  return write_final();
 }
 
 Progress::Progress(std::string phase, std::int64_t total_steps, std::size_t particles,

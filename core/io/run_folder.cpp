@@ -4,6 +4,7 @@
 #include <fstream>
 #include <stdexcept>
 
+#include "core/io/file_write.hpp"
 #include "core/io/snapshot.hpp"
 
 namespace ff::io {
@@ -11,12 +12,15 @@ namespace ff::io {
 RunFolder::RunFolder(std::string dir, bool vtk) : dir_(std::move(dir)), vtk_(vtk), pvd_(dir_ + "/vtk/run.pvd") {
   std::filesystem::create_directories(dir_ + "/snapshots");
   if (vtk_) std::filesystem::create_directories(dir_ + "/vtk");
-  series_ = std::fopen((dir_ + "/series.csv").c_str(), "w");
-  if (!series_) throw std::runtime_error("cannot write " + dir_ + "/series.csv");
+  const std::string file = dir_ + "/series.csv";
+  write_fault("series", file);
+  series_ = std::fopen(file.c_str(), "w");
+  if (!series_) throw std::runtime_error("cannot write " + file);
   std::fprintf(series_,
                "time,step,kinetic_translational,kinetic_rotational,gravitational,elastic_normal,"
                "elastic_shear,elastic_rolling,vdw_potential,dissipated_normal_dashpot,"
                "dissipated_shear_dashpot,dissipated_sliding,dissipated_rolling,wall_work,balance\n");
+  check_written(series_, file);
 }
 
 RunFolder::RunFolder(std::string dir, bool vtk, std::int64_t resume_step, const std::vector<std::string>& stages)
@@ -35,10 +39,11 @@ RunFolder::RunFolder(std::string dir, bool vtk, std::int64_t resume_step, const 
       if (std::stoll(line.substr(comma + 1, next - comma - 1)) <= resume_step) kept.push_back(line);
     }
   }
+  write_fault("series", file);
   series_ = std::fopen(file.c_str(), "w");
   if (!series_) throw std::runtime_error("cannot write " + file);
   for (const auto& line : kept) std::fprintf(series_, "%s\n", line.c_str());
-  std::fflush(series_);
+  check_written(series_, file);
   if (vtk_)
     for (const auto& stage : stages) {
       const double time = read_snapshot(dir_ + "/snapshots/" + stage + ".csv").header.at("time").get<double>();
@@ -66,12 +71,14 @@ std::string RunFolder::write_stage(const World& world, std::int64_t step, const 
 }
 
 void RunFolder::append_series(double time, std::int64_t step, const EnergyLedger& e) {
+  const std::string file = dir_ + "/series.csv";
+  write_fault("series", file);
   std::fprintf(series_, "%.17g,%lld,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n",
                time, static_cast<long long>(step), e.kinetic_translational,
                e.kinetic_rotational, e.gravitational, e.elastic_normal, e.elastic_shear, e.elastic_rolling,
                e.vdw_potential, e.dissipated_normal_dashpot, e.dissipated_shear_dashpot, e.dissipated_sliding,
                e.dissipated_rolling, e.wall_work, e.balance());
-  std::fflush(series_);
+  check_written(series_, file);
 }
 
 }  // namespace ff::io

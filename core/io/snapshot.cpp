@@ -6,6 +6,7 @@
 #include <fstream>
 #include <numeric>
 #include <sstream>
+#include "core/io/file_write.hpp"
 #include "core/io/json_shapes.hpp"
 #include "core/model/sphere.hpp"
 
@@ -48,6 +49,7 @@ std::vector<SnapshotParticle> snapshot_rows(const World& world) {
 
 void write_snapshot(const std::string& file, const Snapshot& s) {
   const std::string partial = file + ".partial";
+  write_fault("snapshot", file);
   {
     std::FILE* out = std::fopen(partial.c_str(), "w");
     if (!out) throw std::runtime_error("cannot write " + partial);
@@ -57,7 +59,8 @@ void write_snapshot(const std::string& file, const Snapshot& s) {
                    "%lld,%d,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n",
                    static_cast<long long>(r.id), r.species, r.radius, r.mass, r.x[0], r.x[1], r.x[2],
                    r.v[0], r.v[1], r.v[2], r.w[0], r.w[1], r.w[2]);
-    if (std::fclose(out) != 0) throw std::runtime_error("cannot write " + partial);
+    const bool failed = std::ferror(out);
+    if (std::fclose(out) != 0 || failed) throw std::runtime_error("cannot write " + partial);
   }
   // a reader never sees a half-written snapshot
   if (std::rename(partial.c_str(), file.c_str()) != 0) throw std::runtime_error("cannot rename " + partial);

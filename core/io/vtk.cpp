@@ -6,13 +6,15 @@
 #include <numbers>
 #include <stdexcept>
 
+#include "core/io/file_write.hpp"
 #include "core/io/snapshot.hpp"
 
 namespace ff::io {
 
 namespace {
 
-std::ofstream open(const std::string& file) {
+std::ofstream open(const std::string& file, const char* kind) {
+  write_fault(kind, file);
   std::ofstream out(file);
   if (!out) throw std::runtime_error("cannot write " + file);
   out.precision(9);
@@ -35,7 +37,7 @@ void write_particles_vtp(const std::string& file, const World& world) {
     v.push_back(r.v);
     w.push_back(r.w);
   }
-  auto out = open(file);
+  auto out = open(file, "vtk");
   out << "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\">\n"
       << "<PolyData>\n<Piece NumberOfPoints=\"" << rows.size()
       << "\" NumberOfVerts=\"0\" NumberOfLines=\"0\" NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n"
@@ -51,6 +53,7 @@ void write_particles_vtp(const std::string& file, const World& world) {
   out << "</PointData>\n<Points>\n";
   vector_array(out, "position", x);
   out << "</Points>\n</Piece>\n</PolyData>\n</VTKFile>\n";
+  check_written(out, file);
 }
 
 void write_walls_vtp(const std::string& file, const World& world) {
@@ -92,7 +95,7 @@ void write_walls_vtp(const std::string& file, const World& world) {
       }
     }
   }
-  auto out = open(file);
+  auto out = open(file, "vtk");
   out << "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\">\n"
       << "<PolyData>\n<Piece NumberOfPoints=\"" << points.size() << "\" NumberOfPolys=\"" << polys.size() << "\">\n<Points>\n";
   vector_array(out, "position", points);
@@ -105,6 +108,7 @@ void write_walls_vtp(const std::string& file, const World& world) {
   std::size_t offset = 0;
   for (const auto& p : polys) out << (offset += p.size()) << '\n';
   out << "</DataArray>\n</Polys>\n</Piece>\n</PolyData>\n</VTKFile>\n";
+  check_written(out, file);
 }
 
 void PvdCollection::add(double time, int part, const std::string& relative_file) {
@@ -112,12 +116,13 @@ void PvdCollection::add(double time, int part, const std::string& relative_file)
 }
 
 void PvdCollection::write() const {
-  auto out = open(file_);
+  auto out = open(file_, "pvd");
   out.precision(17);
   out << "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n";
   for (const auto& e : entries_)
     out << "<DataSet timestep=\"" << e.time << "\" part=\"" << e.part << "\" file=\"" << e.file << "\"/>\n";
   out << "</Collection>\n</VTKFile>\n";
+  check_written(out, file_);
 }
 
 }  // namespace ff::io

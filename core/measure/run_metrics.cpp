@@ -12,6 +12,7 @@
 
 #include "core/cases/cases.hpp"
 #include "core/io/provenance.hpp"
+#include "core/io/file_write.hpp"
 #include "core/io/snapshot.hpp"
 #include "core/metrics/adhesion.hpp"
 #include "core/metrics/blade_flow.hpp"
@@ -440,14 +441,7 @@ json run_metrics(const std::string& run_dir) {
 json write_run_metrics(const std::string& run_dir, const std::string& out_file) {
   const json doc = run_metrics(run_dir);
   const std::string file = out_file.empty() ? (fs::path(run_dir) / "metrics.json").string() : out_file;
-  const std::string partial = file + ".partial";
-  {
-    std::ofstream out(partial);
-    if (!out) throw std::runtime_error("cannot write " + partial);
-    out << doc.dump(2) << '\n';
-    if (!out) throw std::runtime_error("cannot write " + partial);
-  }
-  fs::rename(partial, file);
+  io::write_atomically(file, doc.dump(2, ' ', false, json::error_handler_t::replace) + '\n', "metrics.json");
   return doc;
 }
 

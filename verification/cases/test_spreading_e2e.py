@@ -6,6 +6,8 @@ import signal
 import subprocess
 import time
 
+import pytest
+
 from conftest import BINARY, read_snapshot, run, run_json
 
 STAGES = ["inserted", "deposited"] + [f"blade_{k}" for k in range(1, 7)] + ["final"]
@@ -77,6 +79,18 @@ def test_killed_run_resumes_bit_identical(spreading_case, spreading_run):
     record = run_json(out)
     assert record["status"] == "completed"
     assert record["resumed_from_step"] > 0
+    # the record is the whole run's: two segments, the first counted up to the checkpoint the
+    # second resumed from
+    segments = record["segments"]
+    assert len(segments) == 2
+    assert segments[0]["steps"] == segments[1]["first_step"] == record["resumed_from_step"]
+    assert sum(s["steps"] for s in segments) == record["steps"]
+    assert record["checkpoints_written"] == sum(s["checkpoints_written"] for s in segments)
+    assert segments[0]["checkpoints_written"] >= 1
+    assert record["compute_seconds"] == pytest.approx(sum(s["compute_seconds"] for s in segments))
+    assert record["wall_seconds"] == pytest.approx(sum(s["wall_seconds"] for s in segments))
+    assert record["particle_steps_per_second"] == pytest.approx(
+        record["steps"] * record["particles"] / record["compute_seconds"])
     for stage in STAGES:
         assert (out / "snapshots" / f"{stage}.csv").read_bytes() == \
             (spreading_run / "snapshots" / f"{stage}.csv").read_bytes(), stage

@@ -1,0 +1,202 @@
+// `fineflow run` and its run record: run.json always ends in a final status whichever write
+// fails (FINEFLOW_FAIL_WRITE, core/io/file_write.hpp), and a resumed run's totals are over its
+// segments.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <string>
+
+#include "core/io/json_reader.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using ff::io::json;
+
+struct Result {
+  int status;
+  std::string out, err;
+};
+
+std::string text_of(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+// Runs fineflow in `dir` with `env` (e.g. "FINEFLOW_FAIL_WRITE=snapshot") before it.
+Result run(const fs::path& dir, const std::string& args, const std::string& env = "") {
+  const std::string cmd = (env.empty() ? "" : "env " + env + " ") + std::string(FINEFLOW_BINARY) + " " + args +
+                          " > " + (dir / "stdout").string() + " 2> " + (dir / "stderr").string();
+  const int status = WEXITSTATUS(std::system(cmd.c_str()));
+  return {status, text_of(dir / "stdout"), text_of(dir / "stderr")};
+}
+
+fs::path scratch(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("fineflow_records_" + name);
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+json record_of(const fs::path& run_dir) { return json::parse(std::ifstream(run_dir / "run.json")); }
+
+bool contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
+
+// stages t0000, t0001 and final
+const char* kScene = R"({
+  "case_type": "scene",
+  "domain": {"lo": [0, 0, 0], "hi": ["400 um", "400 um", "400 um"], "periodic": [false, true, false]},
+  "duration": "0.05 ms", "output": {"interval": "0.03 ms"},
+  "particles": [{"radius": "20 um", "position": ["100 um", "100 um", "25 um"]}],
+  "walls": [{"type": "plane", "point": [0, 0, 0], "normal": [0, 0, 1]}]
+})";
+
+// A short run that writes checkpoints (the deposition of a smoke pile, cut short): stages
+// inserted and deposited, a checkpoint at the first list rebuild after every 100 steps.
+const char* kPile = R"({"case_type": "spreading", "scale": "smoke", "seed": 5, "fine_fraction": 0.02,
+  "output": {"vtk": false}, "deposition": {"min_time": "1 ms", "max_time": "2 ms"},
+  "spreading": {"stop_after_deposition": true}})";
+const std::string kCheckpoints = " --threads 1 --checkpoint-interval 0 --checkpoint-every-steps 100";
+
+fs::path write_case(const fs::path& dir, const std::string& name, const std::string& text) {
+  std::ofstream(dir / name) << text;
+  return dir / name;
+}
+
+bool fault_injection() {
+#ifdef FINEFLOW_FAULT_INJECTION
+  return true;
+#else
+  return false;
+#endif
+}
+
+TEST(RunRecord, CaseFileThatIsNotUtf8EndsFailedWithItsError) {
+  const fs::path dir = scratch("utf8");
+  std::string text = kScene;
+  text.replace(text.find("\"scene\""), 7, "\"sc\xff\xfe" "ene\"");
+  const fs::path c = write_case(dir, "case.json", text);
+  const Result r = run(dir, "run " + c.string() + " --out " + (dir / "out").string());
+  EXPECT_EQ(r.status, 2);
+  const json record = record_of(dir / "out");
+  EXPECT_EQ(record["status"], "failed");
+  const std::string error = record["error"];
+  EXPECT_TRUE(contains(error, c.string() + ": is not valid JSON")) << error;
+}
+
+// Each write of a run fails in turn: the run ends with status 2 and run.json says "failed"
+// with the write's error; when it is run.json that cannot be written at the end, stderr says so
+// and the last good run.json stays.
+TEST(RunRecord, EveryFailedWriteEndsInAFinalStatus) {
+  if (!fault_injection()) GTEST_SKIP() << "built without FINEFLOW_FAULT_INJECTION";
+  const fs::path dir = scratch("faults");
+  const fs::path scene = write_case(dir, "scene.json", kScene);
+  const fs::path pile = write_case(dir, "pile.json", kPile);
+  struct Fault {
+    std::string spec, file;  // FINEFLOW_FAIL_WRITE and the file its error names
+    const fs::path* c;
+  };
+  const Fault faults[] = {{"case.json", "case.json", &scene},     {"run.json:2", "run.json", &scene},
+                          {"run.json:5", "run.json", &scene},     {"snapshot:1", "t0000.csv", &scene},
+                          {"snapshot:3", "final.csv", &scene},    {"series:2", "series.csv", &scene},
+                          {"vtk:3", "t0001.vtp", &scene},         {"pvd:2", "run.pvd", &scene},
+                          {"checkpoint:2", "checkpoint.json", &pile}};
+  int k = 0;
+  for (const Fault& f : faults) {
+    const fs::path out = dir / ("out" + std::to_string(k++));
+    const Result r = run(dir, "run " + f.c->string() + " --out " + out.string() + kCheckpoints,
+                         "FINEFLOW_FAIL_WRITE=" + f.spec);
+    EXPECT_EQ(r.status, 2) << f.spec;
+    const json record = record_of(out);
+    EXPECT_EQ(record["status"], "failed") << f.spec;
+    const std::string error = record["error"].is_string() ? record["error"].get<std::string>() : "";
+    EXPECT_TRUE(contains(error, "cannot write") && contains(error, f.file)) << f.spec << ": " << error;
+    EXPECT_TRUE(contains(r.err, error)) << r.err;
+  }
+
+  // run.json's own first write: nothing to record in; the run does not start
+  Result r = run(dir, "run " + scene.string() + " --out " + (dir / "first").string(), "FINEFLOW_FAIL_WRITE=run.json:1");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_TRUE(contains(r.err, "the run does not start")) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "first" / "run.json"));
+
+  // run.json fails from its 4th write on (the first stage's): the failure cannot be recorded;
+  // stderr says so and run.json keeps its 3rd state (the run's plan, no stage yet), whole
+  r = run(dir, "run " + scene.string() + " --out " + (dir / "last").string(), "FINEFLOW_FAIL_WRITE=run.json:4+");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_TRUE(contains(r.err, "the run's final status (failed) is not recorded")) << r.err;
+  const json kept = record_of(dir / "last");
+  EXPECT_EQ(kept["status"], "running");
+  EXPECT_TRUE(kept.contains("total_steps"));
+  EXPECT_FALSE(kept.contains("stages"));
+  EXPECT_FALSE(fs::exists(dir / "last" / "run.json.partial"));
+
+  // the final write of a completed run: reported, the last good record stays
+  r = run(dir, "run " + scene.string() + " --out " + (dir / "end").string(), "FINEFLOW_FAIL_WRITE=run.json:7");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_TRUE(contains(r.err, "the run's final status (completed) is not recorded")) << r.err;
+  EXPECT_EQ(record_of(dir / "end")["stages"], json({"t0000", "t0001", "final"}));
+
+  // metrics.json
+  ASSERT_EQ(run(dir, "run " + scene.string() + " --out " + (dir / "good").string()).status, 0);
+  r = run(dir, "metrics " + (dir / "good").string(), "FINEFLOW_FAIL_WRITE=metrics.json");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_TRUE(contains(r.err, "cannot write " + (dir / "good" / "metrics.json").string())) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "good" / "metrics.json"));
+}
+
+// A run that failed after its checkpoints, continued: the same result as a run that never
+// stopped, and run.json's totals over both segments.
+TEST(RunRecord, ResumedRunRecordsTotalsOverItsSegments) {
+  if (!fault_injection()) GTEST_SKIP() << "built without FINEFLOW_FAULT_INJECTION";
+  const fs::path dir = scratch("segments");
+  const fs::path pile = write_case(dir, "pile.json", kPile);
+  ASSERT_EQ(run(dir, "run " + pile.string() + " --out " + (dir / "whole").string() + kCheckpoints).status, 0);
+  const json whole = record_of(dir / "whole");
+  ASSERT_GE(whole["checkpoints_written"].get<int>(), 3) << "the case writes checkpoints";
+
+  // the second stage's snapshot fails: the run stops after its checkpoints
+  const fs::path out = dir / "out";
+  Result r = run(dir, "run " + pile.string() + " --out " + out.string() + kCheckpoints, "FINEFLOW_FAIL_WRITE=snapshot:2");
+  ASSERT_EQ(r.status, 2);
+  ASSERT_TRUE(fs::exists(out / "checkpoint.json"));
+  EXPECT_EQ(record_of(out)["status"], "failed");
+  r = run(dir, "run --resume " + out.string() + kCheckpoints);
+  ASSERT_EQ(r.status, 0) << r.err;
+
+  const json record = record_of(out);
+  EXPECT_EQ(record["status"], "completed");
+  EXPECT_EQ(record["steps"], whole["steps"]);
+  EXPECT_EQ(record["start"], record["segments"][0]["start"]) << "a resumed run keeps its start";
+  EXPECT_EQ(text_of(out / "snapshots" / "deposited.csv"), text_of(dir / "whole" / "snapshots" / "deposited.csv"));
+  const json& segments = record["segments"];
+  ASSERT_EQ(segments.size(), 2u);
+  // the first segment counts up to the checkpoint the second resumed from
+  EXPECT_EQ(segments[0]["first_step"], 0);
+  EXPECT_EQ(segments[1]["first_step"], record["resumed_from_step"]);
+  EXPECT_EQ(segments[0]["steps"], record["resumed_from_step"]);
+  EXPECT_EQ(segments[0]["steps"].get<std::int64_t>() + segments[1]["steps"].get<std::int64_t>(),
+            record["steps"].get<std::int64_t>());
+  double wall = 0, compute = 0, particle_steps = 0;
+  int checkpoints = 0;
+  for (const json& s : segments) {
+    wall += s["wall_seconds"].get<double>();
+    compute += s["compute_seconds"].get<double>();
+    particle_steps += s["particle_steps"].get<double>();
+    checkpoints += s["checkpoints_written"].get<int>();
+    EXPECT_GT(s["compute_seconds"].get<double>(), 0.0);
+    EXPECT_GE(s["wall_seconds"].get<double>(), s["compute_seconds"].get<double>());
+  }
+  EXPECT_GE(segments[0]["checkpoints_written"].get<int>(), 1);
+  EXPECT_EQ(record["checkpoints_written"].get<int>(), checkpoints);
+  EXPECT_DOUBLE_EQ(record["wall_seconds"].get<double>(), wall);
+  EXPECT_DOUBLE_EQ(record["compute_seconds"].get<double>(), compute);
+  EXPECT_DOUBLE_EQ(particle_steps, record["steps"].get<double>() * record["particles"].get<double>());
+  EXPECT_DOUBLE_EQ(record["particle_steps_per_second"].get<double>(), particle_steps / compute);
+}
+
+}  // namespace
