@@ -2,6 +2,7 @@
 // (Eq. 12), the results database.
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -32,26 +33,105 @@ struct CheckpointOptions {
   std::int64_t every_steps = 0;
 };
 
-int run_command(std::string case_path, std::string out_dir, int threads, const std::string& resume_dir,
+// What `fineflow run CASE --out DIR` may do with DIR: one run per folder. An empty or missing
+// DIR gets a fresh run, DIR's own unfinished run of CASE with its checkpoint is continued
+// (as --resume DIR), anything else is refused naming what DIR holds and what to do.
+enum class OutFolder { fresh, resume, refused };
+
+OutFolder out_folder(const std::string& dir, const std::string& case_id, std::string& refusal) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (!fs::exists(dir, ec)) return OutFolder::fresh;
+  if (!fs::is_directory(dir, ec)) {
+    refusal = "--out " + dir + " is a file, not a run folder; give a new or empty directory";
+    return OutFolder::refused;
+  }
+  std::vector<std::string> entries;
+  for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec))
+    entries.push_back(it->path().filename().string());
+  if (ec) {
+    refusal = "--out " + dir + ": cannot list it (" + ec.message() + ")";
+    return OutFolder::refused;
+  }
+  if (entries.empty()) return OutFolder::fresh;
+  io::json record;
+  try {
+    record = io::load_json_file(dir + "/run.json");
+  } catch (const std::exception&) {
+  }
+  const auto text = [&](const char* key) {
+    return record.is_object() && record.contains(key) && record[key].is_string() ? record[key].get<std::string>() : "";
+  };
+  const std::string solver = text("solver"), status = text("status"), id = text("case_id");
+  const bool unfinished = fs::exists(dir + "/checkpoint.json", ec) && status != "completed";
+  if (!solver.empty() && !status.empty()) {
+    if (solver == "core" && unfinished && !case_id.empty() && id == case_id) return OutFolder::resume;
+    refusal = "--out " + dir + " holds a " + status + " " + solver + " run of " +
+              (id.empty() ? "an unknown case" : id == case_id ? "this case" : "case " + id) +
+              (unfinished ? " with a checkpoint" : "") + "; a run folder holds one run: ";
+    if (unfinished && solver == "core")
+      refusal += "continue that run with `fineflow run --resume " + dir + "`, or give a new folder";
+    else if (unfinished)
+      refusal += "continue that run with `yade -n -x yade_cases/run_case.py --resume " + dir + "`, or give a new folder";
+    else
+      refusal += "give a new folder (or remove " + dir + " to run there again)";
+    return OutFolder::refused;
+  }
+  std::sort(entries.begin(), entries.end());
+  std::string listed;
+  for (std::size_t k = 0; k < entries.size() && k < 3; ++k) listed += (k ? ", " : "") + entries[k];
+  if (entries.size() > 3) listed += ", ...";
+  refusal = "--out " + dir + " is not empty (" + std::to_string(entries.size()) + " entries: " + listed +
+            ") and holds no run; a run folder holds one run: give a new or empty folder";
+  return OutFolder::refused;
+}
+
+int run_command(std::string case_path, std::string out_dir, int threads, std::string resume_dir,
                 const CheckpointOptions& checkpoints) {
   if (threads > 0) set_threads(threads);
+  std::optional<cases::CaseFile> loaded;
+  if (resume_dir.empty()) {
+    // the folder is checked before anything is written to it; the case first, for its id
+    std::string case_error;
+    try {
+      loaded = cases::load_case(case_path);
+    } catch (const std::exception& e) {
+      case_error = e.what();
+    }
+    std::string refusal;
+    const OutFolder use = out_folder(out_dir, loaded ? loaded->case_id : "", refusal);
+    if (use == OutFolder::refused) {
+      if (!case_error.empty()) std::fprintf(stderr, "fineflow run: error: %s\n", case_error.c_str());
+      std::fprintf(stderr, "fineflow run: error: %s\n", refusal.c_str());
+      return 2;
+    }
+    if (use == OutFolder::resume) {
+      std::fprintf(stderr, "fineflow run: %s holds this case's unfinished run and its checkpoint: continuing it "
+                   "(as fineflow run --resume %s)\n", out_dir.c_str(), out_dir.c_str());
+      resume_dir = out_dir;
+      loaded.reset();  // read from the run folder, as --resume reads it
+    } else if (!case_error.empty()) {
+      std::fprintf(stderr, "fineflow run: error: %s\n", case_error.c_str());
+      std::error_code ec;
+      std::filesystem::create_directories(out_dir, ec);
+      if (!ec) io::RunRecord(out_dir, {{"case_file", case_path}}, false).fail(case_error);
+      return 2;
+    }
+  }
   const bool resuming = !resume_dir.empty();
   if (resuming) {
     out_dir = resume_dir;
     case_path = resume_dir + "/case.json";
-  }
-  if (std::filesystem::exists(out_dir) && !std::filesystem::is_directory(out_dir)) {
-    std::fprintf(stderr, "fineflow run: error: %s %s is a file, not a run folder; give a new or existing directory\n",
-                 resuming ? "--resume" : "--out", out_dir.c_str());
-    return 2;
+    if (!std::filesystem::is_directory(out_dir)) {
+      std::fprintf(stderr, "fineflow run: error: --resume %s is not a run folder\n", out_dir.c_str());
+      return 2;
+    }
   }
   const std::string checkpoint_file = out_dir + "/checkpoint.json";
   std::optional<io::Checkpoint> checkpoint;
-  std::optional<cases::CaseFile> loaded;
   io::json initial = {{"case_file", case_path}};
   try {
-    std::filesystem::create_directories(out_dir);
-    loaded = cases::load_case(case_path);
+    if (!loaded) loaded = cases::load_case(case_path);
     if (resuming && cases::supports_checkpoints(*loaded)) {
       if (!std::filesystem::exists(checkpoint_file))
         throw io::InputError(checkpoint_file, "no checkpoint to resume from (run the case again)");
@@ -62,11 +142,10 @@ int run_command(std::string case_path, std::string out_dir, int threads, const s
       std::fprintf(stderr, "fineflow run: %s cases write no checkpoints; running it again from the start\n",
                    loaded->case_type.c_str());
     }
+    std::filesystem::create_directories(out_dir);
   } catch (const std::exception& e) {
-    // a bad case or checkpoint: refuse before touching what the run folder already holds; a
-    // fresh run's folder gets one run.json, the failed one
+    // a bad checkpoint: refuse before touching what the run folder already holds
     std::fprintf(stderr, "fineflow run: error: %s\n", e.what());
-    if (!resuming && std::filesystem::is_directory(out_dir)) io::RunRecord(out_dir, initial, false).fail(e.what());
     return 2;
   }
   std::optional<io::RunRecord> record;
@@ -108,9 +187,9 @@ int run_command(std::string case_path, std::string out_dir, int threads, const s
                 c.case_type.c_str(), c.case_id.c_str(), static_cast<long long>(summary.steps),
                 summary.simulated_time, record->data()["particle_steps_per_second"].get<double>(), summary.stages.size());
     for (const auto& stage : summary.stages) std::printf("%s ", stage.c_str());
-    std::printf("\n  snapshots in %s/snapshots, ParaView %s/vtk/run.pvd, run record %s/run.json\n"
-                "  metrics: fineflow metrics %s\n",
-                out_dir.c_str(), out_dir.c_str(), out_dir.c_str(), out_dir.c_str());
+    std::printf("\n  snapshots in %s/snapshots", out_dir.c_str());
+    if (c.common().output.vtk) std::printf(", ParaView %s/vtk/run.pvd", out_dir.c_str());
+    std::printf(", run record %s/run.json\n  metrics: fineflow metrics %s\n", out_dir.c_str(), out_dir.c_str());
     return 0;
   } catch (const std::exception& e) {
     error = e.what();

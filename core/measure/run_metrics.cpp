@@ -202,13 +202,23 @@ void bed_undefined(Document& doc, const std::string& st, const std::string& note
   for (const char* name : kPiMetrics) doc.undefined(name, st, "1", note);
 }
 
-std::vector<std::string> expected_stages(const cases::CaseFile& c, const fs::path& snapshots) {
+// The stages the case type writes, in order; a scene's are the t<index> stages its run listed.
+std::vector<std::string> expected_stages(const cases::CaseFile& c, const std::vector<std::string>& listed) {
   if (auto stages = cases::measured_stages(c)) return *stages;
-  std::vector<std::string> out;  // every snapshot the run wrote
-  if (fs::is_directory(snapshots)) {
-    for (const auto& e : fs::directory_iterator(snapshots))
-      if (e.path().extension() == ".csv") out.push_back(e.path().stem().string());
-    std::sort(out.begin(), out.end());
+  return listed;
+}
+
+// The stages run.json lists as written: only these are measured, whatever else the folder
+// holds. A run that wrote none has no list.
+std::vector<std::string> listed_stages(const json& record, const std::string& file) {
+  std::vector<std::string> out;
+  if (!record.contains("stages")) return out;
+  const json& list = record["stages"];
+  if (!list.is_array()) throw io::InputError(file + ": $.stages", "must be an array of stage names");
+  for (std::size_t k = 0; k < list.size(); ++k) {
+    if (!list[k].is_string())
+      throw io::InputError(file + ": $.stages[" + std::to_string(k) + "]", "must be a stage name (a string)");
+    out.push_back(list[k].get<std::string>());
   }
   return out;
 }
@@ -394,9 +404,10 @@ json run_metrics(const std::string& run_dir) {
   const fs::path snapshots = dir / "snapshots";
   std::vector<Stage> stages;
   json missing = json::array(), measured = json::array();
-  for (const std::string& name : expected_stages(c, snapshots)) {
+  const std::vector<std::string> listed = listed_stages(record, (dir / "run.json").string());
+  for (const std::string& name : expected_stages(c, listed)) {
     const fs::path file = snapshots / (name + ".csv");
-    if (!fs::exists(file)) {
+    if (std::find(listed.begin(), listed.end(), name) == listed.end() || !fs::exists(file)) {
       missing.push_back(name);
       continue;
     }

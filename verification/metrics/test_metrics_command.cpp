@@ -52,9 +52,17 @@ struct Folder {
   void add(double r, const Vec3& x, int species = 0, const Vec3& v = Vec3::Zero()) {
     rows.push_back({std::int64_t(rows.size()), species, r, mass(r), x, v, Vec3::Zero()});
   }
-  void write_case(const std::string& status = "completed") {
+  std::string status;
+  json stages = json::array();  // as a run lists them in run.json when it writes them
+
+  void write_case(const std::string& run_status = "completed") {
     std::ofstream(dir / "case.json") << c.canonical.dump(2);
-    std::ofstream(dir / "run.json") << json{{"solver", "yade"}, {"status", status}, {"case_id", c.case_id}}.dump();
+    status = run_status;
+    write_record();
+  }
+  void write_record() const {
+    std::ofstream(dir / "run.json") << json{{"solver", "yade"}, {"status", status}, {"case_id", c.case_id},
+                                            {"stages", stages}}.dump();
   }
   void snapshot(const std::string& stage, const json& walls, const Vec3& lo, const Vec3& hi, std::array<bool, 3> periodic) {
     ff::io::Snapshot s;
@@ -64,6 +72,8 @@ struct Folder {
     s.particles = rows;
     ff::io::write_snapshot((dir / "snapshots" / (stage + ".csv")).string(), s);
     rows.clear();
+    stages.push_back(stage);
+    write_record();
   }
 };
 

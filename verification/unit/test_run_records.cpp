@@ -1,6 +1,6 @@
-// `fineflow run` and its run record: run.json always ends in a final status whichever write
-// fails (FINEFLOW_FAIL_WRITE, core/io/file_write.hpp), and a resumed run's totals are over its
-// segments.
+// `fineflow run` and its run folder: one run per folder, a run record that always ends in a
+// final status whichever write fails (FINEFLOW_FAIL_WRITE, core/io/file_write.hpp), a resumed
+// run's totals over its segments, and `fineflow metrics` on the stages run.json lists only.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -73,6 +73,89 @@ bool fault_injection() {
 #else
   return false;
 #endif
+}
+
+TEST(RunFolder, EmptyOrMissingFolderIsTaken) {
+  const fs::path dir = scratch("empty");
+  const fs::path c = write_case(dir, "case.json", kScene);
+  fs::create_directories(dir / "empty");
+  EXPECT_EQ(run(dir, "run " + c.string() + " --out " + (dir / "empty").string()).status, 0);
+  EXPECT_EQ(record_of(dir / "empty")["status"], "completed");
+  EXPECT_EQ(run(dir, "run " + c.string() + " --out " + (dir / "missing" / "deeper").string()).status, 0);
+  EXPECT_EQ(record_of(dir / "missing" / "deeper")["status"], "completed");
+}
+
+TEST(RunFolder, FolderWithAnotherRunOrAnythingElseIsRefusedUntouched) {
+  const fs::path dir = scratch("taken");
+  const fs::path a = write_case(dir, "a.json", kScene);
+  json other = json::parse(kScene);
+  other["seed"] = 2;
+  const fs::path b = write_case(dir, "b.json", other.dump());
+  const fs::path out = dir / "out";
+  ASSERT_EQ(run(dir, "run " + a.string() + " --out " + out.string()).status, 0);
+  const std::string id = record_of(out)["case_id"];
+  const std::string before = text_of(out / "run.json");
+
+  // another case: refused naming what the folder holds and what to do; nothing is written
+  Result r = run(dir, "run " + b.string() + " --out " + out.string());
+  EXPECT_EQ(r.status, 2);
+  EXPECT_TRUE(contains(r.err, "--out " + out.string() + " holds a completed core run of case " + id)) << r.err;
+  EXPECT_TRUE(contains(r.err, "give a new folder")) << r.err;
+  EXPECT_EQ(text_of(out / "run.json"), before);
+  EXPECT_FALSE(fs::exists(out / "checkpoint.json"));
+
+  // the same case again: its run is complete, so refused too
+  r = run(dir, "run " + a.string() + " --out " + out.string());
+  EXPECT_EQ(r.status, 2);
+  EXPECT_TRUE(contains(r.err, "holds a completed core run of this case")) << r.err;
+  EXPECT_EQ(text_of(out / "run.json"), before);
+
+  // a bad case into a taken folder: both refusals said, the folder left as it was
+  const fs::path bad = write_case(dir, "bad.json", R"({"case_type": "scene"})");
+  r = run(dir, "run " + bad.string() + " --out " + out.string());
+  EXPECT_EQ(r.status, 2);
+  EXPECT_TRUE(contains(r.err, "$.domain: is required")) << r.err;
+  EXPECT_TRUE(contains(r.err, "holds a completed core run")) << r.err;
+  EXPECT_EQ(text_of(out / "run.json"), before);
+
+  // a folder that holds something else
+  fs::create_directories(dir / "notes");
+  std::ofstream(dir / "notes" / "todo.txt") << "keep\n";
+  r = run(dir, "run " + a.string() + " --out " + (dir / "notes").string());
+  EXPECT_EQ(r.status, 2);
+  EXPECT_TRUE(contains(r.err, "is not empty (1 entries: todo.txt) and holds no run")) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "notes" / "run.json"));
+}
+
+TEST(RunFolder, MetricsMeasureOnlyTheStagesRunJsonLists) {
+  const fs::path dir = scratch("metrics_stages");
+  const fs::path c = write_case(dir, "case.json", kScene);
+  const fs::path out = dir / "out";
+  ASSERT_EQ(run(dir, "run " + c.string() + " --out " + out.string()).status, 0);
+  const json listed = record_of(out)["stages"];
+  EXPECT_EQ(listed, json({"t0000", "t0001", "final"}));
+  // a snapshot the run did not write (another run's, left in the folder) is not measured
+  fs::copy_file(out / "snapshots" / "t0001.csv", out / "snapshots" / "t0007.csv");
+  ASSERT_EQ(run(dir, "metrics " + out.string()).status, 0);
+  const json metrics = json::parse(std::ifstream(out / "metrics.json"));
+  EXPECT_EQ(metrics["stages"], listed);
+  for (const json& m : metrics["metrics"]) EXPECT_NE(m["stage"], "t0007");
+}
+
+TEST(RunFolder, CompletionLineNamesParaViewFilesOnlyWhenWritten) {
+  const fs::path dir = scratch("completion");
+  json no_vtk = json::parse(kScene);
+  no_vtk["output"]["vtk"] = false;
+  const fs::path c = write_case(dir, "case.json", no_vtk.dump());
+  Result r = run(dir, "run " + c.string() + " --out " + (dir / "out").string());
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(contains(r.out, "snapshots in")) << r.out;
+  EXPECT_FALSE(contains(r.out, "vtk")) << r.out;
+  EXPECT_FALSE(fs::exists(dir / "out" / "vtk"));
+  const fs::path with = write_case(dir, "vtk.json", kScene);
+  r = run(dir, "run " + with.string() + " --out " + (dir / "with").string());
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(contains(r.out, (dir / "with" / "vtk" / "run.pvd").string())) << r.out;
 }
 
 TEST(RunRecord, CaseFileThatIsNotUtf8EndsFailedWithItsError) {
@@ -165,8 +248,19 @@ TEST(RunRecord, ResumedRunRecordsTotalsOverItsSegments) {
   ASSERT_EQ(r.status, 2);
   ASSERT_TRUE(fs::exists(out / "checkpoint.json"));
   EXPECT_EQ(record_of(out)["status"], "failed");
-  r = run(dir, "run --resume " + out.string() + kCheckpoints);
+  // another case may not take the folder; `--resume` is what to do
+  json other = json::parse(kPile);
+  other["seed"] = 6;
+  const fs::path second = write_case(dir, "other.json", other.dump());
+  r = run(dir, "run " + second.string() + " --out " + out.string());
+  EXPECT_EQ(r.status, 2);
+  EXPECT_TRUE(contains(r.err, "holds a failed core run of case " + whole["case_id"].get<std::string>() +
+                                  " with a checkpoint")) << r.err;
+  EXPECT_TRUE(contains(r.err, "`fineflow run --resume " + out.string() + "`")) << r.err;
+  // the same case continues its own run
+  r = run(dir, "run " + pile.string() + " --out " + out.string() + kCheckpoints);
   ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(contains(r.err, "continuing it")) << r.err;
 
   const json record = record_of(out);
   EXPECT_EQ(record["status"], "completed");
