@@ -169,7 +169,9 @@ int run_command(std::string case_path, std::string out_dir, int threads, std::st
     std::optional<io::RunFolder> folder;
     if (checkpoint) folder.emplace(out_dir, c.common().output.vtk, checkpoint->engine.steps, checkpoint->stages);
     else folder.emplace(out_dir, c.common().output.vtk);
-    const cases::RunSummary summary = cases::run_case(c, *folder, *record, control);
+    // refusals at a JSON path of the case (the timestep bound, overlaps) name the case file
+    const cases::RunSummary summary =
+        cases::in_case_file(case_path, [&] { return cases::run_case(c, *folder, *record, control); });
     record->data()["steps"] = summary.steps;
     record->data()["simulated_time"] = summary.simulated_time;
     record->data()["stages"] = summary.stages;
@@ -273,15 +275,13 @@ int case_command(const std::string& case_path, const std::string& initial_world_
   const cases::CaseFile c = cases::load_case(case_path);
   io::json out = {{"case_id", c.case_id}, {"case_type", c.case_type}, {"canonical", c.canonical},
               {"code_version", io::code_version()}};
-  const World world = cases::initial_world(c);
   const cases::CommonSpec& common = c.common();
-  const model::TimestepBound b = ff::timestep_bound(world, common.laws);
-  const EngineOptions o = cases::engine_options(common, b);
-  const std::string refusal = ff::timestep_refusal(o.dt, b, common.timestep.force);
-  if (!refusal.empty()) throw io::InputError("$.timestep.dt", refusal);
-  out["dt"] = o.dt;
-  out["dt_critical"] = b.dt_critical;
-  const cases::PlannedSteps plan = cases::planned_steps(c, world, o.dt);
+  // every check a run makes before its first step, by the functions the run uses
+  const World world = cases::in_case_file(case_path, [&] { return cases::initial_world(c); });
+  const Engine engine = cases::in_case_file(case_path, [&] { return cases::first_engine(c, world); });
+  out["dt"] = engine.dt();
+  out["dt_critical"] = engine.bound().dt_critical;
+  const cases::PlannedSteps plan = cases::planned_steps(c, world, engine.dt());
   out["particles"] = world.particles.size();
   out["planned_steps"] = plan.total();
   out["planned_steps_by_phase"] = io::json::object();

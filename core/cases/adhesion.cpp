@@ -148,8 +148,10 @@ World tapoff_world(const AdhesionCase& c) {
   for (std::size_t i = 0; i < radii.size(); ++i) radii[i] = 0.5 * diameters[i];
   // one layer at zero gap on the plate: overlap-free in the plane
   const Placement on_plate = [](Vec3& x, double r) { x.z() = r; return true; };
-  const auto x = insert_without_overlap(radii, Vec3(0.0, 0.0, 0.0), Vec3(side, side, c.powder.d_max), box, rng,
-                                        20000, on_plate);
+  const auto x = refused_at("$.tapoff.coverage", [&] {
+    return insert_without_overlap(radii, Vec3(0.0, 0.0, 0.0), Vec3(side, side, c.powder.d_max), box, rng, 20000,
+                                  on_plate);
+  });
   add_particles(world, diameters, std::vector<int>(diameters.size(), 0), x);
   world.walls.push_back(bed_wall(c.powder.wall_material));
   return world;

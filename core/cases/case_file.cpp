@@ -35,11 +35,7 @@ CaseFile parse_case(const json& document) {
 
 CaseFile load_case(const std::string& file) {
   const json document = io::load_json_file(file);
-  try {
-    return parse_case(document);
-  } catch (const InputError& e) {
-    throw InputError(file + ": " + e.path(), e.reason());  // which file, as well as where in it
-  }
+  return in_case_file(file, [&] { return parse_case(document); });  // which file, as well as where in it
 }
 
 const CommonSpec& CaseFile::common() const {

@@ -31,4 +31,16 @@ struct CaseFile {
 CaseFile parse_case(const json& document);
 CaseFile load_case(const std::string& file);
 
+// Runs `f`; a refusal it throws at a JSON path of the case ("$.particles[0]") is thrown again
+// naming the case file as well ("FILE: $.particles[0]"), as load_case's are.
+template <class F>
+auto in_case_file(const std::string& file, F&& f) {
+  try {
+    return f();
+  } catch (const InputError& e) {
+    if (e.path().rfind("$", 0) != 0) throw;
+    throw InputError(file + ": " + e.path(), e.reason());
+  }
+}
+
 }  // namespace ff::cases

@@ -14,6 +14,12 @@ World initial_world(const CaseFile& c) {
   return std::visit([](const auto& spec) { return initial_world(spec); }, c.spec);
 }
 
+Engine first_engine(const CaseFile& c, const World& initial) {
+  // the functions the runners start with: scene_engine names overlapping particles by index
+  if (const auto* scene = std::get_if<SceneCase>(&c.spec)) return scene_engine(*scene);
+  return make_engine(initial, c.common());
+}
+
 PlannedSteps planned_steps(const CaseFile& c, const World& initial, double dt) {
   return std::visit([&](const auto& spec) { return planned_steps(spec, initial, dt); }, c.spec);
 }

@@ -17,6 +17,11 @@ bool supports_checkpoints(const CaseFile& c);
 // The world a case starts from (particles generated and placed), e.g. for its timestep bound.
 World initial_world(const CaseFile& c);
 
+// The engine a fresh run of the case starts its first step with, from its initial world: through
+// the same checks the runners make before that step (the timestep bound, overlaps), refusals as
+// InputErrors naming the JSON path. `fineflow case` builds it, so it refuses what a run would.
+Engine first_engine(const CaseFile& c, const World& initial);
+
 // The most steps a run of the case can take (PlannedSteps, common.hpp).
 PlannedSteps planned_steps(const CaseFile& c, const World& initial, double dt);
 

@@ -98,6 +98,19 @@ struct SubObject {
         reader(object ? *object : empty, parent.path_of(key), parent.canonical_slot(key)) {}
 };
 
+// Runs `make` (a step of building the case's world, e.g. a random insertion) with its failure
+// refused as the case's, at `path`: the key that would let it succeed.
+template <class Make>
+auto refused_at(const std::string& path, Make&& make) {
+  try {
+    return make();
+  } catch (const InputError&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw InputError(path, e.what());
+  }
+}
+
 // The dt a case will use, and the engine options, given the engine's bound.
 EngineOptions engine_options(const CommonSpec& common, const model::TimestepBound& bound);
 

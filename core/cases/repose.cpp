@@ -36,8 +36,10 @@ World initial_world(const ReposeCase& c) {
   std::vector<double> radii(diameters.size());
   for (std::size_t i = 0; i < radii.size(); ++i) radii[i] = 0.5 * diameters[i];
   const Placement inside_cylinder = [R](Vec3& x, double r) { return std::hypot(x.x(), x.y()) <= R - r; };
-  const auto x = insert_without_overlap(radii, Vec3(-R, -R, 0.0), Vec3(R, R, c.insertion_height), box, rng,
-                                        20000, inside_cylinder);
+  const auto x = refused_at("$.deposition.insertion_fraction", [&] {
+    return insert_without_overlap(radii, Vec3(-R, -R, 0.0), Vec3(R, R, c.insertion_height), box, rng, 20000,
+                                  inside_cylinder);
+  });
   add_particles(world, diameters, species, x);
 
   Wall bed;

@@ -36,7 +36,9 @@ World initial_world(const SpreadingCase& c) {
                                   c.pile_volume_factor * L * L * L, rng);
   std::vector<double> radii(mix.diameters.size());
   for (std::size_t i = 0; i < radii.size(); ++i) radii[i] = 0.5 * mix.diameters[i];
-  const auto x = insert_without_overlap(radii, Vec3(0.0, 0.0, 0.0), Vec3(L, W, c.insertion_height), box, rng);
+  const auto x = refused_at("$.deposition.insertion_fraction", [&] {
+    return insert_without_overlap(radii, Vec3(0.0, 0.0, 0.0), Vec3(L, W, c.insertion_height), box, rng);
+  });
   add_particles(world, mix.diameters, mix.species, x);
 
   const int m = c.powder.wall_material;

@@ -2,7 +2,10 @@
 
 #include "core/io/json_shapes.hpp"
 
+#include <algorithm>
+#include <cstdio>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 
 namespace ff::io {
@@ -35,7 +38,7 @@ double ObjectReader::scalar(const json& value, const std::string& path, Dimensio
   if (units_ == Units::si_only) throw InputError(path, std::string("must be a number (SI, ") + dimension_name(d) + ")");
   if (value.is_string()) {
     try {
-      return parse_quantity(value.get<std::string>(), d);
+      return parse_quantity(value.get<std::string>(), d, true);
     } catch (const std::invalid_argument& e) {
       throw InputError(path, e.what());
     }
@@ -185,14 +188,100 @@ void ObjectReader::finish() const {
     }
 }
 
-json load_json_file(const std::string& file) {
-  std::ifstream in(file);
-  if (!in) throw InputError(file, "cannot open the file");
-  try {
-    return json::parse(in);
-  } catch (const json::parse_error& e) {
-    throw InputError(file, std::string("is not valid JSON: ") + e.what());
+std::string printable(const std::string& text) {
+  // keeps well-formed UTF-8, writes any other byte as \xNN
+  std::string out;
+  const auto byte = [&](std::size_t i) { return static_cast<unsigned char>(text[i]); };
+  for (std::size_t i = 0; i < text.size();) {
+    const unsigned char c = byte(i);
+    const std::size_t n = c < 0x80 ? 1 : (c >> 5) == 0x6 ? 2 : (c >> 4) == 0xe ? 3 : (c >> 3) == 0x1e ? 4 : 0;
+    bool ok = n > 0 && i + n <= text.size() && (n == 1 ? c >= 0x20 || c == '\t' : c >= 0xc2);
+    for (std::size_t k = 1; ok && k < n; ++k) ok = (byte(i + k) & 0xc0) == 0x80;
+    if (ok) {
+      out.append(text, i, n);
+      i += n;
+    } else {
+      char hex[8];
+      std::snprintf(hex, sizeof hex, "\\x%02x", c);
+      out += hex;
+      ++i;
+    }
   }
+  return out;
+}
+
+namespace {
+
+// Where the parser is, for the callback: one frame per open object or array.
+struct Frame {
+  bool array = false;
+  std::size_t index = 0;    // array: the element being read
+  std::string key;          // object: the key being read
+  std::set<std::string> keys;
+};
+
+std::string path_of(const std::vector<Frame>& frames) {
+  std::string path = "$";
+  for (std::size_t i = 0; i + 1 < frames.size(); ++i)
+    path += frames[i].array ? "[" + std::to_string(frames[i].index) + "]" : "." + frames[i].key;
+  return path;
+}
+
+}  // namespace
+
+json parse_json_text(const std::string& text, const std::string& file) {
+  // nlohmann::json keeps the last of two equal keys; a case file that says a thing twice is
+  // refused instead, naming where
+  std::vector<Frame> frames;
+  const auto element_done = [&] {
+    if (!frames.empty() && frames.back().array) ++frames.back().index;
+  };
+  const json::parser_callback_t check = [&](int, json::parse_event_t event, json& parsed) {
+    switch (event) {
+      case json::parse_event_t::object_start: frames.emplace_back(); break;
+      case json::parse_event_t::array_start: frames.emplace_back().array = true; break;
+      case json::parse_event_t::key: {
+        Frame& f = frames.back();
+        f.key = parsed.get<std::string>();
+        if (!f.keys.insert(f.key).second)
+          throw InputError(file + ": " + path_of(frames) + "." + printable(f.key),
+                           "duplicate key (a JSON object holds each key once; the file gives it twice)");
+        break;
+      }
+      case json::parse_event_t::object_end:
+      case json::parse_event_t::array_end:
+        frames.pop_back();
+        element_done();
+        break;
+      case json::parse_event_t::value: element_done(); break;
+    }
+    return true;
+  };
+  try {
+    return json::parse(text, check);
+  } catch (const json::parse_error& e) {
+    // line and column of the byte the parser stopped at (e.byte counts from 1)
+    const std::size_t stop = std::min<std::size_t>(e.byte > 0 ? e.byte - 1 : 0, text.size());
+    const std::size_t line = 1 + std::size_t(std::count(text.begin(), text.begin() + stop, '\n'));
+    const std::size_t line_start = text.rfind('\n', stop == 0 ? 0 : stop - 1);
+    const std::size_t column = stop - (line_start == std::string::npos || stop == 0 ? 0 : line_start + 1) + 1;
+    std::string detail = e.what();
+    // nlohmann's own prefix ("[json.exception.parse_error.101] parse error at line 1, column 2: ")
+    if (const auto at = detail.find(": "); detail.rfind("[json.exception", 0) == 0 && at != std::string::npos)
+      detail = detail.substr(at + 2);
+    const std::string where = "line " + std::to_string(line) + ", column " + std::to_string(column);
+    if (detail.find("ill-formed UTF-8") != std::string::npos)
+      throw InputError(file, "is not valid UTF-8 at " + where + " (a JSON file is UTF-8 text)");
+    throw InputError(file, "is not valid JSON at " + where + ": " + printable(detail));
+  }
+}
+
+json load_json_file(const std::string& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw InputError(file, "cannot open the file");
+  const std::string text{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  if (in.bad()) throw InputError(file, "cannot read the file");
+  return parse_json_text(text, file);
 }
 
 }  // namespace ff::io

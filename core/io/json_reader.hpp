@@ -83,7 +83,13 @@ class ObjectReader {
   std::set<std::string> read_;
 };
 
-// Parses a file as JSON; a missing or malformed file is an InputError naming it.
+// Parses a file as JSON; a missing or malformed file is an InputError naming it, a syntax error
+// with its line and column, a key given twice in one object with its JSON path.
 json load_json_file(const std::string& file);
+// The same for text read from `file` (the name the errors give).
+json parse_json_text(const std::string& text, const std::string& file);
+// `text` with every byte that is not part of well-formed UTF-8 (or is a control character)
+// written as \xNN: for messages that quote a file's bytes.
+std::string printable(const std::string& text);
 
 }  // namespace ff::io

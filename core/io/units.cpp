@@ -66,7 +66,7 @@ double unit_factor(Dimension d, const std::string& unit) {
                               " (allowed: " + allowed_units(d) + ")");
 }
 
-double parse_quantity(const std::string& text, Dimension d) {
+double parse_quantity(const std::string& text, Dimension d, bool unit_required) {
   const char* begin = text.c_str();
   char* end = nullptr;
   const double value = std::strtod(begin, &end);
@@ -76,7 +76,14 @@ double parse_quantity(const std::string& text, Dimension d) {
   const auto first = unit.find_first_not_of(' ');
   unit = first == std::string::npos ? "" : unit.substr(first);
   while (!unit.empty() && unit.back() == ' ') unit.pop_back();
-  if (unit.empty()) return value;
+  if (unit.empty()) {
+    if (!unit_required) return value;
+    if (d == Dimension::Dimensionless)
+      throw std::invalid_argument("\"" + text + "\" is a string: a dimensionless value is a plain number (e.g. " +
+                                  text + ")");
+    throw std::invalid_argument("\"" + text + "\" has no unit: give a number (SI) or a string with a unit of " +
+                                dimension_name(d) + " (" + allowed_units(d) + ")");
+  }
   return value * unit_factor(d, unit);
 }
 

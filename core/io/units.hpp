@@ -15,7 +15,9 @@ const char* dimension_name(Dimension d);
 std::string allowed_units(Dimension d);
 // Factor to SI of `unit` for dimension d; throws std::invalid_argument if unknown for d.
 double unit_factor(Dimension d, const std::string& unit);
-// Parses "<number> <unit>"; throws std::invalid_argument naming what is allowed.
-double parse_quantity(const std::string& text, Dimension d);
+// Parses "<number> <unit>"; throws std::invalid_argument naming what is allowed. A bare number
+// ("0.001") is SI unless `unit_required` (case files: a string says its unit, or it is refused,
+// so that "0.001" meant as mm is never taken as metres).
+double parse_quantity(const std::string& text, Dimension d, bool unit_required = false);
 
 }  // namespace ff::io

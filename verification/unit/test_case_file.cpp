@@ -177,6 +177,82 @@ TEST(CaseFile, UnreadableOrMalformedFileIsNamed) {
   }
 }
 
+TEST(CaseFile, QuantityStringWithoutUnitIsRefusedNamingTheUnits) {
+  // "0.001" meant as mm would otherwise be read as metres
+  json d = minimal_scene();
+  d["particles"][0]["radius"] = "0.001";
+  expect_error(d, "$.particles[0].radius", "\"0.001\" has no unit: give a number (SI) or a string with a unit of length (m, mm, um, nm)");
+  d = minimal_scene();
+  d["domain"]["hi"] = {"400 um", "400", "400 um"};
+  expect_error(d, "$.domain.hi[1]", "has no unit");
+  d = minimal_scene();
+  d["duration"] = " 1e-4 ";
+  expect_error(d, "$.duration", "(s, ms, us, ns)");
+  d = minimal_scene();
+  d["timestep"] = {{"safety", "0.2"}};
+  expect_error(d, "$.timestep.safety", "is a string: a dimensionless value is a plain number");
+  d["timestep"] = {{"safety", 0.2}};  // the number itself is fine
+  EXPECT_EQ(error_of(d), "");
+}
+
+// Files with the given text, parsed as `fineflow case` and `fineflow run` read them.
+std::string file_error(const std::string& name, const std::string& text) {
+  const auto file = std::filesystem::temp_directory_path() / name;
+  std::ofstream(file, std::ios::binary) << text;
+  try {
+    load_case(file.string());
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(CaseFile, DuplicateKeyIsRefusedNamingItsPath) {
+  const std::string file = (std::filesystem::temp_directory_path() / "fineflow_duplicate.json").string();
+  std::string text = minimal_scene().dump();
+  text.insert(1, "\"duration\": \"5 ms\", ");  // a second duration, before the first
+  EXPECT_EQ(file_error("fineflow_duplicate.json", text),
+            file + ": $.duration: duplicate key (a JSON object holds each key once; the file gives it twice)");
+  // inside an array element, and in a nested object
+  json d = minimal_scene();
+  text = d.dump();
+  const std::string radius = "\"radius\":\"30 um\"";
+  text.replace(text.find(radius), radius.size(), radius + ",\"radius\":\"31 um\"");
+  EXPECT_EQ(file_error("fineflow_duplicate.json", text).rfind(file + ": $.particles[1].radius: duplicate key", 0), 0u)
+      << file_error("fineflow_duplicate.json", text);
+  text = R"({"case_type": "scene", "domain": {"lo": [0, 0, 0], "lo": [1, 1, 1]}})";
+  EXPECT_EQ(file_error("fineflow_duplicate.json", text).rfind(file + ": $.domain.lo: duplicate key", 0), 0u);
+  // the same key in two objects is no duplicate
+  EXPECT_EQ(file_error("fineflow_duplicate.json", minimal_scene().dump()), "");
+}
+
+TEST(CaseFile, SyntaxErrorNamesLineAndColumn) {
+  const std::string file = (std::filesystem::temp_directory_path() / "fineflow_syntax.json").string();
+  const std::string message = file_error("fineflow_syntax.json", "{\n  \"case_type\": \"scene\",\n  \"seed\": 1,\n}\n");
+  EXPECT_EQ(message.rfind(file + ": is not valid JSON at line 4, column 1: syntax error while parsing object key", 0), 0u)
+      << message;
+  const std::string unclosed = file_error("fineflow_syntax.json", "{\"case_type\": \"scene\", \"seed\": [1, 2");
+  EXPECT_EQ(unclosed.rfind(file + ": is not valid JSON at line 1, column 37", 0), 0u) << unclosed;
+}
+
+TEST(CaseFile, TextThatIsNotUtf8IsRefusedWithLineAndColumn) {
+  const std::string file = (std::filesystem::temp_directory_path() / "fineflow_latin1.json").string();
+  // "name": "Stahl 1.4404 gegl\xfcht" written in Latin-1
+  const std::string message =
+      file_error("fineflow_latin1.json", "{\"case_type\": \"scene\",\n \"name\": \"gegl\xfcht\"}");
+  EXPECT_EQ(message, file + ": is not valid UTF-8 at line 2, column 15 (a JSON file is UTF-8 text)");
+  EXPECT_EQ(io::printable("gegl\xfcht \xc3\xbc"), "gegl\\xfcht \xc3\xbc") << "valid UTF-8 is kept";
+}
+
+TEST(CaseFile, AFailedWorldGenerationIsRefusedAtTheKeyThatDecidesIt) {
+  try {
+    refused_at("$.tapoff.coverage", []() -> int { throw std::runtime_error("random insertion: no free place"); });
+    FAIL() << "not refused";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), "$.tapoff.coverage: random insertion: no free place");
+  }
+}
+
 TEST(Snapshot, RoundTripIsExactAndOrderedById) {
   const CaseFile c = parse_case(minimal_scene());
   World w = c.as<cases::SceneCase>()->world;

@@ -90,6 +90,34 @@ std::string text_of(const fs::path& file) {
   return std::string(std::istreambuf_iterator<char>(in), {});
 }
 
+// `fineflow case` makes every check `fineflow run` makes before its first step, by the same
+// functions: what one refuses, the other refuses with the same message, naming the file and path.
+TEST(Cli, CaseRefusesWhatRunRefusesBeforeItsFirstStep) {
+  const fs::path dir = scratch("one_validation");
+  json overlapping = json::parse(kScene);
+  overlapping["particles"].push_back({{"radius", "20 um"}, {"position", {"130 um", "100 um", "25 um"}}});
+  json too_long = json::parse(kScene);
+  too_long["timestep"] = {{"dt", "1 ms"}};
+  const std::pair<json, std::string> refused[] = {
+      {overlapping, ": $.particles[0]: overlaps $.particles[1] by 1e-05 m"},
+      {too_long, ": $.timestep.dt: "}};
+  int k = 0;
+  for (const auto& [doc, words] : refused) {
+    const fs::path file = dir / ("case" + std::to_string(k) + ".json");
+    std::ofstream(file) << doc.dump();
+    EXPECT_EQ(run_err("case " + file.string(), dir / "case_err"), 2);
+    const std::string said = text_of(dir / "case_err");
+    EXPECT_NE(said.find(file.string() + words), std::string::npos) << said;
+    const fs::path out = dir / ("out" + std::to_string(k++));
+    EXPECT_EQ(run("run " + file.string() + " --out " + out.string()), 2);
+    const json record = json::parse(std::ifstream(out / "run.json"));
+    EXPECT_EQ(record["status"], "failed");
+    const std::string error = record["error"];
+    EXPECT_NE(error.find(file.string() + words), std::string::npos) << error;
+    EXPECT_NE(said.find(error), std::string::npos) << "the same message: " << said << " / " << error;
+  }
+}
+
 TEST(Cli, OutNamingAFileIsRefusedNamingTheOption) {
   const fs::path dir = scratch("out_file");
   std::ofstream(dir / "case.json") << kScene;

@@ -168,7 +168,8 @@ TEST(RunRecord, CaseFileThatIsNotUtf8EndsFailedWithItsError) {
   const json record = record_of(dir / "out");
   EXPECT_EQ(record["status"], "failed");
   const std::string error = record["error"];
-  EXPECT_TRUE(contains(error, c.string() + ": is not valid JSON")) << error;
+  EXPECT_TRUE(contains(error, c.string() + ": is not valid UTF-8 at line 2, column 19")) << error;
+  EXPECT_EQ(ff::io::printable(error), error) << "the message quotes no invalid byte";
 }
 
 // Each write of a run fails in turn: the run ends with status 2 and run.json says "failed"
