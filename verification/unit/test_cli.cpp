@@ -6,7 +6,10 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iterator>
+#include <map>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -254,6 +257,117 @@ TEST(Cli, CaseExportsEveryContactsCoefficients) {
   ASSERT_EQ(mixed.size(), 1u);
   EXPECT_NEAR(mixed[0][0]["beta"].get<double>(), beta, 1e-15);
   EXPECT_NEAR(info["initial_world"]["wall_mixed_materials"][0][0]["modulus"].get<double>(), E, 1e-6);
+}
+
+
+// docs/case_files.md, "Refusals": one bad input of each class its table lists, refused by
+// `fineflow case` and by `fineflow run` (in its run.json) with the message the table gives. A
+// class the table lists without an input here, or an input of a class it does not list, fails.
+std::map<std::string, std::string> refusal_table() {
+  std::ifstream in(fs::path(FINEFLOW_SOURCE_DIR) / "docs" / "case_files.md");
+  std::map<std::string, std::string> rows;
+  std::string line;
+  bool inside = false;
+  while (std::getline(in, line)) {
+    if (line.rfind("## ", 0) == 0) inside = line == "## Refusals";
+    if (!inside || line.rfind("| ", 0) != 0 || line.rfind("| class ", 0) == 0) continue;
+    const auto bar = line.find(" | ");
+    const auto open = line.find('`', bar), close = line.find('`', open + 1);
+    if (bar == std::string::npos || open == std::string::npos || close == std::string::npos) continue;
+    rows[line.substr(2, bar - 2)] = line.substr(open + 1, close - open - 1);
+  }
+  return rows;
+}
+
+// Whether `message` says what `example` says: its parts between placeholders (<i>, and a
+// trailing "..." for what follows) in order.
+bool says(const std::string& message, const std::string& example) {
+  std::vector<std::string> parts;
+  std::string rest = example;
+  if (rest.size() >= 3 && rest.compare(rest.size() - 3, 3, "...") == 0) rest.resize(rest.size() - 3);
+  while (!rest.empty() && rest.back() == ' ') rest.pop_back();
+  for (std::size_t at; (at = rest.find('<')) != std::string::npos;) {
+    parts.push_back(rest.substr(0, at));
+    const auto end = rest.find('>', at);
+    rest = end == std::string::npos ? "" : rest.substr(end + 1);
+  }
+  parts.push_back(rest);
+  std::size_t from = 0;
+  for (const std::string& part : parts) {
+    const auto at = message.find(part, from);
+    if (at == std::string::npos) return false;
+    from = at + part.size();
+  }
+  return true;
+}
+
+TEST(Cli, EveryClassOfBadInputIsRefusedAsTheCaseFileDocsSay) {
+  const fs::path dir = scratch("refusals");
+  const json scene = json::parse(kScene);
+  const auto with = [&](const std::function<void(json&)>& change) {
+    json d = scene;
+    change(d);
+    return d.dump(2);
+  };
+  const std::string two = with([](json& d) {
+    d["particles"].push_back({{"radius", "20 um"}, {"position", {"200 um", "100 um", "25 um"}}});
+  });
+  std::string duplicate = two;
+  const std::string second = "\"radius\": \"20 um\"";
+  const auto at = duplicate.rfind(second);
+  duplicate.replace(at, second.size(), second + ", \"radius\": \"21 um\"");
+  // class -> the case file's text (no text: the file does not exist)
+  const std::map<std::string, std::optional<std::string>> inputs = {
+      {"file missing or unreadable", std::nullopt},
+      {"not JSON (line and column)", "{\n  \"case_type\": \"scene\",\n  \"seed\": 1,\n}\n"},
+      {"not UTF-8 (line and column)", "{\"case_type\": \"scene\",\n \"name\": \"gegl\xfcht\"}"},
+      {"a key twice in one object", duplicate},
+      {"unknown key", with([](json& d) { d["particles"][0]["radios"] = "20 um"; })},
+      {"missing field", with([](json& d) { d.erase("duration"); })},
+      {"wrong type", with([](json& d) { d["particles"][0]["radius"] = true; })},
+      {"wrong unit", with([](json& d) { d["duration"] = "3 um"; })},
+      {"a string without its unit", with([](json& d) { d["particles"][0]["radius"] = "0.00002"; })},
+      {"value out of range", with([](json& d) { d["materials"] = {{"steel", {{"restitution", 1.2}}}}; })},
+      {"value not allowed", with([](json& d) { d["case_type"] = "spreding"; })},
+      {"inconsistent values", with([](json& d) { d["timestep"] = {{"dt", "10 ns"}, {"safety", 0.1}}; })},
+      {"particle outside the domain",
+       with([](json& d) { d["particles"][0]["position"] = {"100 um", "100 um", "450 um"}; })},
+      {"overlapping particles (before the first step)", with([](json& d) {
+         d["particles"].push_back({{"radius", "20 um"}, {"position", {"130 um", "100 um", "25 um"}}});
+       })},
+      {"dt above the stability bound (before the first step)",
+       with([](json& d) { d["timestep"] = {{"dt", "1 ms"}}; })},
+  };
+  // the allowed ranges of deposition.insertion_fraction and tapoff.coverage leave room for every
+  // particle, so no case file reaches this class: CaseFile.AFailedWorldGenerationIsRefusedAtTheKey-
+  // ThatDecidesIt tests its message
+  const std::string guarded = "a generated world that cannot be built";
+  const auto table = refusal_table();
+  ASSERT_GE(table.size(), 10u) << "docs/case_files.md has no \"Refusals\" table";
+  for (const auto& [cls, example] : table)
+    EXPECT_TRUE(inputs.count(cls) || cls == guarded) << "no bad input of class: " << cls;
+  int k = 0;
+  for (const auto& [cls, text] : inputs) {
+    if (!table.count(cls)) {
+      ADD_FAILURE() << "docs/case_files.md does not list the class: " << cls;
+      continue;
+    }
+    const std::string example = table.at(cls);
+    const fs::path folder = dir / std::to_string(k++);
+    fs::create_directories(folder);
+    const fs::path file = folder / "case.json";
+    if (text) std::ofstream(file, std::ios::binary) << *text;
+    EXPECT_EQ(run_err("case " + file.string(), folder / "case_err"), 2) << cls;
+    const std::string said = text_of(folder / "case_err");
+    EXPECT_TRUE(says(said, example)) << cls << "\n  fineflow case said: " << said << "\n  the docs say: " << example;
+    EXPECT_NE(said.find(file.string()), std::string::npos) << cls << ": the file is named: " << said;
+    EXPECT_EQ(run("run " + file.string() + " --out " + (folder / "out").string()), 2) << cls;
+    const json record = json::parse(std::ifstream(folder / "out" / "run.json"));
+    EXPECT_EQ(record["status"], "failed") << cls;
+    const std::string error = record["error"].is_string() ? record["error"].get<std::string>() : "";
+    EXPECT_TRUE(!error.empty() && said.find(error) != std::string::npos)
+        << cls << ": run.json's error is the message of fineflow case: " << error << " / " << said;
+  }
 }
 
 }  // namespace
