@@ -9,6 +9,7 @@
 #include <fstream>
 #include <limits>
 #include <set>
+#include <vector>
 
 #include "core/cases/cases.hpp"
 #include "core/io/provenance.hpp"
@@ -454,6 +455,100 @@ json write_run_metrics(const std::string& run_dir, const std::string& out_file) 
   const std::string file = out_file.empty() ? (fs::path(run_dir) / "metrics.json").string() : out_file;
   io::write_atomically(file, doc.dump(2, ' ', false, json::error_handler_t::replace) + '\n', "metrics.json");
   return doc;
+}
+
+namespace {
+
+struct Headline {
+  const char* name;
+  const char* stage;
+  const char* meaning;
+};
+
+// What a user looks at first, by case type (docs/metrics.md has the definitions).
+const std::vector<Headline>& headlines(const json& doc) {
+  static const std::vector<Headline> spreading = {
+      {"psi", "final", "solid volume fraction of the layer (Eq. 14)"},
+      {"xi", "final", "surface roughness over d50 (Eq. 15-16)"},
+      {"coverage", "final", "fraction of the rays that hit a particle"},
+      {"top_mean", "final", "mean height of the layer's surface above the bed"},
+      {"alpha_range", "final", "coordination number, pairs within zmax (Fig. 13c)"},
+      {"pi_uncorrected", "final", "projection index of the fines, Eq. 18-20 as printed"},
+      {"gamma_f", "deposited", "vdW force over the weight of the pile (Eq. 17)"},
+      {"gamma_e", "deposited", "vdW energy over the potential energy of the pile (Eq. 21)"},
+      {"req_pairs_mean", "deposited", "Rbar_eq of the particle pairs (Eq. 24)"},
+      {"lambda", "deposited", "coarse over fine particles in the pile"}};
+  static const std::vector<Headline> repose = {
+      {"repose_angle_2h_d", "final", "angle of repose, atan(2H/D)"},
+      {"repose_angle_fit", "final", "angle of repose, fit of the heap's profile"},
+      {"heap_height", "final", "heap height H"},
+      {"heap_base_diameter", "final", "heap base diameter D"},
+      {"repose_retained_fraction", "final", "fraction left within the cylinder's radius (clumping)"}};
+  static const std::vector<Headline> escape = {
+      {"critical_radius", "final", "critical radius: midway between the largest adhering and the smallest escaping radius"},
+      {"critical_radius_analytic", "final", "critical radius of Eq. 12"},
+      {"critical_radius_relative_error", "final", "simulated over Eq. 12, less 1"},
+      {"escape_bracket_consistent", "final", "1 if no adhering radius lies above an escaping one"}};
+  static const std::vector<Headline> tapoff = {
+      {"adhered_particles", "final", "particles left on the plate"},
+      {"adhered_fraction", "final", "fraction of the particles left on the plate"},
+      {"largest_adhered_diameter", "final", "largest diameter left on the plate"}};
+  static const std::vector<Headline> scene = {
+      {"pile_particles", "final", "particles"},
+      {"mean_contact_count", "final", "contacts per particle"},
+      {"slab_solid_fraction", "final", "solid fraction of the bed away from its floor and surface"},
+      {"gamma_f", "final", "vdW force over the weight"},
+      {"gamma_e", "final", "vdW energy over the potential energy"}};
+  static const std::vector<Headline> none;
+  const std::string type = doc.value("case_type", "");
+  if (type == "spreading") return spreading;
+  if (type == "repose") return repose;
+  if (type == "scene") return scene;
+  if (type != "adhesion") return none;
+  // the escape test's stages are its rounds (measured or missing): the tap-off has none
+  for (const char* key : {"stages", "missing_stages"})
+    for (const json& s : doc.value(key, json::array()))
+      if (s.is_string() && s.get<std::string>().rfind("round_", 0) == 0) return escape;
+  return tapoff;
+}
+
+bool listed(const json& doc, const char* key, const std::string& stage) {
+  for (const json& s : doc.value(key, json::array()))
+    if (s == stage) return true;
+  return false;
+}
+
+}  // namespace
+
+std::string headline_text(const json& doc) {
+  std::string out = "  " + doc.value("case_type", std::string("?")) + " case " + doc.value("case_id", std::string("?")) +
+                    ", " + doc.value("solver", std::string("?")) + " run " + doc.value("run_status", std::string("?")) + ":\n";
+  const json metrics = doc.value("metrics", json::array());
+  char line[512];
+  for (const Headline& h : headlines(doc)) {
+    const std::string key = std::string(h.name) + "@" + h.stage;
+    const json* found = nullptr;
+    for (const json& m : metrics)
+      if (m.value("name", "") == h.name && m.value("stage", "") == h.stage) found = &m;
+    std::string value = "-", why;
+    if (!found) {
+      why = listed(doc, "missing_stages", h.stage) ? "not measured: no " + std::string(h.stage) + " snapshot"
+            : listed(doc, "stages", h.stage)       ? std::string("not measured")
+                                                   : "not measured: no " + std::string(h.stage) + " stage";
+    } else if (!(*found)["value"].is_number()) {
+      why = "undefined: " + found->value("note", std::string("no value"));
+    } else {
+      const double v = (*found)["value"].get<double>();
+      const std::string unit = found->value("unit", std::string("1"));
+      if (unit == "m") std::snprintf(line, sizeof line, "%.4g um", v * 1e6);
+      else if (unit == "1") std::snprintf(line, sizeof line, "%.4g", v);
+      else std::snprintf(line, sizeof line, "%.4g %s", v, unit.c_str());
+      value = line;
+    }
+    std::snprintf(line, sizeof line, "  %-36s %-12s ", key.c_str(), value.c_str());
+    out += line + std::string(h.meaning) + (why.empty() ? "" : " [" + why + "]") + "\n";
+  }
+  return out;
 }
 
 }  // namespace ff::measure

@@ -14,4 +14,10 @@ io::json run_metrics(const std::string& run_dir);
 // Computes and writes it atomically to `out_file` (empty: RUN_DIR/metrics.json); returns it.
 io::json write_run_metrics(const std::string& run_dir, const std::string& out_file);
 
+// The run's headline values as text, one line each, for `fineflow metrics` to print: per case
+// type the values the study compares with the paper (pipeline/quantities.py) and what explains
+// them, each as metric@stage of `doc` (a metrics.json), its value (lengths in um), or why it has
+// none (undefined: the metric's note; not measured: the stage has no snapshot).
+std::string headline_text(const io::json& doc);
+
 }  // namespace ff::measure

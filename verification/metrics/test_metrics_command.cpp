@@ -2,6 +2,8 @@
 // stages skipped, and a corrupt snapshot refused with a message naming the file and row.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -87,6 +89,23 @@ double value(const json& doc, const std::string& name, const std::string& stage)
   if (!m) throw std::runtime_error("no metric " + name + " at " + stage);
   if ((*m)["value"].is_null()) throw std::runtime_error(name + " at " + stage + " is null: " + (*m)["note"].dump());
   return (*m)["value"].get<double>();
+}
+
+// The line of `fineflow metrics`' headline text that names metric@stage ("" if none).
+std::string headline_line(const std::string& text, const std::string& key) {
+  const std::string start = "  " + key + " ";
+  for (std::size_t at = 0; at < text.size();) {
+    const std::size_t end = std::min(text.find('\n', at), text.size());
+    if (text.compare(at, start.size(), start) == 0) return text.substr(at, end - at);
+    at = end + 1;
+  }
+  return "";
+}
+// The headline's value column for a metric, as it prints it (%.4g, lengths in um).
+std::string printed(double v) {
+  char text[64];
+  std::snprintf(text, sizeof text, " %.4g ", v);
+  return text;
 }
 
 json blade_wall(const ff::cases::SpreadingCase& s, double front_x) {
@@ -212,6 +231,28 @@ TEST(MetricsCommand, SpreadingFolderNamesAndValues) {
       EXPECT_EQ(s["x_unit"], "m");
     }
   EXPECT_TRUE(histogram);
+
+  // what the command prints: the headline values of a spreading run, each by metric@stage, as
+  // metrics.json has them (lengths in um), an undefined one with its note
+  const std::string text = read_text(log);
+  for (const char* key : {"psi", "xi", "coverage", "alpha_range"})
+    EXPECT_NE(headline_line(text, std::string(key) + "@final").find(printed(value(doc, key, "final"))), std::string::npos)
+        << key << "\n" << text;
+  EXPECT_NE(headline_line(text, "top_mean@final").find(printed(value(doc, "top_mean", "final") * 1e6) + "um"),
+            std::string::npos) << text;
+  for (const char* key : {"gamma_f", "gamma_e", "lambda"})
+    EXPECT_NE(headline_line(text, std::string(key) + "@deposited").find(printed(value(doc, key, "deposited"))),
+              std::string::npos) << key << "\n" << text;
+  EXPECT_NE(headline_line(text, "pi_uncorrected@final").find("[undefined: fewer than 3 fine"), std::string::npos) << text;
+  EXPECT_NE(headline_line(text, "req_pairs_mean@deposited").find("[undefined: "), std::string::npos) << text;
+  // without the final snapshot its values are said to be missing, not left out
+  json partial = doc;
+  partial["metrics"] = json::array();
+  for (const json& m : doc["metrics"])
+    if (m["stage"] != "final") partial["metrics"].push_back(m);
+  partial["missing_stages"].push_back("final");
+  EXPECT_NE(headline_line(ff::measure::headline_text(partial), "psi@final").find("[not measured: no final snapshot]"),
+            std::string::npos) << ff::measure::headline_text(partial);
 }
 
 // blade_1 by hand: a simple cubic lattice of spheres d50/8 in radius (one layer per slice of
@@ -343,6 +384,11 @@ TEST(MetricsCommand, ReposeFolderAngle) {
   EXPECT_NEAR(value(out, "repose_angle_2h_d", "final"), 30.0, 2.0);
   EXPECT_NEAR(value(out, "heap_height", "final"), base * t, 2 * r);
   EXPECT_EQ(out["missing_stages"], json::array());
+  const std::string text = ff::measure::headline_text(out);
+  EXPECT_NE(headline_line(text, "repose_angle_2h_d@final").find(printed(value(out, "repose_angle_2h_d", "final")) + "deg"),
+            std::string::npos) << text;
+  EXPECT_NE(headline_line(text, "repose_angle_fit@final").find(printed(value(out, "repose_angle_fit", "final"))),
+            std::string::npos) << text;
 }
 
 TEST(MetricsCommand, EscapeFolderBracketAgainstEq12) {
@@ -369,6 +415,11 @@ TEST(MetricsCommand, EscapeFolderBracketAgainstEq12) {
   EXPECT_NEAR(value(out, "critical_radius_analytic", "final"), rc, 1e-15);
   EXPECT_NEAR(value(out, "critical_radius_relative_error", "final"), 10.25e-6 / rc - 1.0, 1e-12);
   EXPECT_EQ(value(out, "escape_bracket_consistent", "final"), 1.0);
+  const std::string text = ff::measure::headline_text(out);
+  EXPECT_NE(headline_line(text, "critical_radius@final").find(" 10.25 um "), std::string::npos) << text;
+  EXPECT_NE(headline_line(text, "critical_radius_relative_error@final")
+                .find(printed(value(out, "critical_radius_relative_error", "final"))), std::string::npos) << text;
+  EXPECT_EQ(headline_line(text, "adhered_fraction@final"), "") << text;  // the tap-off's
   int rounds = 0;
   for (const json& s : out["series"])
     if (s["name"] == "escape_adhered") {
@@ -397,6 +448,11 @@ TEST(MetricsCommand, TapOffFolderOfAFailedRun) {
   EXPECT_EQ(value(out, "adhered_particles", "final"), 2);
   EXPECT_DOUBLE_EQ(value(out, "adhered_fraction", "final"), 0.5);
   EXPECT_DOUBLE_EQ(value(out, "largest_adhered_diameter", "final"), 22e-6);
+  const std::string text = ff::measure::headline_text(out);
+  EXPECT_NE(text.find("adhesion case " + f.c.case_id + ", yade run failed:"), std::string::npos) << text;
+  EXPECT_NE(headline_line(text, "adhered_fraction@final").find(" 0.5 "), std::string::npos) << text;
+  EXPECT_NE(headline_line(text, "largest_adhered_diameter@final").find(" 22 um "), std::string::npos) << text;
+  EXPECT_EQ(headline_line(text, "critical_radius@final"), "") << text;  // the escape test's
   double total = 0.0;
   for (const json& s : out["series"])
     if (s["name"] == "adhered_count")
