@@ -193,6 +193,10 @@ void Team::work(int index) {
         if (spins % 128 == 0 && seconds_now() - started > kSpin) break;
       }
       if (s == seen) {
+        // A worker that starts late (a loaded host) reads as `seen` a signal that may already
+        // include the shutdown's: it would sleep through it, so it looks at stop_ first. A
+        // shutdown after this look changes the signal, which the wait sees.
+        if (stop_.load(std::memory_order_seq_cst)) return;
         sleepers_.fetch_add(1, std::memory_order_seq_cst);
         signal_.wait(seen, std::memory_order_seq_cst);
         sleepers_.fetch_sub(1, std::memory_order_seq_cst);
