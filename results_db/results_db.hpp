@@ -1,7 +1,7 @@
 #pragma once
 // The results database (docs/formats.md, "Results database"): one SQLite file that holds code
 // versions, studies, cases, runs, metrics and series. This library is its one writer; Python
-// reads it (results_db/python/fineflow_results.py).
+// reads it (fineflow_formats/results_db.py).
 #include <cstdint>
 #include <span>
 #include <stdexcept>
