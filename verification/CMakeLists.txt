@@ -144,3 +144,8 @@ foreach(check world:engine metrics:cases)
   set_tests_properties(layering.${layer}_cannot_include_${above} PROPERTIES LABELS unit RESOURCE_LOCK build_tree
     PASS_REGULAR_EXPRESSION "core/${above}/[a-z_]+\\.hpp: No such file or directory")
 endforeach()
+
+# No two C++ modules include each other through any chain, within a layer too.
+add_test(NAME layering.no_include_circle
+         COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/layers/test_include_graph.py)
+set_tests_properties(layering.no_include_circle PROPERTIES LABELS unit ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")

@@ -92,4 +92,15 @@ json parse_json_text(const std::string& text, const std::string& file);
 // written as \xNN: for messages that quote a file's bytes.
 std::string printable(const std::string& text);
 
+// ---- 3-vector: [x, y, z]
+
+json vec3_json(const Vec3& v);
+// An array of 3 numbers (the SI numbers fineflow writes); else an InputError at `path`.
+// With `scalar`, each element is read by it at `path[k]` instead: the case files' reader
+// (ObjectReader::vector) passes its own, which also takes a string with a unit.
+using ScalarReader = std::function<double(const json& value, const std::string& path)>;
+Vec3 read_vec3(const json& j, const std::string& path, const ScalarReader* scalar = nullptr);
+// An array of 3-vectors; an error names the element (`path[i]`).
+std::vector<Vec3> read_vec3_list(const json& list, const std::string& path);
+
 }  // namespace ff::io

@@ -7,38 +7,6 @@ namespace ff::io {
 
 // ---- 3-vector
 
-json vec3_json(const Vec3& v) { return {v[0], v[1], v[2]}; }
-
-Vec3 read_vec3(const json& j, const std::string& path, const ScalarReader* scalar) {
-  // "values" where a unit string may stand for a number
-  const char* shape = scalar ? "must be an array of 3 values" : "must be an array of 3 numbers";
-  if (!j.is_array() || j.size() != 3) throw InputError(path, shape);
-  Vec3 v;
-  for (int k = 0; k < 3; ++k) {
-    if (scalar) {
-      v[k] = (*scalar)(j[k], path + "[" + std::to_string(k) + "]");
-    } else {
-      if (!j[k].is_number()) throw InputError(path, shape);
-      v[k] = j[k].get<double>();
-    }
-  }
-  return v;
-}
-
-std::vector<Vec3> read_vec3_list(const json& list, const std::string& path) {
-  if (!list.is_array()) throw InputError(path, "must be an array of 3-vectors");
-  std::vector<Vec3> out;
-  out.reserve(list.size());
-  // the element's path is built only for an error: a checkpoint holds millions of these
-  for (std::size_t i = 0; i < list.size(); ++i) {
-    const json& e = list[i];
-    if (e.is_array() && e.size() == 3 && e[0].is_number() && e[1].is_number() && e[2].is_number())
-      out.emplace_back(e[0].get<double>(), e[1].get<double>(), e[2].get<double>());
-    else
-      out.push_back(read_vec3(e, path + "[" + std::to_string(i) + "]"));
-  }
-  return out;
-}
 
 // ---- material
 

@@ -1,6 +1,6 @@
 #pragma once
 // The JSON shapes several file formats share, each with its one reader and one writer: a
-// 3-vector, a material, a wall with its motion. Every format that holds one of them (case files,
+// material, a wall with its motion (the 3-vector is json_reader's). Every format that holds one of them (case files,
 // snapshots, the exported initial world, checkpoints) goes through these, so the formats cannot
 // drift apart in what they accept or write (docs/architecture.md).
 #include <functional>
@@ -13,17 +13,6 @@
 #include "core/world/walls.hpp"
 
 namespace ff::io {
-
-// ---- 3-vector: [x, y, z]
-
-json vec3_json(const Vec3& v);
-// An array of 3 numbers (the SI numbers fineflow writes); else an InputError at `path`.
-// With `scalar`, each element is read by it at `path[k]` instead: the case files' reader
-// (ObjectReader::vector) passes its own, which also takes a string with a unit.
-using ScalarReader = std::function<double(const json& value, const std::string& path)>;
-Vec3 read_vec3(const json& j, const std::string& path, const ScalarReader* scalar = nullptr);
-// An array of 3-vectors; an error names the element (`path[i]`).
-std::vector<Vec3> read_vec3_list(const json& list, const std::string& path);
 
 // ---- material: {density, modulus, restitution, stiffness_ratio, friction, rolling_friction,
 // hamaker, z0} in SI (docs/case_files.md)
