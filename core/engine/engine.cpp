@@ -268,6 +268,38 @@ std::vector<model::ContactHistory> Engine::pair_histories() const {
   return h;
 }
 
+std::vector<PairContact> Engine::touching_contacts() const {
+  if (!forces_current_)
+    throw std::logic_error("Engine::touching_contacts: no force evaluation since the engine was resumed");
+  const PassState& s = *state_;
+  const Particles& p = world_.particles;
+  // pass positions of the touching pairs, by list index (list order does not depend on the
+  // pass order's moves)
+  std::vector<int> position_of(s.pass_pairs.size(), -1);
+  for (int k = 0; k < int(s.pass_pairs.size()); ++k)
+    if (s.slots.kind[k] == PairKind::touching) position_of[s.pass_pairs[k].pair] = k;
+  std::vector<PairContact> out;
+  for (int q = 0; q < int(position_of.size()); ++q) {
+    const int k = position_of[q];
+    if (k < 0) continue;
+    const PassPair& pp = s.pass_pairs[k];
+    const int i = pp.row, j = pp.partner;
+    PairContact c;
+    c.id_a = p.id[i];
+    c.id_b = p.id[j];
+    const Vec3 d = p.x[j] + list_.shift(q) - p.x[i];
+    const double dist = d.norm();
+    c.a = world_.box.wrap(p.x[i]);
+    c.b = c.a + d;
+    c.normal = d * (1.0 / dist);  // as the pair pass forms it
+    c.force_on_b = s.partner_load[s.slots.column[k]].force;
+    c.normal_force = c.force_on_b.dot(c.normal);
+    c.overlap = s.slots.contact[k] - dist;
+    out.push_back(c);
+  }
+  return out;
+}
+
 const std::vector<model::ContactHistory>& Engine::wall_histories() const { return state_->wall_history; }
 
 void PassSlots::resize(std::size_t slots) {
@@ -506,6 +538,7 @@ void Engine::compute_forces(double history_dt, double kick) {
 }
 
 void Engine::forces(double history_dt, double kick) {
+  forces_current_ = true;
   // Compile-time composition of the laws: one instantiation per combination.
   using Fn = void (Engine::*)(double, double);
   static const Fn table[32] = {

@@ -102,6 +102,15 @@ class Engine {
   // Each wall contact's history now, by wall candidate (candidate s of neighbours().wall_index).
   const std::vector<model::ContactHistory>& wall_histories() const;
 
+  // The touching pairs at the last force evaluation, in list order, each with the force the
+  // pair pass applied (the partner load it stored; the row particle got its opposite). Read on
+  // demand from the kernel's state: the step does no work for it. Wall contacts are not listed:
+  // the gather pass adds their force to the particle's without keeping it. Throws
+  // std::logic_error when no force evaluation has been made since a resume (forces_current()).
+  std::vector<PairContact> touching_contacts() const;
+  // False between a resume from a checkpoint and its first step: the pairs' loads are not
+  // restored (the World's forces are), so touching_contacts() has nothing to report yet.
+  bool forces_current() const { return forces_current_; }
   // Index of a particle by its stable id (the engine reorders particles).
   int index_of(std::int64_t id) const;
   // Stored energies now plus the accumulated dissipation and wall work.
@@ -159,6 +168,7 @@ class Engine {
   EnergyTally tally_;
   std::int64_t steps_ = 0, rebuilds_ = 0, last_rebuild_step_ = -1;
   bool rebuild_pending_ = false;
+  bool forces_current_ = false;  // the partner loads are this state's (forces_current)
   double max_displacement_ = 0.0;
   PassSeconds pass_seconds_;
 };

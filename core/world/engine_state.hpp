@@ -52,6 +52,18 @@ struct EnergyTally {
   }
 };
 
+// A pair of particles touching at the engine's last force evaluation, with the force it applied
+// there (Engine::touching_contacts): what the contact files show (docs/formats.md).
+struct PairContact {
+  std::int64_t id_a = 0, id_b = 0;  // the particles' ids; a is the pair's row particle
+  Vec3 a = Vec3::Zero();            // a's centre, wrapped into the box as the snapshots write it
+  Vec3 b = Vec3::Zero();            // b's centre at its image nearest a (a + the pair's separation)
+  Vec3 normal = Vec3::Zero();       // unit, from a to b
+  Vec3 force_on_b = Vec3::Zero();   // normal + tangential, N; a gets its opposite
+  double normal_force = 0.0;        // force_on_b . normal, N (compression positive)
+  double overlap = 0.0;             // Ra + Rb - |b - a|, m
+};
+
 // What the next step depends on beyond the World (particles incl. forces, walls, time): the
 // contact history keyed by particle ids, the dissipation tallies and the counters. Taken right
 // after a list rebuild, it restores an engine that continues bit-identically (the rebuilt list
