@@ -167,8 +167,9 @@ int run_command(std::string case_path, std::string out_dir, int threads, std::st
                                   checkpoints.interval_seconds, checkpoints.every_steps);
     cases::RunControl control{&checkpointer, checkpoint ? &*checkpoint : nullptr};
     std::optional<io::RunFolder> folder;
-    if (checkpoint) folder.emplace(out_dir, c.common().output.vtk, checkpoint->engine.steps, checkpoint->stages);
-    else folder.emplace(out_dir, c.common().output.vtk);
+    const cases::OutputSpec& output = c.common().output;
+    if (checkpoint) folder.emplace(out_dir, output.vtk, checkpoint->engine.steps, checkpoint->stages, output.contacts);
+    else folder.emplace(out_dir, output.vtk, output.contacts);
     // refusals at a JSON path of the case (the timestep bound, overlaps) name the case file
     const cases::RunSummary summary =
         cases::in_case_file(case_path, [&] { return cases::run_case(c, *folder, *record, control); });
@@ -190,7 +191,8 @@ int run_command(std::string case_path, std::string out_dir, int threads, std::st
                 summary.simulated_time, record->data()["particle_steps_per_second"].get<double>(), summary.stages.size());
     for (const auto& stage : summary.stages) std::printf("%s ", stage.c_str());
     std::printf("\n  snapshots in %s/snapshots", out_dir.c_str());
-    if (c.common().output.vtk) std::printf(", ParaView %s/vtk/run.pvd", out_dir.c_str());
+    if (output.vtk) std::printf(", ParaView %s/vtk/run.pvd", out_dir.c_str());
+    if (output.contacts) std::printf(", contacts %s/vtk/contacts.pvd", out_dir.c_str());
     std::printf(", run record %s/run.json\n  metrics: fineflow metrics %s\n", out_dir.c_str(), out_dir.c_str());
     return 0;
   } catch (const std::exception& e) {

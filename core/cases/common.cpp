@@ -98,8 +98,12 @@ CommonSpec read_common(ObjectReader& root, const std::string& case_type) {
     ObjectReader r(object ? *object : empty, root.path_of("output"), root.canonical_slot("output"));
     c.output.interval = r.number("interval", Dimension::Time, 0.0, non_negative());
     c.output.vtk = r.boolean("vtk", true);
+    c.output.contacts = r.boolean("contacts", false);
     c.output.progress_seconds = r.number("progress_seconds", Dimension::Time, 2.0, positive());
     r.finish();
+    // Like every output key it enters the canonical form, but only when on: off is written
+    // nowhere, so the cases made before the key keep their ids.
+    if (!c.output.contacts) root.canonical_slot("output").erase("contacts");
   }
   {
     const json* object = root.object("engine", false);

@@ -31,6 +31,7 @@ struct TimestepSpec {
 struct OutputSpec {
   double interval = 0.0;  // snapshot interval, s (0 = only first and last)
   bool vtk = true;
+  bool contacts = false;  // the touching pairs' forces at each stage (vtk/<stage>_contacts.vtp)
   double progress_seconds = 2.0;  // wall-clock interval of progress lines
 };
 

@@ -179,7 +179,17 @@ void StageLog::after_step(const Engine& engine, const std::function<json()>& sta
 }
 
 void StageLog::write(const Engine& engine, const std::string& stage) {
-  folder_.write_stage(engine.world(), engine.steps(), stage);
+  if (folder_.contacts() && !engine.forces_current()) {
+    // a stage at the very step a run resumed from: the pairs' loads are not in the checkpoint
+    std::fprintf(stderr, "fineflow run: stage %s written without its contacts (no force evaluation since the resume)\n",
+                 stage.c_str());
+    folder_.write_stage(engine.world(), engine.steps(), stage);
+  } else if (folder_.contacts()) {
+    const std::vector<PairContact> contacts = engine.touching_contacts();
+    folder_.write_stage(engine.world(), engine.steps(), stage, &contacts);
+  } else {
+    folder_.write_stage(engine.world(), engine.steps(), stage);
+  }
   folder_.append_series(engine.time(), engine.steps(), engine.energy());
   stages_.push_back(stage);
   record_.data()["stages"] = stages_;

@@ -9,9 +9,11 @@
 
 namespace ff::io {
 
-RunFolder::RunFolder(std::string dir, bool vtk) : dir_(std::move(dir)), vtk_(vtk), pvd_(dir_ + "/vtk/run.pvd") {
+RunFolder::RunFolder(std::string dir, bool vtk, bool contacts)
+    : dir_(std::move(dir)), vtk_(vtk), contacts_(contacts), pvd_(dir_ + "/vtk/run.pvd"),
+      contacts_pvd_(dir_ + "/vtk/contacts.pvd") {
   std::filesystem::create_directories(dir_ + "/snapshots");
-  if (vtk_) std::filesystem::create_directories(dir_ + "/vtk");
+  if (vtk_ || contacts_) std::filesystem::create_directories(dir_ + "/vtk");
   const std::string file = dir_ + "/series.csv";
   write_fault("series", file);
   series_ = std::fopen(file.c_str(), "w");
@@ -23,8 +25,10 @@ RunFolder::RunFolder(std::string dir, bool vtk) : dir_(std::move(dir)), vtk_(vtk
   check_written(series_, file);
 }
 
-RunFolder::RunFolder(std::string dir, bool vtk, std::int64_t resume_step, const std::vector<std::string>& stages)
-    : dir_(std::move(dir)), vtk_(vtk), pvd_(dir_ + "/vtk/run.pvd") {
+RunFolder::RunFolder(std::string dir, bool vtk, std::int64_t resume_step, const std::vector<std::string>& stages,
+                     bool contacts)
+    : dir_(std::move(dir)), vtk_(vtk), contacts_(contacts), pvd_(dir_ + "/vtk/run.pvd"),
+      contacts_pvd_(dir_ + "/vtk/contacts.pvd") {
   const std::string file = dir_ + "/series.csv";
   std::vector<std::string> kept;
   {
@@ -44,11 +48,16 @@ RunFolder::RunFolder(std::string dir, bool vtk, std::int64_t resume_step, const 
   if (!series_) throw std::runtime_error("cannot write " + file);
   for (const auto& line : kept) std::fprintf(series_, "%s\n", line.c_str());
   check_written(series_, file);
-  if (vtk_)
+  if (vtk_ || contacts_)
     for (const auto& stage : stages) {
       const double time = read_snapshot(dir_ + "/snapshots/" + stage + ".csv").header.at("time").get<double>();
-      pvd_.add(time, 0, stage + ".vtp");
-      pvd_.add(time, 1, stage + "_walls.vtp");
+      if (vtk_) {
+        pvd_.add(time, 0, stage + ".vtp");
+        pvd_.add(time, 1, stage + "_walls.vtp");
+      }
+      // (a stage written without its contacts, see write_stage, stays without them)
+      if (contacts_ && std::filesystem::exists(dir_ + "/vtk/" + stage + "_contacts.vtp"))
+        contacts_pvd_.add(time, 0, stage + "_contacts.vtp");
     }
 }
 
@@ -56,7 +65,8 @@ RunFolder::~RunFolder() {
   if (series_) std::fclose(series_);
 }
 
-std::string RunFolder::write_stage(const World& world, std::int64_t step, const std::string& stage) {
+std::string RunFolder::write_stage(const World& world, std::int64_t step, const std::string& stage,
+                                   const std::vector<PairContact>* contacts) {
   Snapshot s{snapshot_header(world, stage, step, "core"), snapshot_rows(world)};
   const std::string relative = "snapshots/" + stage + ".csv";
   write_snapshot(dir_ + "/" + relative, s);
@@ -66,6 +76,11 @@ std::string RunFolder::write_stage(const World& world, std::int64_t step, const 
     pvd_.add(world.time, 0, stage + ".vtp");
     pvd_.add(world.time, 1, stage + "_walls.vtp");
     pvd_.write();
+  }
+  if (contacts_ && contacts) {
+    write_contacts_vtp(dir_ + "/vtk/" + stage + "_contacts.vtp", *contacts);
+    contacts_pvd_.add(world.time, 0, stage + "_contacts.vtp");
+    contacts_pvd_.write();
   }
   return relative;
 }

@@ -111,6 +111,48 @@ void write_walls_vtp(const std::string& file, const World& world) {
   check_written(out, file);
 }
 
+void write_contacts_vtp(const std::string& file, const std::vector<PairContact>& contacts) {
+  std::vector<Vec3> points, force, normal;
+  for (const PairContact& c : contacts) {
+    points.push_back(c.a);
+    points.push_back(c.b);
+    force.push_back(c.force_on_b);
+    normal.push_back(c.normal);
+  }
+  auto out = open(file, "vtk");
+  const auto scalars = [&](const char* name, auto value) {
+    out << "<DataArray type=\"Float64\" Name=\"" << name << "\" format=\"ascii\">\n";
+    for (const PairContact& c : contacts) out << value(c) << '\n';
+    out << "</DataArray>\n";
+  };
+  out << "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\">\n"
+      << "<PolyData>\n<Piece NumberOfPoints=\"" << points.size() << "\" NumberOfVerts=\"0\" NumberOfLines=\""
+      << contacts.size() << "\" NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n";
+  // each line's two ends carry its normal force too: a Tube filter varies its radius by a
+  // point array (the ends are the line's own, so no value is averaged with another line's)
+  out << "<PointData Scalars=\"normal_force\">\n<DataArray type=\"Float64\" Name=\"normal_force\" format=\"ascii\">\n";
+  for (const PairContact& c : contacts) out << c.normal_force << '\n' << c.normal_force << '\n';
+  out << "</DataArray>\n</PointData>\n<CellData Scalars=\"normal_force\">\n";
+  scalars("normal_force", [](const PairContact& c) { return c.normal_force; });
+  scalars("tangential_force",
+          [](const PairContact& c) { return (c.force_on_b - c.normal_force * c.normal).norm(); });
+  vector_array(out, "force", force);
+  vector_array(out, "normal", normal);
+  scalars("overlap", [](const PairContact& c) { return c.overlap; });
+  out << "<DataArray type=\"Int64\" Name=\"id_a\" format=\"ascii\">\n";
+  for (const PairContact& c : contacts) out << c.id_a << '\n';
+  out << "</DataArray>\n<DataArray type=\"Int64\" Name=\"id_b\" format=\"ascii\">\n";
+  for (const PairContact& c : contacts) out << c.id_b << '\n';
+  out << "</DataArray>\n</CellData>\n<Points>\n";
+  vector_array(out, "position", points);
+  out << "</Points>\n<Lines>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n";
+  for (std::size_t k = 0; k < contacts.size(); ++k) out << 2 * k << ' ' << 2 * k + 1 << '\n';
+  out << "</DataArray>\n<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n";
+  for (std::size_t k = 0; k < contacts.size(); ++k) out << 2 * (k + 1) << '\n';
+  out << "</DataArray>\n</Lines>\n</Piece>\n</PolyData>\n</VTKFile>\n";
+  check_written(out, file);
+}
+
 void PvdCollection::add(double time, int part, const std::string& relative_file) {
   entries_.push_back({time, part, relative_file});
 }

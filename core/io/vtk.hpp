@@ -2,6 +2,7 @@
 #include <string>
 #include <vector>
 
+#include "core/world/engine_state.hpp"
 #include "core/world/world.hpp"
 
 namespace ff::io {
@@ -11,6 +12,11 @@ namespace ff::io {
 // collection over the stages.
 void write_particles_vtp(const std::string& file, const World& world);
 void write_walls_vtp(const std::string& file, const World& world);
+// The touching pairs as lines between their centres (PolyData, two points per contact), with
+// cell arrays normal_force, tangential_force (magnitudes), force (on b), normal and overlap, and
+// the particles' ids, and normal_force again at both ends of each line (point data, for a Tube
+// filter's radius); a Tube coloured by normal_force shows the force chains.
+void write_contacts_vtp(const std::string& file, const std::vector<PairContact>& contacts);
 
 class PvdCollection {
  public:
