@@ -134,7 +134,9 @@ def test_killed_submitter_resumes_and_a_cancelled_job_is_failed_then_rerun(slurm
     assert Counter(j["status"] for j in state["jobs"])["failed"] == 1, err
     assert all(j["status"] in ("done", "reused") for j in state["jobs"] if j is not cancelled), err
     assert len(state["submissions"]) == 1, "the second invocation re-attached: it submitted nothing"
-    assert sorted(fake_runs(tmp_path).values()) == [1] * 6, "no case ran twice"
+    # the cancelled task may be cancelled before its solver logs a start: 5 or 6 cases ran, each once
+    runs = fake_runs(tmp_path)
+    assert all(n == 1 for n in runs.values()) and len(runs) in (5, 6), f"no case ran twice: {runs}"
 
     # 3. --skip-failed leaves it failed and submits nothing
     skipped = run(argv + ["--skip-failed"], env)
