@@ -117,6 +117,14 @@ def runs(db, case_type=None, code_version=None, solver=None, study=None, status=
         return _attach_parameters(con, rows) if parameters else rows
 
 
+def _match_name_stage(clauses, args, table, name, stage):
+    """The name and stage filters that metrics and series share, on table alias `table`."""
+    for column, value in (("name", name), ("stage", stage)):
+        if value is not None:
+            clauses.append(f"{table}.{column} = ?")
+            args.append(value)
+
+
 def metrics(db, name=None, stage=None, case_type=None, code_version=None, solver=None, study=None,
             status="completed", parameters=False):
     """One row per metric of each matching run: the run's fields, its case's (fine_fraction,
@@ -124,10 +132,7 @@ def metrics(db, name=None, stage=None, case_type=None, code_version=None, solver
     status=None includes runs of every status. parameters=True adds every case parameter."""
     with _Connection(db) as con:
         clauses, args = _filters(case_type, code_version, solver, study, status)
-        for column, value in (("m.name", name), ("m.stage", stage)):
-            if value is not None:
-                clauses.append(f"{column} = ?")
-                args.append(value)
+        _match_name_stage(clauses, args, "m", name, stage)
         rows = _query(con, f"SELECT {_RUN_COLUMNS}, m.name, m.stage, m.value, m.unit, m.note "
                            f"FROM metrics m JOIN runs r ON r.id = m.run_id {_RUN_JOINS}",
                       clauses, args, "m.name, m.stage, c.case_id, r.started, r.id")
@@ -140,10 +145,7 @@ def series(db, name=None, stage=None, case_type=None, code_version=None, solver=
     (None where a value is undefined), in order."""
     with _Connection(db) as con:
         clauses, args = _filters(case_type, code_version, solver, study, status)
-        for column, value in (("s.name", name), ("s.stage", stage)):
-            if value is not None:
-                clauses.append(f"{column} = ?")
-                args.append(value)
+        _match_name_stage(clauses, args, "s", name, stage)
         rows = _query(con, f"SELECT {_RUN_COLUMNS}, s.id AS series_id, s.name, s.stage, s.x_unit, "
                            f"s.unit, s.note FROM series s JOIN runs r ON r.id = s.run_id {_RUN_JOINS}",
                       clauses, args, "s.name, s.stage, c.case_id, r.started, r.id")
