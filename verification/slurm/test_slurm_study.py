@@ -151,7 +151,9 @@ def test_killed_submitter_resumes_and_a_cancelled_job_is_failed_then_rerun(slurm
     assert [s["tasks"] for s in state["submissions"]][1:] == [[f"{victim['label']}/core"]]
     assert all(j["status"] in ("done", "reused") for j in state["jobs"])
     assert by_key_of(state)[f"{victim['label']}/core"]["status"] == "done"
-    assert fake_runs(tmp_path) == Counter({f"run {c}": 2 if c == victim["label"] else 1 for c in TAPOFF})
+    # the rerun adds exactly one run of the cancelled case to what had run before
+    assert fake_runs(tmp_path) == runs + Counter({f"run {victim['label']}": 1})
+    assert set(fake_runs(tmp_path)) == {f"run {c}" for c in TAPOFF}
     t_done = time.monotonic() - t0
 
     # 5. the local executor's database for the same study is the same
