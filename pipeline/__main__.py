@@ -91,9 +91,10 @@ def plan(args, ff: Fineflow, out=sys.stderr) -> tuple[list[Job], str, str | None
 
 
 def compares_with_paper(study: str | None) -> bool:
-    """A report on the paper study (or on every run) compares with the paper and draws its
-    figures; one on another study (`crosscode-quick`: not the paper's cases) does not."""
-    return study is None or study.split("-")[0] == "paper"
+    """A report on the paper study or the main job's (its headline points), or on every run,
+    compares with the paper and draws its figures; one on another study (`crosscode-quick`: not
+    the paper's cases) does not."""
+    return study is None or study.split("-")[0] in ("paper", "main")
 
 
 def _slurm_options(args):
@@ -472,8 +473,10 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("study", help="expand a study's sweeps, run them, ingest, draw and report",
                        description="Expand a study's sweeps into case files, run them (resumable: run the same command "
                                    "again), ingest every run into the database and write the report (docs/pipeline.md).")
-    s.add_argument("study", metavar="{crosscode,paper,FILE.json}",
-                   help="the study: paper (the paper's sweeps, docs/study.md), crosscode (the same cases in the core "
+    s.add_argument("study", metavar="{crosscode,main,paper,FILE.json}",
+                   help="the study: paper (the paper's sweeps, docs/study.md), main (the main job, scripts/run-main: "
+                        "the paper study's cases at the points its headline claims are judged on), crosscode (the "
+                        "same cases in the core "
                         "and in YADE, compared by `compare`) or a sweep file of one's own (named points, each a set "
                         "of case keys over a base case: docs/pipeline.md, \"A sweep of one's own\"); required, "
                         "no default")
@@ -487,7 +490,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--db", default="fineflow.db", help="results database (default fineflow.db)")
     s.add_argument("--runs", default="runs", help="run folders, case files and the study record (default runs/)")
     s.add_argument("--report", default="report", help="report directory (default report/)")
-    sweeps_help = "; ".join(f"{study}: {', '.join(names)}, and when named {', '.join(STUDY_OPTIONAL_SWEEPS[study])}"
+    sweeps_help = "; ".join(f"{study}: {', '.join(names)}" + (f", and when named {', '.join(STUDY_OPTIONAL_SWEEPS[study])}"
+                                                               if STUDY_OPTIONAL_SWEEPS[study] else "")
                             for study, names in STUDY_SWEEPS.items())
     s.add_argument("--only", action="append", metavar="SWEEP",
                    help=f"only these sweeps ({sweeps_help}), or of a sweep file these points; repeat or "

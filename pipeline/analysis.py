@@ -345,6 +345,9 @@ class Row:
     fallback_sweep: str | None = None     # read when `sweep` has no points (lambda: force ratios, else spreading)
     select: Callable[[Run], bool] | None = None  # the study's runs of the row (repose: one powder's)
     beside: tuple = ()                    # (label, quantity, unit scale, unit, at Psi or None): ours only, not judged
+    # a headline claim: the main job (pipeline/sweeps.py, MAIN_POINTS) runs its points with seeds
+    # enough for an interval (verification/pipeline/test_main_study.py checks that it does)
+    headline: bool = False
 
 
 def study_points(runs: list, row: Row, kept: bool = False) -> list[list[Point]]:
@@ -539,26 +542,37 @@ def _adhered_row(name: str, points: list[Point]) -> Comparison:
                    text, lean=worst <= bound)
 
 
+# The repose powders whose z0 contrast is a headline claim: the baseline (the paper's text) and
+# the fines (Fig. 5's caption); pda45 costs 2.3x the fines' and runs in the paper study only
+HEADLINE_REPOSE_POWDERS = ("baseline", "fines")
+
+
 def _repose_rows() -> list[Row]:
     return [Row(f"repose {powder}, z0 0.5 vs 1.0 nm (Fig. 5)", _repose_row, repose_sweep(powder),
                 (q.REPOSE_ANGLE_2H_D, q.REPOSE_ANGLE, q.REPOSE_RETAINED),
-                select=lambda r, powder=powder: repose_powder(r) == powder)
+                select=lambda r, powder=powder: repose_powder(r) == powder,
+                headline=powder in HEADLINE_REPOSE_POWDERS)
             for powder in REPOSE_POWDERS]
 
 
 # The comparison table's rows, in order: each names its points and the rule that judges them.
 _S, _F = "spreading", "force_ratios"
 ROWS: list[Row] = [
-    Row("psi (Fig. 13a)", lambda n, p: _range_row(n, p, *paper.PSI_AXIS), _S, (q.PSI,)),
-    Row("psi optimum (Fig. 13a)", lambda n, p: _optimum_row(n, p, paper.PSI_OPTIMUM_PERCENT, True), _S, (q.PSI,)),
+    Row("psi (Fig. 13a)", lambda n, p: _range_row(n, p, *paper.PSI_AXIS), _S, (q.PSI,), headline=True),
+    Row("psi optimum (Fig. 13a)", lambda n, p: _optimum_row(n, p, paper.PSI_OPTIMUM_PERCENT, True), _S, (q.PSI,),
+        headline=True),
     Row("psi change at the optimum (Fig. 13a)",
-        lambda n, p: _relative_row(n, p, paper.PSI_OPTIMUM_PERCENT, paper.PSI_GAIN_AT_OPTIMUM), _S, (q.PSI,)),
-    Row("psi change at Psi = 3.8% (Fig. 13a)", lambda n, p: _relative_row(n, p, 3.8, paper.PSI_CHANGE_AT_3P8), _S, (q.PSI,)),
+        lambda n, p: _relative_row(n, p, paper.PSI_OPTIMUM_PERCENT, paper.PSI_GAIN_AT_OPTIMUM), _S, (q.PSI,),
+        headline=True),
+    Row("psi change at Psi = 3.8% (Fig. 13a)", lambda n, p: _relative_row(n, p, 3.8, paper.PSI_CHANGE_AT_3P8), _S,
+        (q.PSI,), headline=True),
     Row("xi (Fig. 13b)", lambda n, p: _range_row(n, p, *paper.XI_AXIS), _S, (q.XI,),
-        beside=(("coverage", q.COVERAGE, 1.0, "", None),)),
-    Row("xi optimum (Fig. 13b)", lambda n, p: _optimum_row(n, p, paper.XI_OPTIMUM_PERCENT, False), _S, (q.XI,)),
+        beside=(("coverage", q.COVERAGE, 1.0, "", None),), headline=True),
+    Row("xi optimum (Fig. 13b)", lambda n, p: _optimum_row(n, p, paper.XI_OPTIMUM_PERCENT, False), _S, (q.XI,),
+        headline=True),
     Row("xi change at the optimum (Fig. 13b)",
-        lambda n, p: _relative_row(n, p, paper.XI_OPTIMUM_PERCENT, paper.XI_CHANGE_AT_OPTIMUM), _S, (q.XI,)),
+        lambda n, p: _relative_row(n, p, paper.XI_OPTIMUM_PERCENT, paper.XI_CHANGE_AT_OPTIMUM), _S, (q.XI,),
+        headline=True),
     Row("alpha within zmax (Fig. 13c)", lambda n, p: _range_row(n, p, *paper.ALPHA_AXIS), _S, (q.ALPHA,),
         beside=(("overlap-only (not compared)", q.ALPHA_OVERLAP, 1.0, "", None),)),
     Row("PI literal (Fig. 15)", lambda n, p: _range_row(n, p, *paper.PI_AXIS, x_range=paper.PI_AXIS_PSI), _S, (q.PI,),
@@ -568,18 +582,24 @@ ROWS: list[Row] = [
     Row("PI trend beyond a uniform pattern of the same N (Fig. 15)",
         lambda n, p: _slope_row(n, p, +1, "the rise is clustering, not the number of fines", paper.PI_AXIS_PSI),
         _S, (Difference(q.PI, q.PI_UNIFORM),)),
-    Row("gamma_f (Fig. 16a)", lambda n, p: _range_row(n, p, *paper.GAMMA_F_AXIS), _F, (q.GAMMA_F,)),
+    Row("gamma_f (Fig. 16a)", lambda n, p: _range_row(n, p, *paper.GAMMA_F_AXIS), _F, (q.GAMMA_F,),
+        headline=True),
     Row("gamma_f at the transition (Fig. 16a)",
-        lambda n, p: _point_row(n, p, *paper.GAMMA_F_AT_TRANSITION, 1.0, ""), _F, (q.GAMMA_F,)),
-    Row("gamma_f trend (Fig. 16a)", lambda n, p: _slope_row(n, p, +1, "linear, rising"), _F, (q.GAMMA_F,)),
-    Row("gamma_e (Fig. 16b)", lambda n, p: _range_row(n, p, *paper.GAMMA_E_AXIS), _F, (q.GAMMA_E,)),
+        lambda n, p: _point_row(n, p, *paper.GAMMA_F_AT_TRANSITION, 1.0, ""), _F, (q.GAMMA_F,), headline=True),
+    Row("gamma_f trend (Fig. 16a)", lambda n, p: _slope_row(n, p, +1, "linear, rising"), _F, (q.GAMMA_F,),
+        headline=True),
+    Row("gamma_e (Fig. 16b)", lambda n, p: _range_row(n, p, *paper.GAMMA_E_AXIS), _F, (q.GAMMA_E,),
+        headline=True),
     Row("gamma_e at the transition (Fig. 16b)",
-        lambda n, p: _point_row(n, p, *paper.GAMMA_E_AT_TRANSITION, 1.0, ""), _F, (q.GAMMA_E,)),
-    Row("gamma_e trend (Fig. 16b)", lambda n, p: _slope_row(n, p, +1, "linear, rising"), _F, (q.GAMMA_E,)),
+        lambda n, p: _point_row(n, p, *paper.GAMMA_E_AT_TRANSITION, 1.0, ""), _F, (q.GAMMA_E,), headline=True),
+    Row("gamma_e trend (Fig. 16b)", lambda n, p: _slope_row(n, p, +1, "linear, rising"), _F, (q.GAMMA_E,),
+        headline=True),
     Row("Rbar_eq at Psi = 0 (Fig. 18b)", lambda n, p: _point_row(n, p, *paper.RBAR_EQ_LINE[0], 1e6, "um"), _S, (q.RBAR_EQ,),
-        beside=(("pairs and bed (not compared)", q.RBAR_EQ_WITH_BED, 1e6, "um", 0.0),)),
-    Row("Rbar_eq at Psi = 4% (Fig. 18b)", lambda n, p: _point_row(n, p, *paper.RBAR_EQ_LINE[1], 1e6, "um"), _S, (q.RBAR_EQ,)),
-    Row("Rbar_eq trend (Fig. 18b)", lambda n, p: _slope_row(n, p, -1, "falls linearly"), _S, (q.RBAR_EQ,)),
+        beside=(("pairs and bed (not compared)", q.RBAR_EQ_WITH_BED, 1e6, "um", 0.0),), headline=True),
+    Row("Rbar_eq at Psi = 4% (Fig. 18b)", lambda n, p: _point_row(n, p, *paper.RBAR_EQ_LINE[1], 1e6, "um"), _S,
+        (q.RBAR_EQ,), headline=True),
+    Row("Rbar_eq trend (Fig. 18b)", lambda n, p: _slope_row(n, p, -1, "falls linearly"), _S, (q.RBAR_EQ,),
+        headline=True),
     Row("lambda at the transition (Fig. 14e)", _lambda_row, _F, (q.LAMBDA,), fallback_sweep=_S),
     Row("co-moving fraction (transition)", _comoving_row, _S, (q.COMOVING,)),
     *_repose_rows(),

@@ -30,7 +30,7 @@ SCALES = ("smoke", "quick", "paper")
 # the database's readers never take one for the paper's
 NAME_WORD = "sweep"
 BUILTIN_DIR = Path(__file__).resolve().parent / "sweep_files"  # the built-in sweeps, one file each
-STUDY_NAMES = ("paper", "crosscode")  # the built-in studies, of those files (pipeline/sweeps.py, STUDIES)
+STUDY_NAMES = ("paper", "crosscode", "main")  # the built-in studies, of those files (pipeline/sweeps.py, STUDIES)
 
 
 @dataclass(frozen=True)

@@ -89,6 +89,30 @@ def paper_study(scale: str = "quick", seeds: int = 3, only: list[str] | None = N
     return _expand((*SWEEPS, *VARIANT_SWEEP_NAMES), chosen, scale, seeds)
 
 
+# The main job's study (scripts/run-main; docs/pipeline.md, "The study `main`"): the paper study's
+# cases at the points its headline claims are judged on (pipeline/analysis.py, the rows marked
+# `headline`), each at seeds 1..--seeds (3 by default), so that every headline row rests on an
+# interval, in about 3 h on 2 cores at quick scale. The same cases as the paper study's (labels,
+# case ids), fewer points: psi and xi at Psi = 0, the optimum 1.5% and 3.8%, Rbar_eq at 0 and 4%
+# (and its trend over the four); gamma_f and gamma_e at 4% and over the paper's 0-20% (three
+# points for the trend); the repose contrast (0.5 against 1.0 nm) of the baseline and of the fines;
+# the escape test (one run). The tap-off and the pda45 repose (2.3x the fines' cost) run in the
+# paper study only.
+MAIN_POINTS = {"spreading": ("psi0", "psi1p5", "psi3p8", "psi4"),
+               "force_ratios": ("psi0", "psi4", "psi20"),
+               "repose": ("z0-0p5nm", "z0-1nm"),
+               "repose_fines": ("fines-z0-0p5nm", "fines-z0-1nm"),
+               "escape": ("z0-0p7nm",)}
+MAIN_SWEEPS = tuple(MAIN_POINTS)
+
+
+def main_study(scale: str = "quick", seeds: int = 3, only: list[str] | None = None) -> list[CaseSpec]:
+    """The paper study's cases at MAIN_POINTS, seeds 1..seeds per point, in the paper study's order."""
+    chosen = _chosen_sweeps(scale, seeds, only, MAIN_SWEEPS)
+    return [c for name in SWEEPS if name in chosen
+            for c in sweep_file.cases(sweep_file.builtin(name), scale, seeds, list(MAIN_POINTS[name]))]
+
+
 # The cross-code study (outside CI, through the pipeline): the same case files run by
 # the core and by YADE (yade_cases/run_case.py), compared by `pipeline compare`. Sized so that no
 # YADE run takes more than ~15 min here (yade_cases/README.md throughputs; docs/pipeline.md).
@@ -111,9 +135,10 @@ def crosscode_study(scale: str = "quick", seeds: int = 3, only: list[str] | None
     return _expand((*CROSSCODE_SWEEPS, *CROSSCODE_BED_SWEEPS, *CROSSCODE_SMOKE_POINTS), chosen, scale, seeds)
 
 
-STUDIES = {"paper": paper_study, "crosscode": crosscode_study}
-STUDY_SWEEPS = {"paper": SWEEPS, "crosscode": CROSSCODE_SWEEPS}  # what a study runs without --only
-STUDY_OPTIONAL_SWEEPS = {"paper": VARIANT_SWEEP_NAMES, "crosscode": (*CROSSCODE_BED_SWEEPS, *CROSSCODE_SMOKE_POINTS)}  # only when named
+STUDIES = {"paper": paper_study, "crosscode": crosscode_study, "main": main_study}
+STUDY_SWEEPS = {"paper": SWEEPS, "crosscode": CROSSCODE_SWEEPS, "main": MAIN_SWEEPS}  # what a study runs without --only
+STUDY_OPTIONAL_SWEEPS = {"paper": VARIANT_SWEEP_NAMES, "crosscode": (*CROSSCODE_BED_SWEEPS, *CROSSCODE_SMOKE_POINTS),
+                         "main": ()}  # only when named
 
 
 def sweep_of_canonical(canonical: dict) -> str | None:

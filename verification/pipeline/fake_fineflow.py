@@ -172,6 +172,7 @@ def metrics(run_dir: str):
               ("req_mean", "deposited", 19.0e-6 - 1e-6 * psi_pct + 2e-7 * noise(cid, "rbar_bed"), "m"),
               ("lambda", "deposited", None if psi_pct == 0 else 50.0 / psi_pct, "1"),
               ("repose_angle_fit", "final", 30 + 10 * noise(cid, "angle") * 0.1, "deg"),
+              ("repose_angle_2h_d", "final", 32 + noise(cid, "angle_2h_d"), "deg"),
               ("repose_retained_fraction", "final", 0.5 + 0.05 * noise(cid, "retained"), "1")]
     doc = {"format": "fineflow-metrics", "version": 1, "case_id": cid, "case_type": case["case_type"],
            "solver": record["solver"], "code_version": os.environ["FAKE_CODE_VERSION"],

@@ -90,7 +90,7 @@ def test_a_current_build_and_installed_packages_are_skipped_saying_why(tree):
     assert done.returncode == 0, done.stderr
     logs = tree.parent
     assert not (logs / "cmake.log").exists() and not (logs / "apt-get.log").exists(), "neither built nor installed"
-    assert (logs / "study").read_text() == "study paper --scale quick --seeds 1 --workers 2 --threads 1 --seeds 3"
+    assert (logs / "study").read_text() == "study main --scale quick --workers 2 --threads 1 --seeds 3"
 
 
 def test_a_build_of_another_commit_is_rebuilt(tree):

@@ -119,7 +119,8 @@ def _builtin_names():
 def test_every_builtin_sweep_is_a_file_of_a_study():
     from pipeline import sweeps
     in_studies = [n for study in sweeps.STUDIES for n in (*sweeps.STUDY_SWEEPS[study], *sweeps.STUDY_OPTIONAL_SWEEPS[study])]
-    assert sorted(in_studies) == _builtin_names(), "one sweep file per sweep of the studies, none left over"
+    # the main study runs some of the paper study's sweeps (at fewer points): each file once
+    assert sorted(set(in_studies)) == _builtin_names(), "one sweep file per sweep of the studies, none left over"
     assert tuple(sweeps.STUDIES) == sweep_file.STUDY_NAMES, "a user's sweep may take no study's name"
     for name in _builtin_names():
         assert sweep_file.builtin(name)["name"] == name
