@@ -148,7 +148,7 @@ def test_both_solvers_run_every_case_and_the_report_pairs_them(fineflow, tmp_pat
               "crosscode viscel repose (quick)", "crosscode paper spreading Psi=0% (smoke)"}
     rows = [l.split(" | ") for l in metrics_table.splitlines() if l.startswith("| crosscode")]
     assert {r[0][2:] for r in rows} == points
-    assert len(rows) == 4 * 14, "every metric of the fake, per point"
+    assert len(rows) == 4 * 15, "every metric of the fake, per point"
     # the fake gives a case's core and YADE runs the same values: a pairing by case id shows a
     # zero difference everywhere (a pairing across cases would not); one seed per solver: the
     # two codes' runs are different trajectories, so nothing is judged

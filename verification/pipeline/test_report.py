@@ -118,7 +118,7 @@ def test_compare_sets_the_two_solvers_side_by_side(fineflow, tmp_path):
     psi = [l for l in lines if "| psi | final |" in l]
     others = [l for l in lines if "| psi | final |" not in l]
     assert len(psi) == 3 and all("**no**" in l for l in psi), "YADE's psi is shifted by 0.05: a disagreement"
-    assert len(others) == 3 * 13
+    assert len(others) == 3 * 14  # the fake's 15 metrics less psi
     assert all("| yes |" in l for l in others if "undefined in both solvers" not in l)
     assert sum("undefined in both solvers" in l for l in others) == 3, "lambda without fines: null in both"
     speed = [l for l in throughput.splitlines() if l.startswith("| tap-off")]
