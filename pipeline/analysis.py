@@ -344,6 +344,9 @@ class Row:
     quantities: tuple                     # (metric, stage) or a Difference, one list of points each
     fallback_sweep: str | None = None     # read when `sweep` has no points (lambda: force ratios, else spreading)
     select: Callable[[Run], bool] | None = None  # the study's runs of the row (repose: one powder's)
+    # which of the sweep's points `select` keeps, for the "not run" reason: a row of one powder
+    # of repose_fines lacks that powder's runs, not the sweep's (the other powder's may have run)
+    part: str = ""
     beside: tuple = ()                    # (label, quantity, unit scale, unit, at Psi or None): ours only, not judged
     # a headline claim: the main job (pipeline/sweeps.py, MAIN_POINTS) runs its points with seeds
     # enough for an interval (verification/pipeline/test_main_study.py checks that it does)
@@ -371,8 +374,9 @@ def judge_row(row: Row, runs: list, kept: bool = False, what: str = "") -> Compa
     points = study_points(runs, row, kept)
     if not any(p.runs for pts in points for p in pts):
         sweeps = row.sweep + (f" or {row.fallback_sweep}" if row.fallback_sweep else "")
+        of = f"the {row.part} points of the {sweeps} sweep" if row.part else f"the {sweeps} sweep"
         return _not_run(row.name, row.judge(row.name, *points).paper,
-                        f"no {what + ' ' if what else ''}run of the {sweeps} sweep")
+                        f"no {what + ' ' if what else ''}run of {of}")
     c = row.judge(row.name, *points)
     if kept:
         c.support = support(c.points, kept=True)
@@ -551,6 +555,8 @@ def _repose_rows() -> list[Row]:
     return [Row(f"repose {powder}, z0 0.5 vs 1.0 nm (Fig. 5)", _repose_row, repose_sweep(powder),
                 (q.REPOSE_ANGLE_2H_D, q.REPOSE_ANGLE, q.REPOSE_RETAINED),
                 select=lambda r, powder=powder: repose_powder(r) == powder,
+                # the baseline is the whole repose sweep; the fines and pda45 share repose_fines
+                part="" if repose_sweep(powder) == "repose" else powder,
                 headline=powder in HEADLINE_REPOSE_POWDERS)
             for powder in REPOSE_POWDERS]
 

@@ -152,6 +152,19 @@ def test_repose_row_judges_atan_2h_d_and_retention_and_reports_the_fit_beside():
     assert flipped.verdict == analysis.NOT_REPRODUCED and flipped.agree is False
 
 
+def test_a_repose_row_whose_powder_did_not_run_names_its_own_points():
+    """The fines' repose ran, pda45's did not: the pda45 row lacks the pda45 points of
+    repose_fines, not the sweep (whose fines points ran)."""
+    fines = [_repose_run(z0, s, 40.0 + s, 20.0, 0.8) for z0 in (0.5, 1.0) for s in (1, 2)]
+    rows = {r.quantity: r for r in analysis.comparison_table(fines)}
+    assert rows["repose fines, z0 0.5 vs 1.0 nm (Fig. 5)"].verdict != analysis.NOT_RUN
+    pda45 = rows["repose pda45, z0 0.5 vs 1.0 nm (Fig. 5)"]
+    assert (pda45.verdict, pda45.basis) == (analysis.NOT_RUN, "no run of the pda45 points of the repose_fines sweep")
+    assert pda45.from_yade.basis == "no kept YADE run of the pda45 points of the repose_fines sweep"
+    # the baseline is the whole repose sweep: its row names the sweep
+    assert rows["repose baseline, z0 0.5 vs 1.0 nm (Fig. 5)"].basis == "no run of the repose sweep"
+
+
 def test_paper_scale_reference_runs_fill_their_column(tmp_path):
     from pipeline import paper_scale
     refs = paper_scale.load()
@@ -306,11 +319,12 @@ def test_rows_without_paper_scale_data_say_so(tmp_path):
     from pipeline import paper_scale, report
     refs = paper_scale.load(_psi_dir(tmp_path, (0.469, 0.471)))  # spreading runs with psi only
     rows = {r.quantity: r for r in analysis.comparison_table([], refs)}
-    for name, sweep in (("repose fines, z0 0.5 vs 1.0 nm (Fig. 5)", "repose_fines"), ("escape radius vs Eq. 12", "escape"),
-                        ("largest adhering diameter (Fig. 8)", "tapoff")):
+    for name, runs_of in (("repose fines, z0 0.5 vs 1.0 nm (Fig. 5)", "the fines points of the repose_fines sweep"),
+                          ("escape radius vs Eq. 12", "the escape sweep"),
+                          ("largest adhering diameter (Fig. 8)", "the tapoff sweep")):
         at = rows[name].at_paper_scale
-        assert (at.verdict, at.basis, at.support) == (analysis.NOT_RUN, f"no kept paper-scale run of the {sweep} sweep", "")
-        assert report.paper_scale_verdict(rows[name]) == f"**not run**: no kept paper-scale run of the {sweep} sweep"
+        assert (at.verdict, at.basis, at.support) == (analysis.NOT_RUN, f"no kept paper-scale run of {runs_of}", "")
+        assert report.paper_scale_verdict(rows[name]) == f"**not run**: no kept paper-scale run of {runs_of}"
     # spreading runs that lack a metric ran, but give no value of it: inconclusive, not "not run"
     xi = rows["xi (Fig. 13b)"].at_paper_scale
     assert (xi.verdict, xi.basis) == (analysis.INCONCLUSIVE, "2 Psi values run, 0 with a value: the axis check needs 1")
