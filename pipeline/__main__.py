@@ -683,5 +683,22 @@ def main(argv=None) -> int:
     return args.func(args)
 
 
+def cli() -> int:
+    """main() as the command line runs it: a reader that goes away before the output ends
+    (`python3 -m pipeline status | head`) ends the command quietly, exit 141 (128 + SIGPIPE, what
+    a shell tool killed by SIGPIPE gives; Python ignores SIGPIPE, so the write raises instead)."""
+    try:
+        try:
+            code = main()
+        except SystemExit as e:  # argparse's --help and refusals: their output is flushed below too
+            code = e.code
+        sys.stdout.flush()  # output still buffered fails here, inside the try, not at exit
+        return code
+    except BrokenPipeError:
+        # Python flushes stdout again as it exits: onto /dev/null, so that fails no more
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(cli())

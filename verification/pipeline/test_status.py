@@ -131,3 +131,31 @@ def test_a_dead_pipelines_running_job_is_left_when_the_record_is_merged(fineflow
     jobs = {j["label"]: j for j in state(tmp_path)["jobs"]}
     assert jobs["x-killed"]["status"] == "pending" and "pid" not in jobs["x-killed"]
     assert jobs["x-killed"]["code_version"] == "fake-v1" and jobs["escape-smoke"]["status"] == "done"
+
+
+def test_a_command_piped_into_head_exits_quietly(tmp_path):
+    """`pipeline status | head`: the reader goes away before the output ends; the command stops
+    without a traceback and exits 141 (128 + SIGPIPE, as a shell tool killed by it)."""
+    studies = tmp_path / "runs" / "studies"
+    studies.mkdir(parents=True)
+    # more than a pipe's buffer (64 KiB), so the writes fail while it prints, not only at exit
+    jobs = [{"label": f"job-{i}", "solver": "core", "case_id": "abc", "status": "pending", "particle_steps": 1e6}
+            for i in range(2000)]
+    (studies / "paper-smoke.json").write_text(json.dumps({"study": "paper-smoke", "code_version": "v", "jobs": jobs}))
+    proc = subprocess.Popen(["/usr/bin/python3", "-m", "pipeline", "status", "--runs", str(tmp_path / "runs")],
+                            cwd=REPO, env=dict(os.environ, PYTHONPATH=str(REPO)),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert proc.stdout.readline().startswith("study paper-smoke")
+    proc.stdout.close()  # as head does after its lines
+    err = proc.stderr.read()
+    assert proc.wait(timeout=60) == 141, err
+    assert err == "", "nothing on stderr: no BrokenPipeError traceback"
+    # a reader gone before anything is written: what is still buffered fails as it exits
+    for args in (["status", "--runs", str(tmp_path / "runs")], ["study", "--help"]):
+        read_end, write_end = os.pipe()
+        os.close(read_end)
+        done = subprocess.run(["/usr/bin/python3", "-m", "pipeline", *args], cwd=REPO,
+                              env=dict(os.environ, PYTHONPATH=str(REPO)), stdout=write_end, stderr=subprocess.PIPE,
+                              text=True, timeout=60)
+        os.close(write_end)
+        assert (done.returncode, done.stderr) == (141, ""), f"{args}: exit {done.returncode}\n{done.stderr}"
