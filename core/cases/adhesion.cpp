@@ -171,6 +171,7 @@ RunSummary run_tapoff(const AdhesionCase& c, io::RunFolder& folder, io::RunRecor
     record.data()["dt"] = engine.dt();
     record.data()["dt_critical"] = engine.bound().dt_critical;
     record.data()["particles"] = n;
+    record.data()["threads"] = engine.threads_wanted();
     record.write();
   }
   if (state["phase"] == "layer") {

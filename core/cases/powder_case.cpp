@@ -193,6 +193,7 @@ void StageLog::write(const Engine& engine, const std::string& stage) {
   folder_.append_series(engine.time(), engine.steps(), engine.energy());
   stages_.push_back(stage);
   record_.data()["stages"] = stages_;
+  record_.data()["threads"] = engine.threads_wanted();
   record_.write();
 }
 

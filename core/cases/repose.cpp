@@ -72,6 +72,7 @@ RunSummary run(const ReposeCase& c, io::RunFolder& folder, io::RunRecord& record
     record.data()["dt"] = engine.dt();
     record.data()["dt_critical"] = engine.bound().dt_critical;
     record.data()["particles"] = n;
+    record.data()["threads"] = engine.threads_wanted();
     record.write();
     std::fprintf(stderr, "repose: %zu particles, cylinder radius %.4g m, dt = %.3g s\n", n, c.cylinder_radius,
                  engine.dt());

@@ -51,6 +51,7 @@ RunSummary run(const SceneCase& scene, io::RunFolder& folder, io::RunRecord& rec
   record.data()["dt"] = dt;
   record.data()["dt_critical"] = engine.bound().dt_critical;
   record.data()["particles"] = engine.world().particles.size();
+  record.data()["threads"] = engine.threads_wanted();
   record.data()["total_steps"] = total;
   record.write();
 

@@ -87,6 +87,7 @@ RunSummary run(const SpreadingCase& c, io::RunFolder& folder, io::RunRecord& rec
     record.data()["dt"] = engine.dt();
     record.data()["dt_critical"] = engine.bound().dt_critical;
     record.data()["particles"] = n;
+    record.data()["threads"] = engine.threads_wanted();
     std::int64_t fines = 0;
     for (int sp : engine.world().particles.species) fines += sp == 1;
     record.data()["fine_particles"] = fines;

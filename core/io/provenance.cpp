@@ -30,12 +30,16 @@ json provenance() {
           {"build_type", FINEFLOW_BUILD_TYPE},
           {"compiler", FINEFLOW_COMPILER},
           {"host", host},
-          {"threads", threads_set() > 0 ? threads_set() : threads_available()}};
+          {"threads_requested", threads_set()}};
 }
 
 RunRecord::RunRecord(std::string run_dir, json initial, bool write_now)
     : file_(std::move(run_dir) + "/run.json"), data_(std::move(initial)), segment_start_(utc_now()) {
   data_.update(provenance());
+  // `threads` is the count the engine uses: the one requested, else the runner writes the
+  // engine's pick once it has made its engine (a resumed run's earlier count is not this one's)
+  data_.erase("threads");
+  if (threads_set() > 0) data_["threads"] = threads_set();
   data_["solver"] = "core";
   data_["solver_version"] = FINEFLOW_GIT_DESCRIBE;
   if (!data_.contains("start")) data_["start"] = segment_start_;  // a resumed run keeps its own

@@ -9,7 +9,9 @@
 namespace ff::io {
 
 // Code version (git describe with dirty flag, captured at build time), build type, compiler,
-// host and threads: attached to every run.
+// host and the thread count requested (threads_requested: `--threads`, 0 for the engine's pick):
+// attached to every run. run.json's `threads`, the count the engine uses, is written by
+// RunRecord (when requested) or by the case runner (its engine's pick).
 json provenance();
 std::string code_version();
 std::string utc_now();  // ISO 8601

@@ -89,6 +89,7 @@ def run(case_file: str, out: str, threads: str):
     record = {"solver": os.environ.get("FAKE_SOLVER", "core"), "solver_version": "fake-1",
               "code_version": os.environ["FAKE_CODE_VERSION"], "commit": "0" * 40, "dirty": False,
               "build_type": "Release", "compiler": "fake", "host": socket.gethostname(), "threads": int(threads),
+              "threads_requested": int(threads),
               "case_file": case_file, "case_id": info["case_id"], "case_type": info["canonical"]["case_type"],
               "seed": info["canonical"].get("seed", 1), "start": now(), "status": "running", "error": None,
               "fake_shift": float(os.environ.get("FAKE_SHIFT", "0"))}

@@ -142,6 +142,25 @@ TEST(RunFolder, MetricsMeasureOnlyTheStagesRunJsonLists) {
   for (const json& m : metrics["metrics"]) EXPECT_NE(m["stage"], "t0007");
 }
 
+// run.json's threads is what the engine used, threads_requested what --threads said (0: none):
+// a one-particle scene runs on one thread by the engine's pick, on two when two are requested.
+TEST(RunRecord, ThreadsIsWhatTheEngineUsedBesideWhatWasRequested) {
+  const fs::path dir = scratch("threads");
+  const fs::path c = write_case(dir, "case.json", kScene);
+  Result r = run(dir, "run " + c.string() + " --out " + (dir / "default").string());
+  ASSERT_EQ(r.status, 0) << r.err;
+  json rec = record_of(dir / "default");
+  EXPECT_EQ(rec["threads_requested"], 0);
+  EXPECT_EQ(rec["threads"], 1);
+  EXPECT_EQ(rec["segments"][0]["threads"], 1);
+  r = run(dir, "run " + c.string() + " --out " + (dir / "two").string() + " --threads 2");
+  ASSERT_EQ(r.status, 0) << r.err;
+  rec = record_of(dir / "two");
+  EXPECT_EQ(rec["threads_requested"], 2);
+  EXPECT_EQ(rec["threads"], 2);
+  EXPECT_EQ(rec["segments"][0]["threads"], 2);
+}
+
 TEST(RunFolder, CompletionLineNamesParaViewFilesOnlyWhenWritten) {
   const fs::path dir = scratch("completion");
   json no_vtk = json::parse(kScene);
