@@ -54,7 +54,7 @@ TEST(Cli, RunWritesACompleteRunFolder) {
   ASSERT_EQ(run("run " + (dir / "case.json").string() + " --out " + (dir / "out").string()), 0);
   const json record = json::parse(std::ifstream(dir / "out" / "run.json"));
   EXPECT_EQ(record["status"], "completed");
-  for (const char* key : {"code_version", "dirty", "build_type", "compiler", "host", "threads", "case_id",
+  for (const char* key : {"code_version", "dirty", "build_type", "compiler", "host", "threads", "threads_requested", "case_id",
                           "seed", "steps", "particle_steps_per_second", "wall_seconds"})
     EXPECT_TRUE(record.contains(key)) << key;
   EXPECT_TRUE(fs::exists(dir / "out" / "snapshots" / "final.csv"));
