@@ -20,6 +20,10 @@ namespace ff {
 
 inline constexpr int kBlock = 128;       // rows per block
 inline constexpr int kMeasureEvery = 8;  // every kMeasureEvery-th force pass times its blocks
+// A block pass over this many rows or fewer runs on the caller alone: its blocks take a few
+// microseconds, less than publishing the job and waiting for a worker (docs/architecture.md,
+// "Blocks and threads").
+inline constexpr int kSoloRows = 4 * kBlock;
 
 inline int block_count(int rows) { return (rows + kBlock - 1) / kBlock; }
 

@@ -514,7 +514,7 @@ void Engine::compute_forces(double history_dt, double kick) {
   PassState& state = *state_;
   const int blocks = block_count(int(world_.particles.size()));
   if constexpr (kE) state.block_tally.assign(2 * blocks, EnergyTally{});
-  const int threads = blocks > 1 ? threads_wanted() : 1;
+  const int threads = int(world_.particles.size()) > kSoloRows ? threads_wanted() : 1;
   if (int(state.scratch.size()) < threads) prepare_threads();
   const bool timed = options_.time_passes;
   const double started = timed ? seconds_now() : 0.0;
@@ -579,7 +579,7 @@ void Engine::step() {
   double max_d2 = 0.0;
   const int blocks = block_count(n);
   BlockSchedule& schedule = state_->schedule;
-  const int threads = n > 4 * kBlock ? threads_wanted() : 1;
+  const int threads = n > kSoloRows ? threads_wanted() : 1;
   schedule.start_drift(blocks, threads);
   std::vector<double>& block_d2 = state_->block_d2;
   block_d2.assign(blocks, 0.0);
