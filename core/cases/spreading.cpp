@@ -240,7 +240,7 @@ SpreadingCase SpreadingCase::read(ObjectReader& root) {
     r.finish();
   }
   // travel that lays the whole pile as a layer of mean solid fraction 0.25 over the gap height
-  // (measured: a quick-scale pile at Psi = 0 is used up after 2.3x the travel at 0.5)
+  // (not 0.5: a pile lays a far sparser layer, so the stages would end long before it is laid)
   const double expected_travel = pile_volume / (0.25 * s.blade_gap * s.width);
   {
     SubObject o(root, "spreading");

@@ -320,8 +320,8 @@ void Engine::rebuild_with(const HistoryMap& pair_history, const HistoryMap& wall
     const CellGrid grid(p, world_.box, max_pair_cutoff(p, laws_, options_.skin));
     // Slabs half a cell thick across the axis whose cuts meet the fewest pairs (the longest, a
     // periodic one counting half: its cut is met twice), each slab in Morton order of the
-    // cells. The threads' runs then meet at about a plane: on the spreading pile it cuts 57%
-    // fewer pairs than the boundary of a run of the Morton curve (docs/perf-log.md).
+    // cells. The threads' runs then meet at about a plane, which far fewer pairs cross than the
+    // boundary of a run of the Morton curve (docs/perf-log.md).
     const int slab_axis = thread_cut_axis(grid);
     std::vector<std::pair<int, std::uint64_t>> code(p.size());
     for (std::size_t i = 0; i < p.size(); ++i) {
