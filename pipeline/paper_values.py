@@ -44,5 +44,5 @@ REPOSE_STATEMENT = "z0 = 0.5 nm: the heap clumps and fails to flow; z0 = 1.0 nm:
 # How close a point value must be to count as agreeing. The paper's numbers are single
 # realisations read from figures, so the tolerance is wide; it is stated, not fitted.
 POINT_TOLERANCE = 0.15               # relative
-ESCAPE_TOLERANCE = 0.02             # simulated escape radius vs Eq. 12 (docs/study.md, Case 3a)
+ESCAPE_TOLERANCE = 0.02             # simulated escape radius vs Eq. 12 (docs/study.md, Case 3, (a))
 OPTIMUM_TOLERANCE_PERCENT = 0.5      # the optimum's Psi within +-0.5 percentage points (one sweep step)

@@ -236,7 +236,7 @@ AdhesionCase AdhesionCase::read(ObjectReader& root) {
   c.common = read_common(root, kType);
   c.scale = read_scale(root);
   c.mode = root.text("mode", "escape", {"escape", "tapoff"});
-  // the escape test runs without gravity (docs/study.md Case 3a); W_g uses escape.reference_gravity
+  // the escape test runs without gravity (docs/study.md Case 3, (a)); W_g uses escape.reference_gravity
   c.powder = read_powder(root, c.escape() ? "fines" : "pda", false, c.escape() ? Vec3::Zero() : Vec3(0.0, 0.0, -9.81));
   // a sparse layer of particles down to 5 um: a threshold at their scale (1 mm/s at 5 um ~ 2e-19 J)
   c.deposition = read_deposition(root, 1e-18);

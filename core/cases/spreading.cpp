@@ -149,7 +149,7 @@ RunSummary run(const SpreadingCase& c, io::RunFolder& folder, io::RunRecord& rec
 }
 
 namespace {
-// A smaller scale shrinks the domain, never the experiment (docs/case_files.md, "Scales"): the
+// A smaller scale shrinks the domain, never the experiment (docs/case_files.md, "Scales and costs"): the
 // pile keeps the paper's height over the gap, and the gap, blade speed and bed thickness stay the
 // paper's. `quick` halves the pile's length along x and its periodic width at the paper's height
 // (a half-length, half-width slice of the paper's pile: at a quarter width, 2.3 largest diameters,

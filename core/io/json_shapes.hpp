@@ -2,7 +2,7 @@
 // The JSON shapes several file formats share, each with its one reader and one writer: a
 // material, a wall with its motion (the 3-vector is json_reader's). Every format that holds one of them (case files,
 // snapshots, the exported initial world, checkpoints) goes through these, so the formats cannot
-// drift apart in what they accept or write (docs/architecture.md).
+// drift apart in what they accept or write (docs/architecture.md, "Layers").
 #include <functional>
 #include <map>
 #include <string>

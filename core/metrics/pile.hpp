@@ -6,7 +6,7 @@
 namespace ff::metrics {
 
 // lambda = N_coarse / N_fine of the pile (Figure 14e; species 0 coarse, 1 fine), and the
-// co-moving fraction: pile particles with vx > threshold * V (docs/study.md flowability transition).
+// co-moving fraction: pile particles with vx > threshold * V (docs/study.md, "Metrics": the flowability transition).
 struct PileComposition {
   int particles = 0, coarse = 0, fine = 0, comoving = 0;
   double lambda = 0.0;             // NaN without fines

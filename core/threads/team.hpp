@@ -23,7 +23,7 @@ void set_threads(int n);
 int threads_set();
 // The cores this process may use, or OMP_NUM_THREADS where it is set (as batch systems do).
 int threads_available();
-// The engine's own pick for a world of `particles` particles (docs/architecture.md, "Threads"):
+// The engine's own pick for a world of `particles` particles (docs/architecture.md, "Blocks and threads"):
 // one thread below kParticlesPerThread particles per thread.
 inline constexpr int kParticlesPerThread = 2048;
 int threads_for_particles(int particles);

@@ -34,7 +34,7 @@ def test_escape_critical_radius_matches_eq12(tmp_path):
     lo, hi = record["escape"]["bracket"]
     analytic = record["escape"]["critical_radius_eq12"]
     assert analytic == __import__("pytest").approx(10.037e-6, rel=1e-3)
-    # the bracket is narrow and within 2% of Eq. 12 (docs/study.md, Case 3a)
+    # the bracket is narrow and within 2% of Eq. 12 (docs/study.md, Case 3, (a))
     assert hi - lo < 0.01 * analytic
     assert abs(0.5 * (lo + hi) - analytic) < 0.02 * analytic
     for k, round_ in enumerate(record["escape"]["rounds"]):
@@ -60,6 +60,6 @@ def test_tapoff_break_near_20_um(tmp_path):
     free = [2 * r["radius"] for r in rows if r["z"] - r["radius"] - plate > r["radius"] / 4]
     assert adhered and free
     # at V_tap = 7 mm/s the kinetic energy of a ~20 um particle equals its well depth
-    # (docs/study.md, Case 3b): a sharp break, small ones stay, large ones leave
+    # (docs/study.md, Case 3, (b)): a sharp break, small ones stay, large ones leave
     assert 15e-6 < max(adhered) < 25e-6
     assert max(adhered) < min(free) * 1.05

@@ -1,4 +1,4 @@
-# Cross-code tests, profile `paper` with vdW: the escape test (docs/study.md, Case 3a) and a small
+# Cross-code tests, profile `paper` with vdW: the escape test (docs/study.md, Case 3, (a)) and a small
 # cohesive cluster settling on the floor. In YADE the vdW force is a Python engine (pairs and
 # the bed, across the periodic boundary), so these cases are kept small.
 import math
@@ -69,7 +69,7 @@ def test_escape_critical_radius(tmp_path):
     yade = bisect(run_yade, tmp_path, "yade", lo, hi, 5)
     print("critical radius: core %.4f um, yade %.4f um (%+.2f%%), Eq. 12 %.4f um (core %+.2f%%)"
           % (core * 1e6, yade * 1e6, 100 * (yade / core - 1), rc * 1e6, 100 * (core / rc - 1)))
-    assert abs(yade / core - 1) <= 0.02  # critical radius within 2% (docs/study.md, Case 3a)
+    assert abs(yade / core - 1) <= 0.02  # critical radius within 2% (docs/study.md, Case 3, (a))
     assert abs(core / rc - 1) <= 0.02    # and on Eq. 12 (the core's own test, finer dt: 2%)
 
 
