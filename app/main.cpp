@@ -258,7 +258,7 @@ int metrics_command(const std::string& run_dir, const std::string& out_file) {
                 doc["series"].size(), doc["stages"].size(),
                 (out_file.empty() ? run_dir + "/metrics.json" : out_file).c_str());
     if (!doc["missing_stages"].empty()) std::printf("  stages without a snapshot: %s\n", doc["missing_stages"].dump().c_str());
-    std::fputs(measure::headline_text(doc).c_str(), stdout);
+    std::fputs(measure::headline_text(measure::folder_case(run_dir), doc).c_str(), stdout);
     return 0;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "fineflow metrics: error: %s\n", e.what());

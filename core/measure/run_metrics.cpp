@@ -390,10 +390,14 @@ void scene_stage(Document& doc, const cases::SceneCase& c, const Stage& s, const
 
 }  // namespace
 
+cases::CaseFile folder_case(const std::string& run_dir) {
+  return cases::parse_case(io::load_json_file((fs::path(run_dir) / "case.json").string()));
+}
+
 json run_metrics(const std::string& run_dir) {
   const fs::path dir(run_dir);
   if (!fs::is_directory(dir)) throw io::InputError(run_dir, "is not a run folder");
-  const cases::CaseFile c = cases::parse_case(io::load_json_file((dir / "case.json").string()));
+  const cases::CaseFile c = folder_case(run_dir);
   const json record = io::load_json_file((dir / "run.json").string());
   if (!record.contains("solver") || !record["solver"].is_string())
     throw io::InputError((dir / "run.json").string() + ": $.solver", "must be a string (\"core\" or \"yade\")");
@@ -465,9 +469,9 @@ struct Headline {
   const char* meaning;
 };
 
-// What a user looks at first, by case type (docs/metrics.md has the definitions).
-const std::vector<Headline>& headlines(const json& doc) {
-  static const std::vector<Headline> spreading = {
+// What a user looks at first, one table per case type (docs/metrics.md has the definitions).
+const std::vector<Headline>& headlines(const cases::SpreadingCase&) {
+  static const std::vector<Headline> table = {
       {"psi", "final", "solid volume fraction of the layer (Eq. 14)"},
       {"xi", "final", "surface roughness over d50 (Eq. 15-16)"},
       {"coverage", "final", "fraction of the rays that hit a particle"},
@@ -478,12 +482,20 @@ const std::vector<Headline>& headlines(const json& doc) {
       {"gamma_e", "deposited", "vdW energy over the potential energy of the pile (Eq. 21)"},
       {"req_pairs_mean", "deposited", "Rbar_eq of the particle pairs (Eq. 24)"},
       {"lambda", "deposited", "coarse over fine particles in the pile"}};
-  static const std::vector<Headline> repose = {
+  return table;
+}
+
+const std::vector<Headline>& headlines(const cases::ReposeCase&) {
+  static const std::vector<Headline> table = {
       {"repose_angle_2h_d", "final", "angle of repose, atan(2H/D)"},
       {"repose_angle_fit", "final", "angle of repose, fit of the heap's profile"},
       {"heap_height", "final", "heap height H"},
       {"heap_base_diameter", "final", "heap base diameter D"},
       {"repose_retained_fraction", "final", "fraction left within the cylinder's radius (clumping)"}};
+  return table;
+}
+
+const std::vector<Headline>& headlines(const cases::AdhesionCase& c) {
   static const std::vector<Headline> escape = {
       {"critical_radius", "final", "critical radius: midway between the largest adhering and the smallest escaping radius"},
       {"critical_radius_analytic", "final", "critical radius of Eq. 12"},
@@ -493,23 +505,17 @@ const std::vector<Headline>& headlines(const json& doc) {
       {"adhered_particles", "final", "particles left on the plate"},
       {"adhered_fraction", "final", "fraction of the particles left on the plate"},
       {"largest_adhered_diameter", "final", "largest diameter left on the plate"}};
-  static const std::vector<Headline> scene = {
+  return c.escape() ? escape : tapoff;
+}
+
+const std::vector<Headline>& headlines(const cases::SceneCase&) {
+  static const std::vector<Headline> table = {
       {"pile_particles", "final", "particles"},
       {"mean_contact_count", "final", "contacts per particle"},
       {"slab_solid_fraction", "final", "solid fraction of the bed away from its floor and surface"},
       {"gamma_f", "final", "vdW force over the weight"},
       {"gamma_e", "final", "vdW energy over the potential energy"}};
-  static const std::vector<Headline> none;
-  const std::string type = doc.value("case_type", "");
-  if (type == "spreading") return spreading;
-  if (type == "repose") return repose;
-  if (type == "scene") return scene;
-  if (type != "adhesion") return none;
-  // the escape test's stages are its rounds (measured or missing): the tap-off has none
-  for (const char* key : {"stages", "missing_stages"})
-    for (const json& s : doc.value(key, json::array()))
-      if (s.is_string() && s.get<std::string>().rfind("round_", 0) == 0) return escape;
-  return tapoff;
+  return table;
 }
 
 bool listed(const json& doc, const char* key, const std::string& stage) {
@@ -520,12 +526,13 @@ bool listed(const json& doc, const char* key, const std::string& stage) {
 
 }  // namespace
 
-std::string headline_text(const json& doc) {
+std::string headline_text(const cases::CaseFile& c, const json& doc) {
   std::string out = "  " + doc.value("case_type", std::string("?")) + " case " + doc.value("case_id", std::string("?")) +
                     ", " + doc.value("solver", std::string("?")) + " run " + doc.value("run_status", std::string("?")) + ":\n";
   const json metrics = doc.value("metrics", json::array());
   char line[512];
-  for (const Headline& h : headlines(doc)) {
+  const auto& table = std::visit([](const auto& t) -> const std::vector<Headline>& { return headlines(t); }, c.spec);
+  for (const Headline& h : table) {
     const std::string key = std::string(h.name) + "@" + h.stage;
     const json* found = nullptr;
     for (const json& m : metrics)

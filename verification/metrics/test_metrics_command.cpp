@@ -251,8 +251,8 @@ TEST(MetricsCommand, SpreadingFolderNamesAndValues) {
   for (const json& m : doc["metrics"])
     if (m["stage"] != "final") partial["metrics"].push_back(m);
   partial["missing_stages"].push_back("final");
-  EXPECT_NE(headline_line(ff::measure::headline_text(partial), "psi@final").find("[not measured: no final snapshot]"),
-            std::string::npos) << ff::measure::headline_text(partial);
+  EXPECT_NE(headline_line(ff::measure::headline_text(f.c, partial), "psi@final").find("[not measured: no final snapshot]"),
+            std::string::npos) << ff::measure::headline_text(f.c, partial);
 }
 
 // blade_1 by hand: a simple cubic lattice of spheres d50/8 in radius (one layer per slice of
@@ -384,7 +384,7 @@ TEST(MetricsCommand, ReposeFolderAngle) {
   EXPECT_NEAR(value(out, "repose_angle_2h_d", "final"), 30.0, 2.0);
   EXPECT_NEAR(value(out, "heap_height", "final"), base * t, 2 * r);
   EXPECT_EQ(out["missing_stages"], json::array());
-  const std::string text = ff::measure::headline_text(out);
+  const std::string text = ff::measure::headline_text(f.c, out);
   EXPECT_NE(headline_line(text, "repose_angle_2h_d@final").find(printed(value(out, "repose_angle_2h_d", "final")) + "deg"),
             std::string::npos) << text;
   EXPECT_NE(headline_line(text, "repose_angle_fit@final").find(printed(value(out, "repose_angle_fit", "final"))),
@@ -415,7 +415,7 @@ TEST(MetricsCommand, EscapeFolderBracketAgainstEq12) {
   EXPECT_NEAR(value(out, "critical_radius_analytic", "final"), rc, 1e-15);
   EXPECT_NEAR(value(out, "critical_radius_relative_error", "final"), 10.25e-6 / rc - 1.0, 1e-12);
   EXPECT_EQ(value(out, "escape_bracket_consistent", "final"), 1.0);
-  const std::string text = ff::measure::headline_text(out);
+  const std::string text = ff::measure::headline_text(f.c, out);
   EXPECT_NE(headline_line(text, "critical_radius@final").find(" 10.25 um "), std::string::npos) << text;
   EXPECT_NE(headline_line(text, "critical_radius_relative_error@final")
                 .find(printed(value(out, "critical_radius_relative_error", "final"))), std::string::npos) << text;
@@ -448,7 +448,7 @@ TEST(MetricsCommand, TapOffFolderOfAFailedRun) {
   EXPECT_EQ(value(out, "adhered_particles", "final"), 2);
   EXPECT_DOUBLE_EQ(value(out, "adhered_fraction", "final"), 0.5);
   EXPECT_DOUBLE_EQ(value(out, "largest_adhered_diameter", "final"), 22e-6);
-  const std::string text = ff::measure::headline_text(out);
+  const std::string text = ff::measure::headline_text(f.c, out);
   EXPECT_NE(text.find("adhesion case " + f.c.case_id + ", yade run failed:"), std::string::npos) << text;
   EXPECT_NE(headline_line(text, "adhered_fraction@final").find(" 0.5 "), std::string::npos) << text;
   EXPECT_NE(headline_line(text, "largest_adhered_diameter@final").find(" 22 um "), std::string::npos) << text;
