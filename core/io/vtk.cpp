@@ -5,6 +5,7 @@
 #include <fstream>
 #include <numbers>
 #include <stdexcept>
+#include <string>
 
 #include "core/io/file_write.hpp"
 #include "core/io/snapshot.hpp"
@@ -27,6 +28,15 @@ void vector_array(std::ofstream& out, const char* name, const std::vector<Vec3>&
   out << "</DataArray>\n";
 }
 
+// A one-component array of `count` lines, line k holding value(k) as the stream prints it;
+// `type` is its VTK name (Float64, Int64, Int32).
+template <class F>
+void scalar_array(std::ofstream& out, const char* type, const char* name, std::size_t count, const F& value) {
+  out << "<DataArray type=\"" << type << "\" Name=\"" << name << "\" format=\"ascii\">\n";
+  for (std::size_t k = 0; k < count; ++k) out << value(k) << '\n';
+  out << "</DataArray>\n";
+}
+
 }  // namespace
 
 void write_particles_vtp(const std::string& file, const World& world) {
@@ -41,13 +51,10 @@ void write_particles_vtp(const std::string& file, const World& world) {
   out << "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\">\n"
       << "<PolyData>\n<Piece NumberOfPoints=\"" << rows.size()
       << "\" NumberOfVerts=\"0\" NumberOfLines=\"0\" NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n"
-      << "<PointData Scalars=\"radius\">\n<DataArray type=\"Float64\" Name=\"radius\" format=\"ascii\">\n";
-  for (const auto& r : rows) out << r.radius << '\n';
-  out << "</DataArray>\n<DataArray type=\"Int64\" Name=\"id\" format=\"ascii\">\n";
-  for (const auto& r : rows) out << r.id << '\n';
-  out << "</DataArray>\n<DataArray type=\"Int32\" Name=\"species\" format=\"ascii\">\n";
-  for (const auto& r : rows) out << r.species << '\n';
-  out << "</DataArray>\n";
+      << "<PointData Scalars=\"radius\">\n";
+  scalar_array(out, "Float64", "radius", rows.size(), [&](std::size_t k) { return rows[k].radius; });
+  scalar_array(out, "Int64", "id", rows.size(), [&](std::size_t k) { return rows[k].id; });
+  scalar_array(out, "Int32", "species", rows.size(), [&](std::size_t k) { return rows[k].species; });
   vector_array(out, "velocity", v);
   vector_array(out, "angular_velocity", w);
   out << "</PointData>\n<Points>\n";
@@ -99,15 +106,16 @@ void write_walls_vtp(const std::string& file, const World& world) {
   out << "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\">\n"
       << "<PolyData>\n<Piece NumberOfPoints=\"" << points.size() << "\" NumberOfPolys=\"" << polys.size() << "\">\n<Points>\n";
   vector_array(out, "position", points);
-  out << "</Points>\n<Polys>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n";
-  for (const auto& p : polys) {
-    for (int i : p) out << i << ' ';
-    out << '\n';
-  }
-  out << "</DataArray>\n<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n";
-  std::size_t offset = 0;
-  for (const auto& p : polys) out << (offset += p.size()) << '\n';
-  out << "</DataArray>\n</Polys>\n</Piece>\n</PolyData>\n</VTKFile>\n";
+  out << "</Points>\n<Polys>\n";
+  scalar_array(out, "Int64", "connectivity", polys.size(), [&](std::size_t k) {
+    std::string line;
+    for (int i : polys[k]) line += std::to_string(i) + ' ';
+    return line;
+  });
+  std::vector<std::size_t> offsets;
+  for (const auto& p : polys) offsets.push_back((offsets.empty() ? 0 : offsets.back()) + p.size());
+  scalar_array(out, "Int64", "offsets", offsets.size(), [&](std::size_t k) { return offsets[k]; });
+  out << "</Polys>\n</Piece>\n</PolyData>\n</VTKFile>\n";
   check_written(out, file);
 }
 
@@ -120,36 +128,32 @@ void write_contacts_vtp(const std::string& file, const std::vector<PairContact>&
     normal.push_back(c.normal);
   }
   auto out = open(file, "vtk");
-  const auto scalars = [&](const char* name, auto value) {
-    out << "<DataArray type=\"Float64\" Name=\"" << name << "\" format=\"ascii\">\n";
-    for (const PairContact& c : contacts) out << value(c) << '\n';
-    out << "</DataArray>\n";
+  const auto scalars = [&](const char* type, const char* name, auto value) {
+    scalar_array(out, type, name, contacts.size(), [&](std::size_t k) { return value(contacts[k]); });
   };
   out << "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\">\n"
       << "<PolyData>\n<Piece NumberOfPoints=\"" << points.size() << "\" NumberOfVerts=\"0\" NumberOfLines=\""
       << contacts.size() << "\" NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n";
   // each line's two ends carry its normal force too: a Tube filter varies its radius by a
   // point array (the ends are the line's own, so no value is averaged with another line's)
-  out << "<PointData Scalars=\"normal_force\">\n<DataArray type=\"Float64\" Name=\"normal_force\" format=\"ascii\">\n";
-  for (const PairContact& c : contacts) out << c.normal_force << '\n' << c.normal_force << '\n';
-  out << "</DataArray>\n</PointData>\n<CellData Scalars=\"normal_force\">\n";
-  scalars("normal_force", [](const PairContact& c) { return c.normal_force; });
-  scalars("tangential_force",
+  out << "<PointData Scalars=\"normal_force\">\n";
+  scalar_array(out, "Float64", "normal_force", points.size(), [&](std::size_t k) { return contacts[k / 2].normal_force; });
+  out << "</PointData>\n<CellData Scalars=\"normal_force\">\n";
+  scalars("Float64", "normal_force", [](const PairContact& c) { return c.normal_force; });
+  scalars("Float64", "tangential_force",
           [](const PairContact& c) { return (c.force_on_b - c.normal_force * c.normal).norm(); });
   vector_array(out, "force", force);
   vector_array(out, "normal", normal);
-  scalars("overlap", [](const PairContact& c) { return c.overlap; });
-  out << "<DataArray type=\"Int64\" Name=\"id_a\" format=\"ascii\">\n";
-  for (const PairContact& c : contacts) out << c.id_a << '\n';
-  out << "</DataArray>\n<DataArray type=\"Int64\" Name=\"id_b\" format=\"ascii\">\n";
-  for (const PairContact& c : contacts) out << c.id_b << '\n';
-  out << "</DataArray>\n</CellData>\n<Points>\n";
+  scalars("Float64", "overlap", [](const PairContact& c) { return c.overlap; });
+  scalars("Int64", "id_a", [](const PairContact& c) { return c.id_a; });
+  scalars("Int64", "id_b", [](const PairContact& c) { return c.id_b; });
+  out << "</CellData>\n<Points>\n";
   vector_array(out, "position", points);
-  out << "</Points>\n<Lines>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n";
-  for (std::size_t k = 0; k < contacts.size(); ++k) out << 2 * k << ' ' << 2 * k + 1 << '\n';
-  out << "</DataArray>\n<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n";
-  for (std::size_t k = 0; k < contacts.size(); ++k) out << 2 * (k + 1) << '\n';
-  out << "</DataArray>\n</Lines>\n</Piece>\n</PolyData>\n</VTKFile>\n";
+  out << "</Points>\n<Lines>\n";
+  scalar_array(out, "Int64", "connectivity", contacts.size(),
+               [](std::size_t k) { return std::to_string(2 * k) + ' ' + std::to_string(2 * k + 1); });
+  scalar_array(out, "Int64", "offsets", contacts.size(), [](std::size_t k) { return 2 * (k + 1); });
+  out << "</Lines>\n</Piece>\n</PolyData>\n</VTKFile>\n";
   check_written(out, file);
 }
 
