@@ -28,7 +28,7 @@ SETTLING_AS_DEPOSITION = ("fill", "heap", "layer")
 # Particle-steps per second per core the kept runs reached (their particle-steps over their
 # compute seconds times threads), by (solver, profile): the core one thread each with another run
 # on the other core, as the main job runs; YADE on the cross-code runs. Measured by calibrate().
-MEASURED_THROUGHPUT = {("core", "paper"): 9.14e6, ("core", "yade_viscel"): 1.15e7,
+MEASURED_THROUGHPUT = {("core", "paper"): 1.01e7, ("core", "yade_viscel"): 1.15e7,
                        ("yade", "yade_viscel"): 1.0e6}
 
 # Particle-steps per second per core a Slurm job is sized by (docs/cluster.md, "Cost"): the core
@@ -135,8 +135,13 @@ KEPT_RUNS = Path(__file__).resolve().parent.parent / "data" / "reference"
 
 def whole_record(run: dict) -> bool:
     """Whether a run.json counts the whole run: completed, and not resumed, or resumed with the
-    totals over its segments (an older resumed record counts its last segment only)."""
-    return run.get("status") == "completed" and (not run.get("resumed_from_step") or bool(run.get("segments")))
+    totals over its segments (an older resumed record counts its last segment only: the core's
+    without `segments`, YADE's without `wall_seconds_before_resume`)."""
+    if run.get("status") != "completed":
+        return False
+    if run.get("resumed_from_step") and not run.get("segments"):
+        return False
+    return not run.get("resumed") or "wall_seconds_before_resume" in run
 
 
 def steps_used(run: dict, phases: dict) -> dict | None:
@@ -173,7 +178,27 @@ def kept_runs(fineflow, root: Path = KEPT_RUNS) -> list[dict]:
                     "particles": run["particles"], "threads": int(run.get("threads") or 1), "phases": phases,
                     "used": used, "wall_seconds": float(run["wall_seconds"]),
                     "compute_seconds": float(run.get("compute_seconds") or run["wall_seconds"])})
-    return out
+    return [r for r in out if not shared_core(r, out)]
+
+
+# A kept run below this fraction of its peers' median throughput (the same solver and profile)
+# shared its core with other work (a low-priority run beside builds): its wall time measures the
+# host's load, not the code, so it calibrates nothing. Its results are kept all the same.
+SHARED_CORE_FRACTION = 1 / 3
+
+
+def _rate(r: dict) -> float:
+    return r["particles"] * sum(r["used"].values()) / (r["compute_seconds"] * r["threads"])
+
+
+def _profile_group(r: dict) -> str:
+    return r["profile"] if r["profile"] == "yade_viscel" else "paper"
+
+
+def shared_core(run: dict, runs: list[dict]) -> bool:
+    """Whether `run` ran far below the median throughput of its peers in `runs`."""
+    peers = sorted(_rate(r) for r in runs if r["solver"] == run["solver"] and _profile_group(r) == _profile_group(run))
+    return _rate(run) < SHARED_CORE_FRACTION * peers[len(peers) // 2]
 
 
 def calibrate(runs: list[dict]) -> dict:
@@ -182,7 +207,7 @@ def calibrate(runs: list[dict]) -> dict:
     stop by the same rules)."""
     used, budget, ps, core_seconds = {}, {}, {}, {}
     for r in runs:
-        profile = r["profile"] if r["profile"] == "yade_viscel" else "paper"
+        profile = _profile_group(r)
         for phase, steps in r["phases"].items():
             key = (profile, phase)
             used[key] = used.get(key, 0.0) + r["particles"] * r["used"][phase]

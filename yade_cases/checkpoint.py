@@ -81,7 +81,7 @@ class Segments:
             format=FORMAT, version=VERSION, case_id=self.case_id, code_version=code_version(),
             yade_version=str(config.version), step=O.iter, time=O.time, yade_state=os.path.basename(state_file),
             scene=self.scene.state(), progress=self.progress.state(), output=self.out.state(),
-            record=self.record.data))
+            record=dict(self.record.data, wall_seconds_before_resume=self.record.wall_so_far())))
         for old in glob.glob(os.path.join(self.out_dir, "checkpoint_*.yade")):
             if old != state_file:
                 os.remove(old)

@@ -54,9 +54,13 @@ class RunRecord:
     def write(self):
         write_json(self.file, self.data)
 
+    def wall_so_far(self):
+        """Wall seconds over every segment of the run: those before its last resume (kept in the
+        checkpoint's record) and this segment's."""
+        return self.data.get("wall_seconds_before_resume", 0.0) + time.monotonic() - self.t0
+
     def finish(self, status, error=None):
-        self.data.update(status=status, error=error, end=utc_now(),
-                         wall_seconds=self.data.get("wall_seconds_before_resume", 0.0) + time.monotonic() - self.t0)
+        self.data.update(status=status, error=error, end=utc_now(), wall_seconds=self.wall_so_far())
         self.write()
 
 

@@ -24,6 +24,7 @@ def test_killed_run_resumes_bit_identically(tmp_path):
     assert not os.path.exists(tmp_path / "whole" / "checkpoint.json"), "a completed run keeps no checkpoint"
 
     cut = str(tmp_path / "cut")
+    started = time.monotonic()
     p = subprocess.Popen(yade_command(f, cut, "--checkpoint-interval", "1e-9"), env=yade_env(),
                          stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     checkpoint = os.path.join(cut, "checkpoint.json")
@@ -31,11 +32,14 @@ def test_killed_run_resumes_bit_identically(tmp_path):
     while not os.path.exists(checkpoint) and p.poll() is None and time.monotonic() < deadline:
         time.sleep(0.05)
     assert os.path.exists(checkpoint), "no checkpoint was written: " + (p.stderr.read() if p.poll() is not None else "")
+    until_checkpoint = time.monotonic() - started
     p.kill()
     p.wait()
     killed = json.load(open(os.path.join(cut, "run.json")))
     assert killed["status"] == "running", "the run was killed before it completed"
     step = json.load(open(checkpoint))["step"]
+    before = json.load(open(checkpoint))["record"]["wall_seconds_before_resume"]
+    assert 0 < before <= until_checkpoint, "the checkpoint keeps the wall time its segment ran"
     print("killed after the checkpoint at step %d of %d; stages written: %s"
           % (step, whole.run["steps"], killed.get("stages")))
 
@@ -43,6 +47,7 @@ def test_killed_run_resumes_bit_identically(tmp_path):
     resumed = RunFolder(cut)
     assert resumed.run["status"] == "completed", "resume failed: %s\n%s" % (resumed.run.get("error"), r.stderr[-3000:])
     assert resumed.run["resumed"][0]["step"] == step
+    assert resumed.run["wall_seconds"] > before, "the wall time counts every segment, not the last one's"
     assert resumed.run["steps"] == whole.run["steps"] and resumed.stages() == whole.stages()
     a, b = files(whole.path), files(cut)
     assert sorted(a) == sorted(b)
