@@ -115,8 +115,13 @@ def test_killed_submitter_resumes_and_a_cancelled_job_is_failed_then_rerun(slurm
 
     # 2. the same command re-attaches; one task still running is cancelled with scancel
     second = subprocess.Popen(argv, cwd=REPO, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # a job Slurm calls running may not have started its script yet: cancel one whose log shows
+    # the script began, so its log holds the script's line
+    def started(j):
+        log = j.get("slurm", {}).get("log")
+        return j["status"] == "running" and log and Path(log).exists() and "slurm_job:" in Path(log).read_text()
     victim = wait_for(lambda: record(tmp_path).get("submitter", {}).get("pid") == second.pid and next(
-        (j for j in record(tmp_path)["jobs"] if j["status"] == "running"), None), "a running job to cancel")
+        (j for j in record(tmp_path)["jobs"] if started(j)), None), "a running job to cancel")
     slurm.command("scancel", victim["slurm"]["job_id"])
     out, err = second.communicate(timeout=180)
     assert second.returncode == 1, err
