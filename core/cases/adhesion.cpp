@@ -168,10 +168,7 @@ RunSummary run_tapoff(const AdhesionCase& c, io::RunFolder& folder, io::RunRecor
   json state = control.resume ? control.resume->runner
                               : json{{"phase", "layer"}, {"t0", engine.time()}, {"s0", engine.steps()}};
   if (!control.resume) {
-    record.data()["dt"] = engine.dt();
-    record.data()["dt_critical"] = engine.bound().dt_critical;
-    record.data()["particles"] = n;
-    record.data()["threads"] = engine.threads_wanted();
+    record_engine(record, engine);
     record.write();
   }
   if (state["phase"] == "layer") {

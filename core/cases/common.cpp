@@ -135,4 +135,11 @@ Engine make_engine(World world, const CommonSpec& common) {
   return Engine(std::move(world), common.laws, options);
 }
 
+void record_engine(io::RunRecord& record, const Engine& engine) {
+  record.data()["dt"] = engine.dt();
+  record.data()["dt_critical"] = engine.bound().dt_critical;
+  record.data()["particles"] = engine.world().particles.size();
+  record.data()["threads"] = engine.threads_wanted();
+}
+
 }  // namespace ff::cases

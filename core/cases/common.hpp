@@ -119,4 +119,8 @@ EngineOptions engine_options(const CommonSpec& common, const model::TimestepBoun
 // the bound with an error naming the case field.
 Engine make_engine(World world, const CommonSpec& common);
 
+// What run.json records of the engine a run made: dt, dt_critical, particles and the thread
+// count it uses.
+void record_engine(io::RunRecord& record, const Engine& engine);
+
 }  // namespace ff::cases

@@ -69,10 +69,7 @@ RunSummary run(const ReposeCase& c, io::RunFolder& folder, io::RunRecord& record
   json state = control.resume ? control.resume->runner
                               : json{{"phase", "fill"}, {"t0", engine.time()}, {"s0", engine.steps()}};
   if (!control.resume) {
-    record.data()["dt"] = engine.dt();
-    record.data()["dt_critical"] = engine.bound().dt_critical;
-    record.data()["particles"] = n;
-    record.data()["threads"] = engine.threads_wanted();
+    record_engine(record, engine);
     record.write();
     std::fprintf(stderr, "repose: %zu particles, cylinder radius %.4g m, dt = %.3g s\n", n, c.cylinder_radius,
                  engine.dt());

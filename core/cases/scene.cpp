@@ -48,10 +48,7 @@ RunSummary run(const SceneCase& scene, io::RunFolder& folder, io::RunRecord& rec
   const std::int64_t total = std::int64_t(std::ceil(scene.duration / dt - 1e-9));
   const double interval = scene.common.output.interval;
   const std::int64_t every = interval > 0.0 ? std::max<std::int64_t>(1, std::llround(interval / dt)) : total;
-  record.data()["dt"] = dt;
-  record.data()["dt_critical"] = engine.bound().dt_critical;
-  record.data()["particles"] = engine.world().particles.size();
-  record.data()["threads"] = engine.threads_wanted();
+  record_engine(record, engine);
   record.data()["total_steps"] = total;
   record.write();
 

@@ -84,10 +84,7 @@ RunSummary run(const SpreadingCase& c, io::RunFolder& folder, io::RunRecord& rec
   json state = control.resume ? control.resume->runner
                               : json{{"phase", "deposition"}, {"t0", engine.time()}, {"s0", engine.steps()}};
   if (!control.resume) {
-    record.data()["dt"] = engine.dt();
-    record.data()["dt_critical"] = engine.bound().dt_critical;
-    record.data()["particles"] = n;
-    record.data()["threads"] = engine.threads_wanted();
+    record_engine(record, engine);
     std::int64_t fines = 0;
     for (int sp : engine.world().particles.species) fines += sp == 1;
     record.data()["fine_particles"] = fines;
